@@ -1,5 +1,13 @@
 //! forage: a swarm of simulated differential-drive robots learns to push a box home.
+//!
+//! The physical world, the fuzzy engine, the policy network and the optimisers are
+//! their own crates (re-exported here); this crate binds them into the foraging
+//! system: microscopic controllers and the formation (`swarm`), the MDP (`task`),
+//! experiments (`eval`), pictures (`render`) and measurements (`bench`).
 pub use forage_fuzzy as fuzzy;
 pub use forage_learn as learn;
 pub use forage_policy as policy;
 pub use forage_sim as sim;
+
+pub mod cli;
+pub mod render;

@@ -9,5 +9,6 @@ pub use forage_learn as learn;
 pub use forage_policy as policy;
 pub use forage_sim as sim;
 
+pub mod bench;
 pub mod cli;
 pub mod render;

@@ -2,3 +2,19 @@
 pub mod charts;
 pub mod membership;
 pub mod scene;
+
+/// DejaVu Sans, embedded so that charts need no system fonts (fontconfig) at run time.
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Register the embedded font with plotters as "sans-serif"; call before drawing text.
+pub fn register_fonts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The font is compiled in and known to parse; a failure here is a build defect.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            plotters::style::FontStyle::Normal,
+            FONT,
+        );
+    });
+}

@@ -1,1 +1,7 @@
-//! placeholder
+//! Learning for forage: an ask/tell CMA-ES (full covariance with a lazy
+//! eigendecomposition, or separable), the environment interface, a parallel
+//! and thread-count-independent episode runner, and PPO.
+
+pub mod env;
+
+pub use env::{Env, EpisodeInfo, Step};

@@ -1,1 +1,649 @@
-//! (in progress)
+//! Charts with plotters (bitmap backend, embedded font): line charts for training curves and
+//! return-vs-steps comparisons (optional shaded bands and vertical markers — the paper's
+//! Figure 6) and grouped bar charts for sweeps (ours vs the paper — Tables 2–4 as pictures).
+//! Every `save`/chart function writes its PNG atomically.
+use super::io::{check_size, RgbImage};
+use anyhow::{anyhow, bail, Result};
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, KeyPointWeight, Ranged};
+use plotters::prelude::*;
+use std::ops::Range;
+use std::path::Path;
+
+/// Series colours (matplotlib's tab10 order).
+pub const PALETTE: [[u8; 3]; 8] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [127, 127, 127],
+];
+
+fn pe<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("chart: {e}")
+}
+
+fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+
+/// One named line, optionally with a shaded band (e.g. min–max or mean ± std).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Series {
+    /// Legend name.
+    pub name: String,
+    /// (x, y) points, in x order.
+    pub points: Vec<(f64, f64)>,
+    /// (x, low, high) of the shaded band; empty for none.
+    pub band: Vec<(f64, f64, f64)>,
+    /// Colour; `None` takes the next one of [`PALETTE`].
+    pub colour: Option<[u8; 3]>,
+}
+
+impl Series {
+    /// A plain line from (x, y) points.
+    pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            name: name.into(),
+            points,
+            ..Series::default()
+        }
+    }
+}
+
+/// What a shaded band around a mean shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BandKind {
+    /// From the smallest to the largest run.
+    MinMax,
+    /// Mean ± one (population) standard deviation.
+    Std,
+}
+
+/// The mean of several runs sampled at the same x, with a band; runs shorter than `xs` simply
+/// stop contributing. Points where no run has a finite value are left out.
+pub fn mean_with_band(
+    name: impl Into<String>,
+    xs: &[f64],
+    runs: &[Vec<f64>],
+    kind: BandKind,
+) -> Series {
+    let mut s = Series::new(name, Vec::new());
+    for (i, &x) in xs.iter().enumerate() {
+        let v: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| r.get(i).copied())
+            .filter(|v| v.is_finite())
+            .collect();
+        if v.is_empty() || !x.is_finite() {
+            continue;
+        }
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let (lo, hi) = match kind {
+            BandKind::MinMax => (
+                v.iter().copied().fold(f64::INFINITY, f64::min),
+                v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ),
+            BandKind::Std => {
+                let sd = (v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / n).sqrt();
+                (mean - sd, mean + sd)
+            }
+        };
+        s.points.push((x, mean));
+        s.band.push((x, lo, hi));
+    }
+    s
+}
+
+/// A vertical dashed line with a label (e.g. "learned to push" on a training curve).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Marker {
+    /// Where (x units).
+    pub x: f64,
+    /// Text beside the line.
+    pub label: String,
+}
+
+/// A line chart: several named series, optional bands and vertical markers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LineChart {
+    /// Caption on top.
+    pub title: String,
+    /// X axis description.
+    pub x_label: String,
+    /// Y axis description.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+    /// Vertical markers.
+    pub markers: Vec<Marker>,
+    /// Fixed y range; `None` fits the data.
+    pub y_range: Option<(f64, f64)>,
+    /// Picture width (px).
+    pub width: u32,
+    /// Picture height (px).
+    pub height: u32,
+}
+
+impl Default for LineChart {
+    fn default() -> Self {
+        LineChart {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            series: Vec::new(),
+            markers: Vec::new(),
+            y_range: None,
+            width: 800,
+            height: 500,
+        }
+    }
+}
+
+/// [min, max] of finite values, widened when degenerate.
+fn extent(vals: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        return None;
+    }
+    if hi - lo < 1e-12 {
+        let d = if lo.abs() > 1e-12 {
+            0.05 * lo.abs()
+        } else {
+            1.0
+        };
+        return Some((lo - d, hi + d));
+    }
+    Some((lo, hi))
+}
+
+fn finite2(p: &(f64, f64)) -> bool {
+    p.0.is_finite() && p.1.is_finite()
+}
+
+/// Draw a line chart into an RGB image.
+pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
+    check_size(c.width, c.height, "line chart")?;
+    let xs = c.series.iter().flat_map(|s| {
+        s.points
+            .iter()
+            .map(|p| p.0)
+            .chain(s.band.iter().map(|b| b.0))
+    });
+    let (x0, x1) =
+        extent(xs).ok_or_else(|| anyhow!("line chart '{}': no finite data points", c.title))?;
+    let (y0, y1) = match c.y_range {
+        Some((a, b)) if a.is_finite() && b.is_finite() && a < b => (a, b),
+        Some((a, b)) => bail!(
+            "line chart '{}': y_range ({a}, {b}) must be finite with low < high",
+            c.title
+        ),
+        None => {
+            let ys = c.series.iter().flat_map(|s| {
+                s.points
+                    .iter()
+                    .map(|p| p.1)
+                    .chain(s.band.iter().flat_map(|b| [b.1, b.2]))
+            });
+            let (a, b) =
+                extent(ys).ok_or_else(|| anyhow!("line chart '{}': no finite y", c.title))?;
+            let pad = 0.05 * (b - a);
+            (a - pad, b + pad)
+        }
+    };
+    super::register_fonts();
+    let mut img = RgbImage::new(c.width, c.height, [255, 255, 255]);
+    let fs = (c.height as f64 / 28.0).clamp(10.0, 30.0);
+    {
+        let root =
+            BitMapBackend::with_buffer(&mut img.data, (c.width, c.height)).into_drawing_area();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&c.title, ("sans-serif", fs * 1.2))
+            .margin(fs * 0.8)
+            .x_label_area_size(fs * 2.8)
+            .y_label_area_size(fs * 4.5)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(pe)?;
+        chart
+            .configure_mesh()
+            .x_desc(&c.x_label)
+            .y_desc(&c.y_label)
+            .label_style(("sans-serif", fs * 0.8))
+            .axis_desc_style(("sans-serif", fs * 0.9))
+            .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .x_label_formatter(&|v| fmt_tick(*v))
+            .y_label_formatter(&|v| fmt_tick(*v))
+            .draw()
+            .map_err(pe)?;
+        for (i, s) in c.series.iter().enumerate() {
+            let col = rgb(s.colour.unwrap_or(PALETTE[i % PALETTE.len()]));
+            let band: Vec<_> = s
+                .band
+                .iter()
+                .filter(|b| b.0.is_finite() && b.1.is_finite() && b.2.is_finite())
+                .map(|&(x, lo, hi)| (x, lo.clamp(y0, y1), hi.clamp(y0, y1)))
+                .collect();
+            if band.len() >= 2 {
+                let mut poly: Vec<(f64, f64)> = band.iter().map(|b| (b.0, b.2)).collect();
+                poly.extend(band.iter().rev().map(|b| (b.0, b.1)));
+                chart
+                    .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.2).filled())))
+                    .map_err(pe)?;
+            }
+            let pts: Vec<_> = s
+                .points
+                .iter()
+                .filter(|p| finite2(p))
+                .map(|&(x, y)| (x, y.clamp(y0, y1)))
+                .collect();
+            let name = s.name.clone();
+            let series = if pts.len() == 1 {
+                chart.draw_series(std::iter::once(Circle::new(pts[0], 3, col.filled())))
+            } else {
+                chart.draw_series(std::iter::once(PathElement::new(pts, col.stroke_width(2))))
+            }
+            .map_err(pe)?;
+            if !name.is_empty() {
+                series.label(name).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                });
+            }
+        }
+        for m in c.markers.iter().filter(|m| m.x.is_finite()) {
+            let grey = RGBColor(80, 80, 80);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(m.x, y0), (m.x, y1)],
+                    6,
+                    4,
+                    grey.stroke_width(1),
+                ))
+                .map_err(pe)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    m.label.clone(),
+                    (m.x, y1),
+                    ("sans-serif", fs * 0.8).into_font().color(&grey).pos(
+                        plotters::style::text_anchor::Pos::new(
+                            plotters::style::text_anchor::HPos::Left,
+                            plotters::style::text_anchor::VPos::Top,
+                        ),
+                    ),
+                )))
+                .map_err(pe)?;
+        }
+        if c.series.iter().any(|s| !s.name.is_empty()) {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .label_font(("sans-serif", fs * 0.8))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(180, 180, 180))
+                .draw()
+                .map_err(pe)?;
+        }
+        root.present().map_err(pe)?;
+    }
+    Ok(img)
+}
+
+/// Tick labels: integers without decimals, large numbers in k/M, others with 3 significant digits.
+fn fmt_tick(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1e6 {
+        format!("{:.1}M", v / 1e6)
+    } else if a >= 1e4 {
+        format!("{:.0}k", v / 1e3)
+    } else if (v - v.round()).abs() < 1e-9 {
+        format!("{:.0}", v)
+    } else if a >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+/// Draw a line chart and write it as a PNG, atomically.
+pub fn line_chart(path: &Path, c: &LineChart) -> Result<()> {
+    render_line_chart(c)?.save_png(path)
+}
+
+/// The paper's Figure 6: mean and max reward per iteration, with an optional marked iteration.
+pub fn training_curve(
+    path: &Path,
+    rows: &[(f64, f64, f64)],
+    marker: Option<Marker>,
+    title: &str,
+) -> Result<()> {
+    let c = LineChart {
+        title: title.to_string(),
+        x_label: "iteration".into(),
+        y_label: "reward".into(),
+        series: vec![
+            Series::new("mean reward", rows.iter().map(|r| (r.0, r.1)).collect()),
+            Series::new("max reward", rows.iter().map(|r| (r.0, r.2)).collect()),
+        ],
+        markers: marker.into_iter().collect(),
+        ..LineChart::default()
+    };
+    line_chart(path, &c)
+}
+
+/// One group of bars across the categories (e.g. "ours" or "paper"); `None` = no value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BarGroup {
+    /// Legend name.
+    pub name: String,
+    /// One value per category.
+    pub values: Vec<Option<f64>>,
+}
+
+/// A grouped bar chart: for every category one bar per group, side by side.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BarChart {
+    /// Caption on top.
+    pub title: String,
+    /// X axis description (the swept parameter).
+    pub x_label: String,
+    /// Y axis description.
+    pub y_label: String,
+    /// Category names (e.g. "0.5 kg").
+    pub categories: Vec<String>,
+    /// The groups (e.g. ours, paper).
+    pub groups: Vec<BarGroup>,
+    /// Fixed y range (e.g. 0..100 for success %); `None` = 0..max·1.15.
+    pub y_range: Option<(f64, f64)>,
+    /// Print each value above its bar.
+    pub value_labels: bool,
+    /// Picture width (px).
+    pub width: u32,
+    /// Picture height (px).
+    pub height: u32,
+}
+
+impl Default for BarChart {
+    fn default() -> Self {
+        BarChart {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            categories: Vec::new(),
+            groups: Vec::new(),
+            y_range: None,
+            value_labels: true,
+            width: 800,
+            height: 500,
+        }
+    }
+}
+
+/// An x axis of `n` categories at 0, 1, …, n−1, spanning [−0.5, n − 0.5]; its key points are
+/// exactly the category centres, so every category gets its own tick label.
+struct CategoryAxis {
+    n: usize,
+}
+
+impl Ranged for CategoryAxis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        let t = (v + 0.5) / self.n as f64;
+        limit.0 + (t * (limit.1 - limit.0) as f64).round() as i32
+    }
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        match hint.weight() {
+            KeyPointWeight::Bold => (0..self.n).map(|i| i as f64).collect(),
+            KeyPointWeight::Any => Vec::new(),
+        }
+    }
+    fn range(&self) -> Range<f64> {
+        -0.5..self.n as f64 - 0.5
+    }
+}
+
+/// Draw a grouped bar chart into an RGB image.
+pub fn render_grouped_bar_chart(c: &BarChart) -> Result<RgbImage> {
+    check_size(c.width, c.height, "bar chart")?;
+    let n = c.categories.len();
+    if n == 0 || c.groups.is_empty() {
+        bail!(
+            "bar chart '{}': needs at least one category and one group",
+            c.title
+        );
+    }
+    for g in &c.groups {
+        if g.values.len() != n {
+            bail!(
+                "bar chart '{}': group '{}' has {} values for {n} categories",
+                c.title,
+                g.name,
+                g.values.len()
+            );
+        }
+    }
+    let finite_vals = || {
+        c.groups
+            .iter()
+            .flat_map(|g| g.values.iter().flatten().copied())
+            .filter(|v| v.is_finite())
+    };
+    let (y0, y1) = match c.y_range {
+        Some((a, b)) if a.is_finite() && b.is_finite() && a < b => (a, b),
+        Some((a, b)) => bail!(
+            "bar chart '{}': y_range ({a}, {b}) must be finite with low < high",
+            c.title
+        ),
+        None => {
+            let hi = finite_vals().fold(0.0f64, f64::max);
+            let lo = finite_vals().fold(0.0f64, f64::min);
+            let hi = if hi - lo < 1e-12 { lo + 1.0 } else { hi };
+            (lo, hi + 0.15 * (hi - lo))
+        }
+    };
+    super::register_fonts();
+    let mut img = RgbImage::new(c.width, c.height, [255, 255, 255]);
+    let fs = (c.height as f64 / 28.0).clamp(10.0, 30.0);
+    {
+        let root =
+            BitMapBackend::with_buffer(&mut img.data, (c.width, c.height)).into_drawing_area();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&c.title, ("sans-serif", fs * 1.2))
+            .margin(fs * 0.8)
+            .x_label_area_size(fs * 2.8)
+            .y_label_area_size(fs * 4.0)
+            .build_cartesian_2d(CategoryAxis { n }, y0..y1)
+            .map_err(pe)?;
+        let cats = c.categories.clone();
+        let fmt = move |v: &f64| {
+            let i = v.round();
+            if i >= 0.0 && (i as usize) < cats.len() && (v - i).abs() < 1e-6 {
+                cats[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_desc(&c.x_label)
+            .y_desc(&c.y_label)
+            .x_labels(n)
+            .label_style(("sans-serif", fs * 0.8))
+            .axis_desc_style(("sans-serif", fs * 0.9))
+            // Only the labelled grid lines: a bar chart needs no fine grid.
+            .light_line_style(WHITE)
+            .bold_line_style(RGBColor(225, 225, 225))
+            .x_label_formatter(&fmt)
+            .y_label_formatter(&|v| fmt_tick(*v))
+            .draw()
+            .map_err(pe)?;
+        let g = c.groups.len();
+        let w = 0.8 / g as f64;
+        let base = 0.0f64.clamp(y0, y1);
+        for (j, grp) in c.groups.iter().enumerate() {
+            let col = rgb(PALETTE[j % PALETTE.len()]);
+            let bars: Vec<_> = grp
+                .values
+                .iter()
+                .enumerate()
+                .filter_map(|(i, v)| v.filter(|v| v.is_finite()).map(|v| (i, v)))
+                .collect();
+            let rects = bars.iter().map(|&(i, v)| {
+                let xl = i as f64 - 0.4 + j as f64 * w + 0.04 * w;
+                let xr = xl + 0.92 * w;
+                Rectangle::new([(xl, base), (xr, v.clamp(y0, y1))], col.filled())
+            });
+            let series = chart.draw_series(rects).map_err(pe)?;
+            series
+                .label(grp.name.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.filled()));
+            if c.value_labels {
+                let style = ("sans-serif", fs * 0.7).into_font().color(&BLACK).pos(
+                    plotters::style::text_anchor::Pos::new(
+                        plotters::style::text_anchor::HPos::Center,
+                        plotters::style::text_anchor::VPos::Bottom,
+                    ),
+                );
+                chart
+                    .draw_series(bars.iter().map(|&(i, v)| {
+                        let xc = i as f64 - 0.4 + (j as f64 + 0.5) * w;
+                        Text::new(fmt_tick(v), (xc, v.clamp(y0, y1)), style.clone())
+                    }))
+                    .map_err(pe)?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(("sans-serif", fs * 0.8))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .draw()
+            .map_err(pe)?;
+        root.present().map_err(pe)?;
+    }
+    Ok(img)
+}
+
+/// Draw a grouped bar chart and write it as a PNG, atomically.
+pub fn grouped_bar_chart(path: &Path, c: &BarChart) -> Result<()> {
+    render_grouped_bar_chart(c)?.save_png(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::scene::tests::{decode_png, distinct_colours, look};
+
+    fn training_rows() -> Vec<(f64, f64, f64)> {
+        (0..150)
+            .map(|i| {
+                let t = i as f64;
+                let mean = -700.0 + 900.0 / (1.0 + (-(t - 60.0) / 10.0).exp());
+                (t, mean, mean + 150.0 + 30.0 * (t * 0.7).sin())
+            })
+            .collect()
+    }
+
+    fn count_colour(img: &RgbImage, c: [u8; 3]) -> usize {
+        img.data.chunks_exact(3).filter(|p| **p == c).count()
+    }
+
+    #[test]
+    fn training_curve_png() {
+        let dir = std::env::temp_dir().join(format!("forage-charts-{}", std::process::id()));
+        let p = dir.join("curve.png");
+        let m = Marker {
+            x: 80.0,
+            label: " box delivered".into(),
+        };
+        training_curve(&p, &training_rows(), Some(m), "CMA-ES training").unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        look("training_curve.png", &bytes);
+        let (w, h, data, ch) = decode_png(&bytes);
+        assert_eq!((w, h), (800, 500));
+        assert!(distinct_colours(&data, ch) > 20);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bands_and_series_colours_are_drawn() {
+        let xs: Vec<f64> = (0..50).map(|i| i as f64 * 1e5).collect();
+        let runs = |k: f64| -> Vec<Vec<f64>> {
+            (0..4)
+                .map(|r| {
+                    xs.iter()
+                        .map(|x| k * (x / 1e6).sqrt() + r as f64 * 20.0)
+                        .collect()
+                })
+                .collect()
+        };
+        let ppo = mean_with_band("PPO", &xs, &runs(300.0), BandKind::Std);
+        let cma = mean_with_band("CMA-ES", &xs, &runs(600.0), BandKind::MinMax);
+        assert_eq!(cma.band[10].1, cma.points[10].1 - 30.0);
+        let c = LineChart {
+            title: "return vs simulated steps".into(),
+            x_label: "simulated steps".into(),
+            y_label: "episode return".into(),
+            series: vec![ppo, cma],
+            ..LineChart::default()
+        };
+        let img = render_line_chart(&c).unwrap();
+        look("compare.png", &img.encode_png().unwrap());
+        // Both series colours appear, as lines.
+        assert!(count_colour(&img, PALETTE[0]) > 200);
+        assert!(count_colour(&img, PALETTE[1]) > 200);
+        // No data is an error, not a panic.
+        let empty = LineChart {
+            series: vec![Series::new("x", vec![(f64::NAN, 1.0)])],
+            ..LineChart::default()
+        };
+        assert!(render_line_chart(&empty).is_err());
+    }
+
+    #[test]
+    fn grouped_bars_png() {
+        let c = BarChart {
+            title: "Success vs box mass".into(),
+            x_label: "box mass (kg)".into(),
+            y_label: "success (%)".into(),
+            categories: vec!["0.5".into(), "1".into(), "1.5".into(), "2".into()],
+            groups: vec![
+                BarGroup {
+                    name: "ours".into(),
+                    values: vec![Some(90.0), Some(82.0), Some(60.0), Some(35.0)],
+                },
+                BarGroup {
+                    name: "paper".into(),
+                    values: vec![Some(84.0), Some(80.0), None, Some(47.0)],
+                },
+            ],
+            y_range: Some((0.0, 100.0)),
+            ..BarChart::default()
+        };
+        let img = render_grouped_bar_chart(&c).unwrap();
+        let bytes = img.encode_png().unwrap();
+        look("bars.png", &bytes);
+        let (w, h, data, ch) = decode_png(&bytes);
+        assert_eq!((w, h), (800, 500));
+        assert!(distinct_colours(&data, ch) > 10);
+        // Taller bars cover more pixels: ours has 4 bars summing more than paper's 3.
+        let ours = count_colour(&img, PALETTE[0]);
+        let paper = count_colour(&img, PALETTE[1]);
+        assert!(ours > paper && paper > 1000, "{ours} {paper}");
+        let mut bad = c.clone();
+        bad.groups[1].values.pop();
+        assert!(render_grouped_bar_chart(&bad).is_err());
+        let dir = std::env::temp_dir().join(format!("forage-bars-{}", std::process::id()));
+        grouped_bar_chart(&dir.join("b.png"), &c).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

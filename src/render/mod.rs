@@ -1,6 +1,9 @@
 //! Pictures: top-down scenes, animations, charts and membership-function plots.
+pub mod anim;
 pub mod charts;
+pub mod io;
 pub mod membership;
+pub mod potential;
 pub mod scene;
 
 /// DejaVu Sans, embedded so that charts need no system fonts (fontconfig) at run time.

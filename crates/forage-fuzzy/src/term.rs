@@ -1,0 +1,391 @@
+//! Linguistic terms: membership functions of input variables and the Constant /
+//! Linear consequents of Takagi–Sugeno output variables.
+use crate::ops::{is_eq, is_ge, is_gt, is_le, is_lt};
+
+/// The kind of a term, as its FLL class name says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TermKind {
+    /// `Triangle a b c [h]`.
+    Triangle,
+    /// `Trapezoid a b c d [h]`.
+    Trapezoid,
+    /// `Rectangle start end [h]`.
+    Rectangle,
+    /// `Ramp start end [h]` (decreasing when start > end).
+    Ramp,
+    /// `Gaussian mean sd [h]`.
+    Gaussian,
+    /// `GaussianProduct meanA sdA meanB sdB [h]`.
+    GaussianProduct,
+    /// `Bell center width slope [h]`.
+    Bell,
+    /// `Sigmoid inflection slope [h]`.
+    Sigmoid,
+    /// `PiShape a b c d [h]`.
+    PiShape,
+    /// `SShape start end [h]`.
+    SShape,
+    /// `ZShape start end [h]`.
+    ZShape,
+    /// `Constant value`.
+    Constant,
+    /// `Linear c1 … cn c0`: one coefficient per input variable (declaration order) and a constant.
+    Linear,
+}
+
+impl TermKind {
+    /// All supported kinds, for parsing.
+    pub const ALL: [TermKind; 13] = [
+        TermKind::Triangle,
+        TermKind::Trapezoid,
+        TermKind::Rectangle,
+        TermKind::Ramp,
+        TermKind::Gaussian,
+        TermKind::GaussianProduct,
+        TermKind::Bell,
+        TermKind::Sigmoid,
+        TermKind::PiShape,
+        TermKind::SShape,
+        TermKind::ZShape,
+        TermKind::Constant,
+        TermKind::Linear,
+    ];
+
+    /// The FLL class name.
+    pub fn name(self) -> &'static str {
+        match self {
+            TermKind::Triangle => "Triangle",
+            TermKind::Trapezoid => "Trapezoid",
+            TermKind::Rectangle => "Rectangle",
+            TermKind::Ramp => "Ramp",
+            TermKind::Gaussian => "Gaussian",
+            TermKind::GaussianProduct => "GaussianProduct",
+            TermKind::Bell => "Bell",
+            TermKind::Sigmoid => "Sigmoid",
+            TermKind::PiShape => "PiShape",
+            TermKind::SShape => "SShape",
+            TermKind::ZShape => "ZShape",
+            TermKind::Constant => "Constant",
+            TermKind::Linear => "Linear",
+        }
+    }
+
+    /// Look a kind up by its FLL class name.
+    pub fn from_name(s: &str) -> Option<TermKind> {
+        TermKind::ALL.iter().copied().find(|k| k.name() == s)
+    }
+
+    /// Number of shape parameters (without the optional height); `None` for Linear (any).
+    pub fn n_params(self) -> Option<usize> {
+        Some(match self {
+            TermKind::Rectangle
+            | TermKind::Ramp
+            | TermKind::Gaussian
+            | TermKind::Sigmoid
+            | TermKind::SShape
+            | TermKind::ZShape => 2,
+            TermKind::Triangle | TermKind::Bell => 3,
+            TermKind::Trapezoid | TermKind::GaussianProduct | TermKind::PiShape => 4,
+            TermKind::Constant => 1,
+            TermKind::Linear => return None,
+        })
+    }
+
+    /// Whether a trailing height parameter is allowed (membership functions only).
+    pub fn has_height(self) -> bool {
+        !matches!(self, TermKind::Constant | TermKind::Linear)
+    }
+}
+
+/// A named term: kind, parameters and height (1 unless given).
+#[derive(Clone, Debug)]
+pub struct Term {
+    pub(crate) name: String,
+    pub(crate) kind: TermKind,
+    pub(crate) params: Vec<f64>,
+    pub(crate) height: f64,
+}
+
+/// NaN-aware float equality: structural equality of engines must survive `default: nan`.
+pub(crate) fn same(a: f64, b: f64) -> bool {
+    a == b || (a.is_nan() && b.is_nan())
+}
+
+impl PartialEq for Term {
+    fn eq(&self, o: &Term) -> bool {
+        self.name == o.name
+            && self.kind == o.kind
+            && same(self.height, o.height)
+            && self.params.len() == o.params.len()
+            && self.params.iter().zip(&o.params).all(|(a, b)| same(*a, *b))
+    }
+}
+
+impl Term {
+    /// Build a term; `params` must have the arity of `kind` (checked by the parser, not here).
+    pub fn new(name: &str, kind: TermKind, params: Vec<f64>, height: f64) -> Term {
+        Term {
+            name: name.to_string(),
+            kind,
+            params,
+            height,
+        }
+    }
+
+    /// The term's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The term's kind.
+    pub fn kind(&self) -> TermKind {
+        self.kind
+    }
+
+    /// The shape parameters (Linear: coefficients then the constant).
+    pub fn params(&self) -> &[f64] {
+        &self.params
+    }
+
+    /// The height (scale) of a membership function; 1 by default.
+    pub fn height(&self) -> f64 {
+        self.height
+    }
+
+    /// The parameter at `i`, NaN if missing (never panics on a hand-built term).
+    #[inline]
+    fn p(&self, i: usize) -> f64 {
+        self.params.get(i).copied().unwrap_or(f64::NAN)
+    }
+
+    /// Membership degree at `x` with fuzzylite's semantics (NaN in → NaN out, tolerant
+    /// comparisons at the vertices, infinite vertices give shoulders). Constant returns its
+    /// value; Linear cannot be evaluated from `x` alone and returns NaN here (see
+    /// [`Term::linear_value`]).
+    pub fn membership(&self, x: f64) -> f64 {
+        let h = self.height;
+        match self.kind {
+            TermKind::Constant => return self.p(0),
+            TermKind::Linear => return f64::NAN,
+            _ => {}
+        }
+        if x.is_nan() {
+            return f64::NAN;
+        }
+        match self.kind {
+            TermKind::Triangle => {
+                let (a, b, c) = (self.p(0), self.p(1), self.p(2));
+                if is_lt(x, a) || is_gt(x, c) {
+                    h * 0.0
+                } else if is_eq(x, b) {
+                    h * 1.0
+                } else if is_lt(x, b) {
+                    if a == f64::NEG_INFINITY {
+                        h * 1.0
+                    } else {
+                        h * (x - a) / (b - a)
+                    }
+                } else if c == f64::INFINITY {
+                    h * 1.0
+                } else {
+                    h * (c - x) / (c - b)
+                }
+            }
+            TermKind::Trapezoid => {
+                let (a, b, c, d) = (self.p(0), self.p(1), self.p(2), self.p(3));
+                if is_lt(x, a) || is_gt(x, d) {
+                    h * 0.0
+                } else if is_lt(x, b) {
+                    if a == f64::NEG_INFINITY {
+                        h * 1.0
+                    } else {
+                        h * crate::ops::min(1.0, (x - a) / (b - a))
+                    }
+                } else if is_le(x, c) {
+                    h * 1.0
+                } else if is_lt(x, d) {
+                    if d == f64::INFINITY {
+                        h * 1.0
+                    } else {
+                        h * (d - x) / (d - c)
+                    }
+                } else if d == f64::INFINITY {
+                    h * 1.0
+                } else {
+                    h * 0.0
+                }
+            }
+            TermKind::Rectangle => {
+                if is_ge(x, self.p(0)) && is_le(x, self.p(1)) {
+                    h * 1.0
+                } else {
+                    h * 0.0
+                }
+            }
+            TermKind::Ramp => {
+                let (s, e) = (self.p(0), self.p(1));
+                if is_eq(s, e) {
+                    h * 0.0
+                } else if is_lt(s, e) {
+                    if is_le(x, s) {
+                        h * 0.0
+                    } else if is_ge(x, e) {
+                        h * 1.0
+                    } else {
+                        h * (x - s) / (e - s)
+                    }
+                } else if is_ge(x, s) {
+                    h * 0.0
+                } else if is_le(x, e) {
+                    h * 1.0
+                } else {
+                    h * (s - x) / (s - e)
+                }
+            }
+            TermKind::Gaussian => {
+                let (m, sd) = (self.p(0), self.p(1));
+                h * (-((x - m) * (x - m)) / (2.0 * sd * sd)).exp()
+            }
+            TermKind::GaussianProduct => {
+                let (ma, sa, mb, sb) = (self.p(0), self.p(1), self.p(2), self.p(3));
+                let a = if is_lt(x, ma) {
+                    (-((x - ma) * (x - ma)) / (2.0 * sa * sa)).exp()
+                } else {
+                    1.0
+                };
+                let b = if is_gt(x, mb) {
+                    (-((x - mb) * (x - mb)) / (2.0 * sb * sb)).exp()
+                } else {
+                    1.0
+                };
+                h * a * b
+            }
+            TermKind::Bell => {
+                let (c, w, s) = (self.p(0), self.p(1), self.p(2));
+                h * (1.0 / (1.0 + ((x - c) / w).abs().powf(2.0 * s)))
+            }
+            TermKind::Sigmoid => {
+                let (i, s) = (self.p(0), self.p(1));
+                h * 1.0 / (1.0 + (-s * (x - i)).exp())
+            }
+            TermKind::SShape => h * s_shape(x, self.p(0), self.p(1)),
+            TermKind::ZShape => h * z_shape(x, self.p(0), self.p(1)),
+            TermKind::PiShape => {
+                h * s_shape(x, self.p(0), self.p(1)) * z_shape(x, self.p(2), self.p(3))
+            }
+            TermKind::Constant | TermKind::Linear => f64::NAN,
+        }
+    }
+
+    /// Value of a Constant or Linear consequent given the (possibly range-locked) input
+    /// values in declaration order: Σ cᵢ·xᵢ + c₀. NaN for membership-function kinds.
+    #[inline]
+    pub fn linear_value(&self, inputs: &[f64]) -> f64 {
+        match self.kind {
+            TermKind::Constant => self.p(0),
+            TermKind::Linear => {
+                let n = inputs.len();
+                let mut r = 0.0;
+                for (c, x) in self.params.iter().zip(inputs) {
+                    r += c * x;
+                }
+                if self.params.len() > n {
+                    r += self.params[self.params.len() - 1];
+                }
+                r
+            }
+            _ => f64::NAN,
+        }
+    }
+}
+
+/// The rising S-curve between `s` and `e` (height 1).
+#[inline]
+fn s_shape(x: f64, s: f64, e: f64) -> f64 {
+    if is_le(x, s) {
+        0.0
+    } else if is_le(x, 0.5 * (s + e)) {
+        let t = (x - s) / (e - s);
+        2.0 * t * t
+    } else if is_lt(x, e) {
+        let t = (x - e) / (e - s);
+        1.0 - 2.0 * t * t
+    } else {
+        1.0
+    }
+}
+
+/// The falling Z-curve between `s` and `e` (height 1).
+#[inline]
+fn z_shape(x: f64, s: f64, e: f64) -> f64 {
+    if is_le(x, s) {
+        1.0
+    } else if is_le(x, 0.5 * (s + e)) {
+        let t = (x - s) / (e - s);
+        1.0 - 2.0 * t * t
+    } else if is_lt(x, e) {
+        let t = (x - e) / (e - s);
+        2.0 * t * t
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(kind: TermKind, p: &[f64]) -> Term {
+        Term::new("t", kind, p.to_vec(), 1.0)
+    }
+
+    #[test]
+    fn triangle_and_trapezoid() {
+        let tri = t(TermKind::Triangle, &[0.0, 1.0, 3.0]);
+        assert_eq!(tri.membership(0.5), 0.5);
+        assert_eq!(tri.membership(2.0), 0.5);
+        assert_eq!(tri.membership(1.0), 1.0);
+        assert_eq!(tri.membership(-1.0), 0.0);
+        assert!(tri.membership(f64::NAN).is_nan());
+        let tra = t(TermKind::Trapezoid, &[0.0, 1.0, 2.0, 4.0]);
+        assert_eq!(tra.membership(0.25), 0.25);
+        assert_eq!(tra.membership(1.5), 1.0);
+        assert_eq!(tra.membership(3.0), 0.5);
+        let shoulder = t(TermKind::Trapezoid, &[1.0, 2.0, 3.0, f64::INFINITY]);
+        assert_eq!(shoulder.membership(100.0), 1.0);
+    }
+
+    #[test]
+    fn ramps_and_curves() {
+        let up = t(TermKind::Ramp, &[1.0, 3.0]);
+        assert_eq!(up.membership(2.0), 0.5);
+        assert_eq!(up.membership(5.0), 1.0);
+        let down = t(TermKind::Ramp, &[3.0, 1.0]);
+        assert_eq!(down.membership(2.5), 0.25);
+        assert_eq!(down.membership(0.0), 1.0);
+        let g = t(TermKind::Gaussian, &[0.0, 1.0]);
+        assert!((g.membership(1.0) - (-0.5f64).exp()).abs() < 1e-15);
+        let b = t(TermKind::Bell, &[0.0, 2.0, 1.0]);
+        assert_eq!(b.membership(2.0), 0.5);
+        let s = t(TermKind::Sigmoid, &[1.0, 4.0]);
+        assert_eq!(s.membership(1.0), 0.5);
+        let ss = t(TermKind::SShape, &[0.0, 2.0]);
+        assert_eq!(ss.membership(1.0), 0.5);
+        assert_eq!(ss.membership(0.5), 0.125);
+        let z = t(TermKind::ZShape, &[0.0, 2.0]);
+        assert_eq!(z.membership(1.5), 0.125);
+        let pi = t(TermKind::PiShape, &[0.0, 1.0, 2.0, 3.0]);
+        assert_eq!(pi.membership(1.5), 1.0);
+        let r = Term::new("r", TermKind::Rectangle, vec![1.0, 2.0], 0.5);
+        assert_eq!(r.membership(1.5), 0.5);
+        assert_eq!(r.membership(2.5), 0.0);
+    }
+
+    #[test]
+    fn linear_is_dot_product_plus_constant() {
+        let l = t(TermKind::Linear, &[2.0, -1.0, 0.5]);
+        assert_eq!(l.linear_value(&[3.0, 4.0]), 2.5);
+        let c = t(TermKind::Constant, &[0.7]);
+        assert_eq!(c.linear_value(&[1.0]), 0.7);
+    }
+}

@@ -80,6 +80,9 @@ pub struct World {
     rng: SimRng,
     time: f64,
     steps: u64,
+    /// Bodies were added, moved or removed since the last step: the ray-cast
+    /// structures must be refreshed before the next scan.
+    dirty: bool,
 }
 
 impl Clone for World {
@@ -105,6 +108,7 @@ impl Clone for World {
             rng: self.rng.clone(),
             time: self.time,
             steps: self.steps,
+            dirty: self.dirty,
         }
     }
 }
@@ -150,6 +154,7 @@ impl World {
             rng: SimRng::seed_from_u64(0),
             time: 0.0,
             steps: 0,
+            dirty: true,
         };
         let a = &cfg.arena;
         let (hw, hh, t) = (a.width / 2.0, a.height / 2.0, a.wall_thickness);
@@ -190,6 +195,7 @@ impl World {
             .colliders
             .insert_with_parent(col, body, &mut self.bodies);
         let bias = noise::wheel_bias(&self.cfg.noise.actuator, &mut self.rng);
+        self.dirty = true;
         self.robots.push(Robot {
             body,
             collider,
@@ -215,6 +221,7 @@ impl World {
         let collider = self
             .colliders
             .insert_with_parent(col, body, &mut self.bodies);
+        self.dirty = true;
         self.boxes.push(BoxBody {
             body,
             collider,
@@ -232,6 +239,7 @@ impl World {
             b.set_linvel(Vector::ZERO, true);
             b.set_angvel(0.0, true);
         }
+        self.dirty = true;
     }
 
     /// Teleport a robot, with zero velocity.
@@ -355,6 +363,7 @@ impl World {
             &(),
             &(),
         );
+        self.dirty = false;
         self.steps += 1;
         self.time = self.steps as f64 * dt;
     }
@@ -374,11 +383,31 @@ impl World {
         self.steps
     }
 
+    /// Bring the ray-cast structures up to date after bodies were added, moved or
+    /// removed without a step (rapier updates them only inside a step).
+    fn refresh_queries(&mut self) {
+        if !self.dirty {
+            return;
+        }
+        CollisionPipeline::new().step(
+            self.params.prediction_distance(),
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &(),
+            &(),
+        );
+        self.dirty = false;
+    }
+
     /// Exact distances (m) along each beam of robot `id`, from its centre, to the
     /// nearest wall, robot or box (never itself, never the nest, never a delivered
     /// box); `range_max` when nothing is within range. `out` gets one value per beam
     /// (extra entries untouched).
-    pub fn scan_exact(&self, id: RobotId, out: &mut [f64]) {
+    pub fn scan_exact(&mut self, id: RobotId, out: &mut [f64]) {
+        self.refresh_queries();
         let r = &self.robots[id.0];
         let Some(b) = self.bodies.get(r.body) else {
             return;
@@ -505,6 +534,7 @@ impl World {
         if let Some(c) = self.colliders.get_mut(bx.collider) {
             c.set_enabled(false);
         }
+        self.dirty = true;
     }
 
     /// Whether a box was removed.

@@ -1,0 +1,57 @@
+//! `Engine::process` must not touch the heap: a counting global allocator checks it.
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use forage_fuzzy::Engine;
+
+/// Counts allocations made by the current test binary.
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwarding the caller's layout to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` was allocated by `System` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn process_allocates_nothing() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../rules/paper.fll");
+    let e = Engine::from_fll(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut s = e.scratch();
+    let mut y = [0.0; 2];
+    let inputs: Vec<[f64; 5]> = (0..1000)
+        .map(|k| {
+            let t = k as f64 / 1000.0;
+            [4.0 * t, 4.0 * (1.0 - t), 0.3 + t, 6.0 * t, 6.0 * t - 3.0]
+        })
+        .collect();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut acc = 0.0;
+    for x in &inputs {
+        e.process(&mut s, x, &mut y);
+        acc += y[0] + y[1] + e.firing_strengths(&s)[3];
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    std::hint::black_box(acc);
+    assert_eq!(
+        after - before,
+        0,
+        "process allocated {} times",
+        after - before
+    );
+    // The counter works: a Vec allocates.
+    let v = std::hint::black_box(vec![1u8; 16]);
+    assert!(ALLOCATIONS.load(Ordering::SeqCst) > after);
+    drop(v);
+}

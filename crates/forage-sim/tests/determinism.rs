@@ -1,0 +1,68 @@
+//! Same seed → bit-identical trajectories; another seed differs (noise on); a clone
+//! of a prepared world behaves exactly like the original.
+use forage_sim::noise::SimRng;
+use forage_sim::{BoxId, Pose, RobotId, World, WorldConfig};
+use rand::{RngExt, SeedableRng};
+
+fn prepared() -> World {
+    let cfg = WorldConfig::default();
+    let mut w = World::new(&cfg);
+    for i in 0..3 {
+        w.add_robot(Pose::new(-0.2 + 0.2 * i as f64, 0.0, 1.0));
+    }
+    w.add_box(Pose::new(0.5, 1.0, 0.0), 0.2, 1.0);
+    w
+}
+
+/// Run an episode with scripted random commands (from their own stream) and return
+/// every pose and scan reading as bits.
+fn trace(mut w: World, seed: u64) -> Vec<u64> {
+    w.reseed(seed);
+    let mut cmd = SimRng::seed_from_u64(5);
+    let mut out = Vec::new();
+    let mut scan = [0.0; 13];
+    for s in 0..1200 {
+        if s % 4 == 0 {
+            for i in 0..3 {
+                w.scan(RobotId(i), &mut scan);
+                out.extend(scan.iter().map(|v| v.to_bits()));
+                w.set_command(
+                    RobotId(i),
+                    cmd.random_range(0.0..0.3),
+                    cmd.random_range(-1.0..1.0),
+                );
+            }
+        }
+        w.step();
+        for i in 0..3 {
+            let p = w.robot_pose(RobotId(i));
+            out.extend([p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()]);
+        }
+        let b = w.box_pose(BoxId(0));
+        out.extend([b.x.to_bits(), b.y.to_bits(), b.theta.to_bits()]);
+    }
+    out
+}
+
+#[test]
+fn same_seed_identical_other_seed_differs() {
+    let base = prepared();
+    let a = trace(base.clone(), 42);
+    let b = trace(base.clone(), 42);
+    assert_eq!(a, b, "same seed must give bit-identical trajectories");
+    let c = trace(base.clone(), 43);
+    assert_ne!(a, c, "another seed must differ with noise on");
+    // A freshly built world and a clone of a used one give the same episode.
+    assert_eq!(trace(prepared(), 42), a);
+    let mut used = prepared();
+    for _ in 0..10 {
+        used.step();
+    }
+    let again = trace(base, 42);
+    assert_eq!(again, a);
+    assert_ne!(
+        trace(used, 42),
+        a,
+        "a world that has moved is a different start"
+    );
+}

@@ -1,0 +1,97 @@
+//! Pushing: a robot moves a box, heavier boxes move less, a box left alone stops.
+mod common;
+use forage_sim::{Pose, World};
+
+/// A robot 0.2 m behind a box drives forward at `v` for `secs`; returns (world,
+/// box displacement along x).
+fn push(mass: f64, v: f64, secs: f64) -> (World, f64) {
+    let cfg = common::quiet();
+    let mut w = World::new(&cfg);
+    let r = w.add_robot(Pose::new(-1.0, 0.0, 0.0));
+    let b = w.add_box(Pose::new(-0.6, 0.0, 0.0), 0.2, mass);
+    w.set_wheel_speeds(r, v, v);
+    for _ in 0..(secs / w.dt()).round() as usize {
+        w.step();
+    }
+    let d = w.box_pose(b).x + 0.6;
+    (w, d)
+}
+
+#[test]
+fn robot_driving_into_box_moves_it() {
+    let (w, d) = push(1.0, 0.3, 4.0);
+    eprintln!("1 kg box pushed {d:.3} m in 4 s");
+    // The robot reaches the box after ~0.7 s; the box must then move a good part of
+    // what the robot would cover free (0.3 m/s × 3.3 s ≈ 1 m), and stay on course.
+    assert!(d > 0.3, "box moved only {d} m");
+    assert!(w.box_pose(forage_sim::BoxId(0)).y.abs() < 0.05);
+}
+
+#[test]
+fn heavier_box_moves_less() {
+    let (_, d_light) = push(0.5, 0.3, 4.0);
+    let (_, d_heavy) = push(2.0, 0.3, 4.0);
+    eprintln!("0.5 kg: {d_light:.3} m, 2 kg: {d_heavy:.3} m");
+    assert!(d_light > 0.3, "the light box should move: {d_light}");
+    assert!(
+        d_heavy < 0.5 * d_light,
+        "2 kg {d_heavy} m vs 0.5 kg {d_light} m"
+    );
+}
+
+#[test]
+fn pushed_box_comes_to_rest() {
+    let (mut w, _) = push(1.0, 0.3, 3.0);
+    let b = forage_sim::BoxId(0);
+    let r = forage_sim::RobotId(0);
+    assert!(
+        w.box_velocity(b).0 > 0.05,
+        "box should be moving: {:?}",
+        w.box_velocity(b)
+    );
+    // Back off: the box slides on alone and must stop within μ·g deceleration
+    // (v²/(2μg) ≈ 2 cm from 0.3 m/s) and stay put.
+    w.set_wheel_speeds(r, -0.3, -0.3);
+    for _ in 0..60 {
+        w.step();
+    }
+    let p0 = w.box_pose(b);
+    let (vx, vy, om) = w.box_velocity(b);
+    assert!(
+        vx.hypot(vy) < 1e-6 && om.abs() < 1e-6,
+        "box still moving: {vx} {vy} {om}"
+    );
+    for _ in 0..120 {
+        w.step();
+    }
+    let p1 = w.box_pose(b);
+    assert!((p1.x - p0.x).hypot(p1.y - p0.y) < 1e-5 && (p1.theta - p0.theta).abs() < 1e-5);
+}
+
+#[test]
+fn spinning_box_stops() {
+    // A robot hits a box off-centre: the box turns, and its spin dies out alone.
+    let cfg = common::quiet();
+    let mut w = World::new(&cfg);
+    let r = w.add_robot(Pose::new(-1.0, 0.08, 0.0));
+    let b = w.add_box(Pose::new(-0.6, 0.0, 0.0), 0.2, 0.5);
+    w.set_wheel_speeds(r, 0.3, 0.3);
+    for _ in 0..120 {
+        w.step();
+    }
+    w.set_wheel_speeds(r, -0.3, -0.3);
+    for _ in 0..30 {
+        w.step();
+    }
+    w.set_wheel_speeds(r, 0.0, 0.0);
+    let turned = w.box_pose(b).theta.abs();
+    for _ in 0..120 {
+        w.step();
+    }
+    let (_, _, om) = w.box_velocity(b);
+    assert!(
+        turned > 0.01,
+        "an off-centre push should turn the box: {turned}"
+    );
+    assert!(om.abs() < 1e-6, "spin {om}");
+}

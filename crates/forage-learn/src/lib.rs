@@ -2,6 +2,8 @@
 //! eigendecomposition, or separable), the environment interface, a parallel
 //! and thread-count-independent episode runner, and PPO.
 
+pub mod cmaes;
 pub mod env;
 
+pub use cmaes::{bench_generation, CmaError, CmaEs, CmaMode, CmaOptions, GenerationBench};
 pub use env::{Env, EpisodeInfo, Step};

@@ -11,4 +11,10 @@ pub use forage_sim as sim;
 
 pub mod bench;
 pub mod cli;
+pub mod config;
+pub mod driver;
+pub mod eval;
 pub mod render;
+pub mod render_episode;
+pub mod swarm;
+pub mod task;

@@ -1,8 +1,12 @@
 //! `forage <command>`: argument parsing only; each command calls into the library.
 use clap::{Parser, Subcommand};
 
+pub mod baseline;
 pub mod bench;
+pub mod common;
+pub mod eval;
 pub mod fuzzy;
+pub mod render;
 pub mod sim;
 
 /// forage: swarm foraging with fuzzy microscopic controllers and a learned formation policy.
@@ -20,6 +24,12 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// Evaluate or plot a fuzzy rule base (FLL) on its own.
     Fuzzy(fuzzy::FuzzyArgs),
+    /// Evaluate a trained policy: success rate, failed box–goal distance, CV.
+    Eval(eval::EvalArgs),
+    /// Run the scripted formation driver (no learning), the reference to beat.
+    Baseline(baseline::BaselineArgs),
+    /// Record one episode and draw it: final state with paths, snapshots, GIF.
+    Render(render::RenderArgs),
     /// Measure throughput: physics steps/s, LiDAR scans/s, fuzzy evaluations/s, ...
     Bench(bench::BenchArgs),
 }
@@ -30,5 +40,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(a) => sim::run(a),
         Command::Fuzzy(a) => fuzzy::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Baseline(a) => baseline::run(a),
+        Command::Render(a) => render::run(a),
     }
 }

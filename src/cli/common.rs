@@ -1,0 +1,122 @@
+//! Arguments shared by several commands.
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::config::Config;
+
+/// The scenario and its overrides.
+#[derive(Args, Debug, Clone)]
+pub struct SettingArgs {
+    /// Scenario config (TOML); default: the paper's setting (= configs/paper.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override the number of robots.
+    #[arg(long)]
+    pub robots: Option<usize>,
+    /// Override the box mass (kg).
+    #[arg(long = "box-mass")]
+    pub box_mass: Option<f64>,
+    /// Override the box side length (m).
+    #[arg(long = "box-size")]
+    pub box_size: Option<f64>,
+    /// Override the number of boxes per episode (delivered one after another).
+    #[arg(long)]
+    pub boxes: Option<usize>,
+    /// Override the episode length in macro steps (the paper: 700).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Override the rule base (FLL file).
+    #[arg(long)]
+    pub rules: Option<PathBuf>,
+}
+
+impl SettingArgs {
+    /// The config file (or defaults) with the overrides applied and validated.
+    pub fn config(&self) -> anyhow::Result<Config> {
+        let mut c = Config::load_or_default(self.config.as_deref())?;
+        if let Some(n) = self.robots {
+            c.swarm.robots = n;
+        }
+        if let Some(m) = self.box_mass {
+            c.world.boxes.mass = m;
+        }
+        if let Some(s) = self.box_size {
+            c.world.boxes.size = s;
+        }
+        if let Some(b) = self.boxes {
+            c.task.boxes = b;
+        }
+        if let Some(s) = self.steps {
+            c.task.max_steps = s;
+        }
+        if let Some(r) = &self.rules {
+            c.swarm.rules = r.display().to_string();
+        }
+        c.validate()
+            .map_err(|e| anyhow::anyhow!("after command-line overrides: {e}"))?;
+        Ok(c)
+    }
+}
+
+/// Run `f` on a rayon pool of `threads` threads (0 = all cores).
+pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> anyhow::Result<T> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    Ok(pool.install(f))
+}
+
+/// A progress bar with elapsed time and ETA on stderr (hidden when not a terminal).
+pub fn progress(len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} {msg} ({elapsed} elapsed, ETA {eta})",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
+    );
+    pb.set_prefix(what.to_string());
+    pb
+}
+
+/// Episodes of `driver` for `seeds` on `threads` threads, with a progress bar
+/// unless `quiet`; results in seed order.
+pub fn run_episodes<D>(
+    env: &crate::task::Foraging,
+    driver: &D,
+    seeds: &[u64],
+    threads: usize,
+    what: &str,
+    quiet: bool,
+) -> anyhow::Result<Vec<crate::task::EpisodeStats>>
+where
+    D: crate::driver::Driver + Clone + Send + Sync,
+{
+    let pb = progress(seeds.len() as u64, what);
+    if quiet {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    // Chunks of a few episodes per core keep the bar moving without changing results.
+    let chunk = 4 * rayon::current_num_threads().max(1);
+    let stats = with_threads(threads, || {
+        seeds
+            .chunks(chunk)
+            .flat_map(|c| {
+                let r = crate::eval::run_many(env, driver, c);
+                pb.inc(c.len() as u64);
+                r
+            })
+            .collect::<Vec<_>>()
+    })?;
+    pb.finish_and_clear();
+    Ok(stats)
+}
+
+/// Evaluation seeds for `n` episodes of run seed `seed`.
+pub fn eval_seeds(seed: u64, n: usize) -> Vec<u64> {
+    (0..n as u64)
+        .map(|i| crate::eval::episode_seed(crate::eval::SeedDomain::Eval, seed, 0, i))
+        .collect()
+}

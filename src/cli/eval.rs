@@ -1,0 +1,75 @@
+//! `forage eval`: episodes of a trained policy under a setting.
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::common::{eval_seeds, run_episodes, SettingArgs};
+use crate::driver::MlpDriver;
+use crate::eval::Summary;
+use crate::task::Foraging;
+
+/// Arguments of `forage eval`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// Policy file (JSON) written by `forage train`.
+    #[arg(long, default_value = "policies/paper.json")]
+    pub policy: PathBuf,
+    #[command(flatten)]
+    pub setting: SettingArgs,
+    /// Episodes to run.
+    #[arg(long, default_value_t = 100)]
+    pub episodes: usize,
+    /// Evaluation seed (episode seeds are derived from it; never used by training).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (0 = all cores); results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Print a summary as the human-readable block `eval` and `baseline` share.
+pub fn print_summary(s: &Summary, wall: f64) {
+    println!("episodes           {}", s.episodes);
+    println!(
+        "success            {} / {} = {:.1} %",
+        s.successes,
+        s.episodes,
+        100.0 * s.success_rate
+    );
+    println!(
+        "failed: box–goal   {:.2} ± {:.2} cm (CV {:.2})",
+        s.fail_distance_mean_cm, s.fail_distance_std_cm, s.cv
+    );
+    println!("mean steps (wins)  {:.1}", s.mean_success_steps);
+    println!("mean return        {:.1}", s.mean_return);
+    println!("wall time          {wall:.1} s");
+}
+
+/// Run `forage eval`.
+pub fn run(a: EvalArgs) -> anyhow::Result<()> {
+    let cfg = a.setting.config()?;
+    let driver = MlpDriver::load(&a.policy)?;
+    let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
+    let seeds = eval_seeds(a.seed, a.episodes);
+    let t0 = std::time::Instant::now();
+    let stats = run_episodes(&env, &driver, &seeds, a.threads, "eval", a.json)?;
+    let s = Summary::of(&stats);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        println!("policy             {}", a.policy.display());
+        println!(
+            "setting            {} robots, box {} m / {} kg, {} box(es), {} steps",
+            cfg.swarm.robots,
+            cfg.world.boxes.size,
+            cfg.world.boxes.mass,
+            cfg.task.boxes,
+            cfg.task.max_steps
+        );
+        print_summary(&s, t0.elapsed().as_secs_f64());
+    }
+    Ok(())
+}

@@ -1,0 +1,70 @@
+//! The scenario config: one TOML file with the tables `[world]` (physics),
+//! `[swarm]` (robots, rules, formation) and `[task]` (episode and reward).
+//! Every key has the paper's value as its default; unknown keys, wrong types and
+//! impossible values are errors that name the file and the field.
+use std::path::Path;
+
+use anyhow::{anyhow, Context};
+use serde::{Deserialize, Serialize};
+
+use crate::sim::WorldConfig;
+use crate::swarm::SwarmConfig;
+use crate::task::TaskConfig;
+
+/// The whole scenario.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// Physical world: arena, robots, LiDAR, boxes, nest, physics, noise.
+    pub world: WorldConfig,
+    /// The swarm: number of robots, rule base, control rate, formation.
+    pub swarm: SwarmConfig,
+    /// The foraging task: episode length, reward, placement.
+    pub task: TaskConfig,
+}
+
+impl Config {
+    /// Parse TOML text; `origin` (a file name) prefixes every error.
+    pub fn from_toml_str(text: &str, origin: &str) -> anyhow::Result<Config> {
+        let cfg: Config =
+            toml::from_str(text).map_err(|e| anyhow!("{origin}: invalid config: {e}"))?;
+        cfg.validate().map_err(|e| anyhow!("{origin}: {e}"))?;
+        Ok(cfg)
+    }
+
+    /// Read and parse a TOML file.
+    pub fn load(path: &Path) -> anyhow::Result<Config> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read config `{}`", path.display()))?;
+        Config::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The file at `path`, or the defaults (= `configs/paper.toml`) when `None`.
+    pub fn load_or_default(path: Option<&Path>) -> anyhow::Result<Config> {
+        match path {
+            Some(p) => Config::load(p),
+            None => Ok(Config::default()),
+        }
+    }
+
+    /// Check every table; the message names the field (e.g. `world.boxes.mass`).
+    pub fn validate(&self) -> Result<(), String> {
+        self.world.validate().map_err(|e| e.to_string())?;
+        self.swarm.validate()?;
+        self.task.validate()?;
+        let w = &self.world;
+        let need = 2.0 * self.task.wall_margin;
+        if need >= w.arena.width || need >= w.arena.height {
+            return Err(format!(
+                "task.wall_margin = {}: leaves no room for a box in a {} × {} m arena",
+                self.task.wall_margin, w.arena.width, w.arena.height
+            ));
+        }
+        Ok(())
+    }
+
+    /// The config as TOML text (what a run folder stores).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a Config always serialises")
+    }
+}

@@ -1,0 +1,239 @@
+//! Experiments: run episodes of a driver (in parallel, deterministically) and
+//! summarise them the way the paper's tables do.
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::driver::Driver;
+use crate::sim::{Pose, Snapshot};
+use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
+use crate::task::EpisodeStats;
+
+/// Which use a seed is for; seeds of different domains never coincide in
+/// practice, so evaluation episodes are never training episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SeedDomain {
+    /// CMA-ES / PPO training episodes.
+    Train = 1,
+    /// Evaluation episodes (`forage eval`, sweeps, the baseline).
+    Eval = 2,
+}
+
+/// A 64-bit seed for episode `index` of `group` (e.g. an iteration) of a run
+/// with seed `run` (SplitMix64 finaliser over the mixed words).
+pub fn episode_seed(domain: SeedDomain, run: u64, group: u64, index: u64) -> u64 {
+    let mut z = (domain as u64)
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(run.wrapping_mul(0xD1B5_4A32_D192_ED03))
+        .wrapping_add(group.wrapping_mul(0xABC9_8388_FB8A_C5E1))
+        .wrapping_add(index.wrapping_mul(0x8CB9_2BA7_2F3D_8DD7));
+    for _ in 0..2 {
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+    }
+    z
+}
+
+/// The formation at one macro step, for pictures.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FormationShot {
+    /// Formation pose.
+    pub pose: Pose,
+    /// Radius C.
+    pub radius: f64,
+    /// Opening α.
+    pub alpha: f64,
+    /// Slot positions.
+    pub slots: Vec<(f64, f64)>,
+}
+
+/// What an episode looked like, one entry per macro step (plus the start).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    /// World snapshots.
+    pub worlds: Vec<Snapshot>,
+    /// Formation at the same instants.
+    pub formations: Vec<FormationShot>,
+}
+
+impl Trace {
+    fn record(&mut self, env: &Foraging) {
+        let f = &env.swarm.formation;
+        self.worlds.push(env.world.snapshot());
+        self.formations.push(FormationShot {
+            pose: f.pose,
+            radius: f.radius,
+            alpha: f.alpha,
+            slots: f.slots(),
+        });
+    }
+
+    /// Per-robot paths (x, y) over the episode.
+    pub fn trails(&self) -> Vec<Vec<(f64, f64)>> {
+        let n = self.worlds.first().map_or(0, |w| w.robots.len());
+        (0..n)
+            .map(|i| {
+                self.worlds
+                    .iter()
+                    .map(|w| (w.robots[i].x, w.robots[i].y))
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+/// Run one episode from `seed` to its end; optionally record every macro step.
+pub fn run_episode(
+    env: &mut Foraging,
+    driver: &mut dyn Driver,
+    seed: u64,
+    mut trace: Option<&mut Trace>,
+) -> EpisodeStats {
+    let mut obs = [0.0; OBS_DIM];
+    let mut act = [0.0; ACT_DIM];
+    env.reset_episode(seed);
+    env.observe(&mut obs);
+    driver.reset();
+    if let Some(t) = trace.as_deref_mut() {
+        t.record(env);
+    }
+    loop {
+        driver.act(env, &obs, &mut act);
+        let (_, done, truncated) = env.step_action(&act);
+        env.observe(&mut obs);
+        if let Some(t) = trace.as_deref_mut() {
+            t.record(env);
+        }
+        if done || truncated {
+            break;
+        }
+    }
+    env.stats()
+}
+
+/// Run one episode per seed, in parallel; the result is in seed order and
+/// identical for any number of threads (each episode depends only on its seed).
+pub fn run_many<D>(template: &Foraging, driver: &D, seeds: &[u64]) -> Vec<EpisodeStats>
+where
+    D: Driver + Clone + Send + Sync,
+{
+    seeds
+        .par_iter()
+        .map(|&s| {
+            let mut env = template.clone();
+            let mut d = driver.clone();
+            run_episode(&mut env, &mut d, s, None)
+        })
+        .collect()
+}
+
+/// The paper's per-setting figures.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes in which every box reached the nest.
+    pub successes: usize,
+    /// successes / episodes (0–1).
+    pub success_rate: f64,
+    /// Mean final box–goal distance of the failed episodes (cm); 0 if none failed.
+    pub fail_distance_mean_cm: f64,
+    /// Its sample standard deviation (cm, n − 1); 0 with fewer than two failures.
+    pub fail_distance_std_cm: f64,
+    /// Coefficient of variation std/mean × 100; 0 if the mean is 0.
+    pub cv: f64,
+    /// Mean macro steps of the successful episodes; 0 if none succeeded.
+    pub mean_success_steps: f64,
+    /// Mean undiscounted return.
+    pub mean_return: f64,
+}
+
+impl Summary {
+    /// Summarise episodes (sums taken in order, so the figures are deterministic).
+    pub fn of(stats: &[EpisodeStats]) -> Summary {
+        let episodes = stats.len();
+        let successes = stats.iter().filter(|s| s.success).count();
+        let fails: Vec<f64> = stats
+            .iter()
+            .filter(|s| !s.success)
+            .map(|s| s.final_distance * 100.0)
+            .collect();
+        let mean = |v: &[f64]| {
+            if v.is_empty() {
+                0.0
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            }
+        };
+        let fm = mean(&fails);
+        let fs = if fails.len() > 1 {
+            (fails.iter().map(|x| (x - fm).powi(2)).sum::<f64>() / (fails.len() - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        let steps: Vec<f64> = stats
+            .iter()
+            .filter(|s| s.success)
+            .map(|s| s.steps as f64)
+            .collect();
+        let rets: Vec<f64> = stats.iter().map(|s| s.ret).collect();
+        Summary {
+            episodes,
+            successes,
+            success_rate: if episodes > 0 {
+                successes as f64 / episodes as f64
+            } else {
+                0.0
+            },
+            fail_distance_mean_cm: fm,
+            fail_distance_std_cm: fs,
+            cv: if fm > 0.0 { fs / fm * 100.0 } else { 0.0 },
+            mean_success_steps: mean(&steps),
+            mean_return: mean(&rets),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ep(success: bool, d: f64, steps: usize) -> EpisodeStats {
+        EpisodeStats {
+            success,
+            final_distance: d,
+            steps,
+            ..EpisodeStats::default()
+        }
+    }
+
+    #[test]
+    fn summary_matches_hand_computation() {
+        let s = Summary::of(&[
+            ep(true, 0.0, 100),
+            ep(false, 1.0, 700),
+            ep(false, 2.0, 700),
+            ep(true, 0.0, 300),
+        ]);
+        assert_eq!(s.episodes, 4);
+        assert_eq!(s.successes, 2);
+        assert!((s.success_rate - 0.5).abs() < 1e-12);
+        assert!((s.fail_distance_mean_cm - 150.0).abs() < 1e-9);
+        // Sample std of {100, 200} cm = 70.71…
+        assert!((s.fail_distance_std_cm - 50.0 * 2f64.sqrt()).abs() < 1e-9);
+        assert!((s.cv - s.fail_distance_std_cm / 150.0 * 100.0).abs() < 1e-9);
+        assert!((s.mean_success_steps - 200.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn seeds_differ_across_domains_and_indices() {
+        let mut seen = std::collections::HashSet::new();
+        for d in [SeedDomain::Train, SeedDomain::Eval] {
+            for g in 0..50 {
+                for i in 0..30 {
+                    assert!(seen.insert(episode_seed(d, 7, g, i)));
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,73 @@
+//! Pictures of a recorded episode: the final state with every robot's path, a
+//! few snapshots (the paper's Figure 7), and an animation.
+use std::path::{Path, PathBuf};
+
+use crate::eval::Trace;
+use crate::render::anim::{save_gif, GifOptions};
+use crate::render::scene::{FormationMark, Scene};
+
+/// The scene at macro step `k` of `trace`, with the paths walked so far, the
+/// formation, its slots and the robots' start marks.
+pub fn scene_at(trace: &Trace, k: usize, label: Option<String>) -> Scene {
+    let k = k.min(trace.worlds.len().saturating_sub(1));
+    let mut scene = Scene::new(trace.worlds[k].clone());
+    let trails = trace.trails();
+    scene.trails = trails.iter().map(|t| t[..=k].to_vec()).collect();
+    scene.starts = trails.iter().filter_map(|t| t.first().copied()).collect();
+    if let Some(f) = trace.formations.get(k) {
+        scene.slots = f.slots.clone();
+        scene.formation = Some(FormationMark {
+            x: f.pose.x,
+            y: f.pose.y,
+            theta: f.pose.theta,
+            radius: f.radius,
+            alpha: f.alpha,
+        });
+    }
+    scene.label = label;
+    scene
+}
+
+/// Write `episode.png` (final state and paths), `snapshot_NNN.png` at
+/// `snapshots` evenly spaced steps, and `episode.gif`; returns the files written.
+pub fn save_episode(
+    trace: &Trace,
+    dir: &Path,
+    title: &str,
+    snapshots: usize,
+    gif: bool,
+) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)?;
+    let last = trace.worlds.len().saturating_sub(1);
+    let mut written = Vec::new();
+    let label = |k: usize| {
+        Some(format!(
+            "{title}  step {k}  t = {:.0} s",
+            trace.worlds[k].time
+        ))
+    };
+    let p = dir.join("episode.png");
+    scene_at(trace, last, label(last)).save_png(&p, 700)?;
+    written.push(p);
+    for i in 0..snapshots {
+        let k = if snapshots > 1 {
+            i * last / (snapshots - 1)
+        } else {
+            last
+        };
+        let p = dir.join(format!("snapshot_{k:03}.png"));
+        scene_at(trace, k, label(k)).save_png(&p, 400)?;
+        written.push(p);
+    }
+    if gif {
+        let frames = (0..=last).map(|k| scene_at(trace, k, label(k)));
+        let opts = GifOptions {
+            every: (last / 150).max(1),
+            ..GifOptions::default()
+        };
+        let p = dir.join("episode.gif");
+        save_gif(&p, frames, &opts)?;
+        written.push(p);
+    }
+    Ok(written)
+}

@@ -1,0 +1,95 @@
+//! The microscopic controller: one fuzzy rule base bound to a robot's sensors and
+//! wheels. Inputs are the LiDAR zones (left, front, right) and the distance and
+//! bearing of the robot's target; outputs are (vtrans, vrot).
+use anyhow::{anyhow, Context};
+
+use crate::fuzzy::{Engine, Scratch};
+use crate::sim::Zones;
+
+/// The rule base shipped with forage (`rules/paper.fll`), compiled in so the
+/// defaults work from any directory.
+pub const PAPER_RULES: &str = include_str!("../../rules/paper.fll");
+
+/// Input and output variable names a controller rule base must define.
+pub const INPUTS: [&str; 5] = ["left", "front", "right", "dist", "ang"];
+/// Output variable names, in the order `command` returns them.
+pub const OUTPUTS: [&str; 2] = ["vtrans", "vrot"];
+
+/// A rule base with its variables resolved to indices, plus evaluation buffers.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    engine: Engine,
+    scratch: Scratch,
+    input_idx: [usize; 5],
+    output_idx: [usize; 2],
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
+}
+
+impl Controller {
+    /// Bind an engine; it must have the inputs `left front right dist ang` and the
+    /// outputs `vtrans vrot` (any extra variables are left at 0).
+    pub fn new(engine: Engine) -> anyhow::Result<Controller> {
+        let mut input_idx = [0; 5];
+        for (slot, name) in input_idx.iter_mut().zip(INPUTS) {
+            *slot = engine.input_index(name).ok_or_else(|| {
+                anyhow!("rule base has no input variable `{name}` (a controller needs inputs {INPUTS:?})")
+            })?;
+        }
+        let mut output_idx = [0; 2];
+        for (slot, name) in output_idx.iter_mut().zip(OUTPUTS) {
+            *slot = engine.output_index(name).ok_or_else(|| {
+                anyhow!("rule base has no output variable `{name}` (a controller needs outputs {OUTPUTS:?})")
+            })?;
+        }
+        let scratch = engine.scratch();
+        let inputs = vec![0.0; engine.n_inputs()];
+        let outputs = vec![0.0; engine.n_outputs()];
+        Ok(Controller {
+            engine,
+            scratch,
+            input_idx,
+            output_idx,
+            inputs,
+            outputs,
+        })
+    }
+
+    /// Parse FLL text (`origin` names it in errors) and bind it.
+    pub fn from_fll(text: &str, origin: &str) -> anyhow::Result<Controller> {
+        let engine = Engine::from_fll(text).map_err(|e| anyhow!("{origin}: {e}"))?;
+        Controller::new(engine).with_context(|| format!("{origin}: not a robot controller"))
+    }
+
+    /// The paper's controller (`rules/paper.fll`).
+    pub fn paper() -> Controller {
+        Controller::from_fll(PAPER_RULES, "rules/paper.fll")
+            .expect("the shipped rules/paper.fll is tested to parse")
+    }
+
+    /// The bound engine.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    /// (vtrans m/s, vrot rad/s) for the given zones and target distance (m) and
+    /// bearing (rad, CCW-positive, 0 = straight ahead). Non-finite outputs (a rule
+    /// base whose default is `nan`) are treated as 0 so the robot stops.
+    pub fn command(&mut self, zones: Zones, dist: f64, ang: f64) -> (f64, f64) {
+        let vals = [zones.left, zones.front, zones.right, dist, ang];
+        for (&i, v) in self.input_idx.iter().zip(vals) {
+            self.inputs[i] = v;
+        }
+        self.engine
+            .process(&mut self.scratch, &self.inputs, &mut self.outputs);
+        let out = |i: usize| {
+            let v = self.outputs[i];
+            if v.is_finite() {
+                v
+            } else {
+                0.0
+            }
+        };
+        (out(self.output_idx[0]), out(self.output_idx[1]))
+    }
+}

@@ -1,0 +1,377 @@
+//! The U formation (paper §2.2, Figure 2): slots on a circle of radius C around a
+//! virtual pose, leaving an opening α centred on the heading, β = (2π − α)/n apart.
+//!
+//! The policy never drives a robot; it moves, turns and scales this formation, and
+//! each robot's fuzzy controller chases its slot.
+use serde::{Deserialize, Serialize};
+
+use crate::sim::Pose;
+
+/// Formation limits and shape (the `[swarm.formation]` config table). SI units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FormationConfig {
+    /// Opening of the U, centred on the heading (rad). The box sits in this gap.
+    pub alpha: f64,
+    /// Initial radius C (m).
+    pub radius: f64,
+    /// Smallest radius C (m); below ~2 robot radii the robots would overlap.
+    pub radius_min: f64,
+    /// Largest radius C (m).
+    pub radius_max: f64,
+    /// Largest translational speed of the formation, v_tras (m/s).
+    pub max_speed: f64,
+    /// Largest rotational speed of the formation, v_rot (rad/s).
+    pub max_turn_rate: f64,
+    /// Largest scaling rate of the radius, v_sca (m/s).
+    pub max_scale_rate: f64,
+    /// Leash (m): when the robots' mean distance to their slots reaches this, the
+    /// formation stops advancing, so it cannot run away from robots blocked behind
+    /// the box.
+    pub leash: f64,
+}
+
+impl Default for FormationConfig {
+    fn default() -> Self {
+        FormationConfig {
+            alpha: std::f64::consts::FRAC_PI_2,
+            radius: 0.35,
+            radius_min: 0.2,
+            radius_max: 1.0,
+            max_speed: 0.15,
+            max_turn_rate: 0.6,
+            max_scale_rate: 0.1,
+            leash: 0.3,
+        }
+    }
+}
+
+impl FormationConfig {
+    /// Check ranges; errors name the field under `swarm.formation`.
+    pub fn validate(&self) -> Result<(), String> {
+        let f = |name: &str, v: f64, ok: bool, what: &str| -> Result<(), String> {
+            if v.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(format!("swarm.formation.{name} = {v}: expected {what}"))
+            }
+        };
+        let tau = std::f64::consts::TAU;
+        f(
+            "alpha",
+            self.alpha,
+            (0.0..tau).contains(&self.alpha),
+            "an opening in [0, 2π) rad",
+        )?;
+        f(
+            "radius_min",
+            self.radius_min,
+            self.radius_min > 0.0,
+            "a radius > 0 m",
+        )?;
+        f(
+            "radius_max",
+            self.radius_max,
+            self.radius_max >= self.radius_min,
+            "a radius ≥ radius_min",
+        )?;
+        f(
+            "radius",
+            self.radius,
+            (self.radius_min..=self.radius_max).contains(&self.radius),
+            "a radius within [radius_min, radius_max]",
+        )?;
+        f(
+            "max_speed",
+            self.max_speed,
+            self.max_speed >= 0.0,
+            "a speed ≥ 0 m/s",
+        )?;
+        f(
+            "max_turn_rate",
+            self.max_turn_rate,
+            self.max_turn_rate >= 0.0,
+            "a rate ≥ 0 rad/s",
+        )?;
+        f(
+            "max_scale_rate",
+            self.max_scale_rate,
+            self.max_scale_rate >= 0.0,
+            "a rate ≥ 0 m/s",
+        )?;
+        f("leash", self.leash, self.leash > 0.0, "a distance > 0 m")
+    }
+}
+
+/// The virtual formation: pose, radius, and which robot holds which slot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Formation {
+    /// Pose of the circle's centre; `theta` is the heading the opening faces.
+    pub pose: Pose,
+    /// Radius C (m).
+    pub radius: f64,
+    /// Opening α (rad).
+    pub alpha: f64,
+    /// `slot_of[i]` is the slot robot i chases.
+    pub slot_of: Vec<usize>,
+}
+
+/// Wrap an angle to (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let mut r = a.rem_euclid(tau);
+    if r > std::f64::consts::PI {
+        r -= tau;
+    }
+    r
+}
+
+impl Formation {
+    /// A formation of `n` robots at `pose`, robot i in slot i.
+    pub fn new(pose: Pose, radius: f64, alpha: f64, n: usize) -> Formation {
+        Formation {
+            pose,
+            radius,
+            alpha,
+            slot_of: (0..n).collect(),
+        }
+    }
+
+    /// Number of slots (= robots).
+    pub fn len(&self) -> usize {
+        self.slot_of.len()
+    }
+
+    /// True when the formation has no slots.
+    pub fn is_empty(&self) -> bool {
+        self.slot_of.is_empty()
+    }
+
+    /// β = (2π − α)/n, the angle between neighbouring slots.
+    pub fn beta(&self) -> f64 {
+        (std::f64::consts::TAU - self.alpha) / self.len().max(1) as f64
+    }
+
+    /// Angle (world frame) of slot k: slots fill the circle outside the opening,
+    /// symmetric about the back of the formation (heading + π).
+    pub fn slot_angle(&self, k: usize) -> f64 {
+        let b = self.beta();
+        self.pose.theta + self.alpha / 2.0 + b / 2.0 + k as f64 * b
+    }
+
+    /// World position of slot k.
+    pub fn slot(&self, k: usize) -> (f64, f64) {
+        let a = self.slot_angle(k);
+        (
+            self.pose.x + self.radius * a.cos(),
+            self.pose.y + self.radius * a.sin(),
+        )
+    }
+
+    /// World position of the slot robot i chases.
+    pub fn target_of(&self, robot: usize) -> (f64, f64) {
+        self.slot(self.slot_of[robot])
+    }
+
+    /// All slot positions in slot order.
+    pub fn slots(&self) -> Vec<(f64, f64)> {
+        (0..self.len()).map(|k| self.slot(k)).collect()
+    }
+
+    /// Sum of squared robot–slot distances under an assignment.
+    fn cost(&self, robots: &[(f64, f64)], slot_of: &[usize]) -> f64 {
+        robots
+            .iter()
+            .zip(slot_of)
+            .map(|(&(x, y), &k)| {
+                let (sx, sy) = self.slot(k);
+                (sx - x).powi(2) + (sy - y).powi(2)
+            })
+            .sum()
+    }
+
+    /// Re-assign robots to slots without needless crossing: robots keep their
+    /// angular order around the centre (the slots are on an arc, so an
+    /// order-preserving assignment never crosses), and of the order-preserving
+    /// assignments the cheapest is taken — only if it is clearly (20 %) cheaper
+    /// than the current one, so that robots do not swap back and forth on noise.
+    pub fn reassign(&mut self, robots: &[(f64, f64)]) {
+        let n = self.len();
+        if n < 2 || robots.len() != n {
+            return;
+        }
+        // Order robots by angle measured from the middle of the opening, going the
+        // same way the slots are numbered; slots are numbered from the opening's edge.
+        let start = self.pose.theta + self.alpha / 2.0;
+        let mut order: Vec<usize> = (0..n).collect();
+        let ang = |i: usize| {
+            let (x, y) = robots[i];
+            (y - self.pose.y).atan2(x - self.pose.x).sub_euclid(start)
+        };
+        order.sort_by(|&a, &b| ang(a).total_cmp(&ang(b)).then(a.cmp(&b)));
+        let mut candidate = vec![0; n];
+        for (k, &i) in order.iter().enumerate() {
+            candidate[i] = k;
+        }
+        if self.cost(robots, &candidate) < 0.8 * self.cost(robots, &self.slot_of) {
+            self.slot_of = candidate;
+        }
+    }
+}
+
+impl Formation {
+    /// Mean distance of the robots from their slots (m).
+    pub fn lag(&self, robots: &[(f64, f64)]) -> f64 {
+        if robots.is_empty() {
+            return 0.0;
+        }
+        self.cost_sqrt_sum(robots) / robots.len() as f64
+    }
+
+    fn cost_sqrt_sum(&self, robots: &[(f64, f64)]) -> f64 {
+        robots
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y))| {
+                let (sx, sy) = self.target_of(i);
+                ((sx - x).powi(2) + (sy - y).powi(2)).sqrt()
+            })
+            .sum()
+    }
+
+    /// Apply the policy's rates (v_tras, v_rot, v_sca) for `dt` seconds, each
+    /// clipped to the config limits, and keep the formation honest:
+    /// the advance is slowed in proportion to how far the robots lag behind their
+    /// slots and stops at the leash; beyond the leash the formation is pulled back
+    /// toward the robots. The centre stays `margin` inside the arena half-extents.
+    pub fn advance(
+        &mut self,
+        rates: [f64; 3],
+        dt: f64,
+        cfg: &FormationConfig,
+        robots: &[(f64, f64)],
+        half_extent: (f64, f64),
+    ) {
+        let clip = |v: f64, m: f64| if v.is_finite() { v.clamp(-m, m) } else { 0.0 };
+        let v = clip(rates[0], cfg.max_speed);
+        let w = clip(rates[1], cfg.max_turn_rate);
+        let s = clip(rates[2], cfg.max_scale_rate);
+        let lag = self.lag(robots);
+        let factor = (1.0 - lag / cfg.leash).clamp(0.0, 1.0);
+        let th = self.pose.theta;
+        self.pose.x += factor * v * dt * th.cos();
+        self.pose.y += factor * v * dt * th.sin();
+        self.pose.theta = wrap_angle(th + factor * w * dt);
+        self.radius = (self.radius + s * dt).clamp(cfg.radius_min, cfg.radius_max);
+        let lag = self.lag(robots);
+        if lag > cfg.leash && !robots.is_empty() {
+            // Shift by the mean slot→robot offset, enough to bring the lag back to the leash.
+            let n = robots.len() as f64;
+            let (mut dx, mut dy) = (0.0, 0.0);
+            for (i, &(x, y)) in robots.iter().enumerate() {
+                let (sx, sy) = self.target_of(i);
+                dx += (x - sx) / n;
+                dy += (y - sy) / n;
+            }
+            let k = 1.0 - cfg.leash / lag;
+            self.pose.x += k * dx;
+            self.pose.y += k * dy;
+        }
+        let mx = (half_extent.0 - 0.1).max(0.0);
+        let my = (half_extent.1 - 0.1).max(0.0);
+        self.pose.x = self.pose.x.clamp(-mx, mx);
+        self.pose.y = self.pose.y.clamp(-my, my);
+    }
+}
+
+/// Angle helper: (a − b) wrapped into [0, 2π).
+trait SubEuclid {
+    fn sub_euclid(self, b: f64) -> f64;
+}
+
+impl SubEuclid for f64 {
+    fn sub_euclid(self, b: f64) -> f64 {
+        (self - b).rem_euclid(std::f64::consts::TAU)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose(x: f64, y: f64, theta: f64) -> Pose {
+        Pose { x, y, theta }
+    }
+
+    #[test]
+    fn slots_leave_the_opening_on_the_heading() {
+        for n in 1..=12 {
+            let f = Formation::new(pose(1.0, -0.5, 0.3), 0.5, 1.2, n);
+            let beta = f.beta();
+            assert!((beta - (std::f64::consts::TAU - 1.2) / n as f64).abs() < 1e-12);
+            for k in 0..n {
+                let (x, y) = f.slot(k);
+                let r = ((x - 1.0).powi(2) + (y + 0.5).powi(2)).sqrt();
+                assert!((r - 0.5).abs() < 1e-12);
+                // No slot inside the opening: its angle from the heading exceeds α/2.
+                let off = wrap_angle(f.slot_angle(k) - 0.3).abs();
+                assert!(off > 0.6 - 1e-9, "n={n} k={k} off={off}");
+            }
+            // Neighbours are β apart.
+            for k in 1..n {
+                let d = wrap_angle(f.slot_angle(k) - f.slot_angle(k - 1));
+                assert!((d - beta).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn one_robot_sits_at_the_back() {
+        let f = Formation::new(pose(0.0, 0.0, 0.0), 0.4, 1.0, 1);
+        let (x, y) = f.slot(0);
+        assert!((x + 0.4).abs() < 1e-12 && y.abs() < 1e-12);
+    }
+
+    #[test]
+    fn reassignment_untangles_crossed_robots() {
+        let mut f = Formation::new(pose(0.0, 0.0, 0.0), 0.5, 1.5, 3);
+        // Robots sit exactly on slots 2, 1, 0 but are assigned 0, 1, 2: robots 0 and
+        // 2 would cross through the formation.
+        let robots: Vec<(f64, f64)> = (0..3).rev().map(|k| f.slot(k)).collect();
+        f.reassign(&robots);
+        assert_eq!(f.slot_of, vec![2, 1, 0]);
+        // And it is stable: asking again changes nothing.
+        f.reassign(&robots);
+        assert_eq!(f.slot_of, vec![2, 1, 0]);
+    }
+
+    #[test]
+    fn advance_clips_rates_and_respects_the_leash() {
+        let cfg = FormationConfig::default();
+        let mut f = Formation::new(pose(0.0, 0.0, 0.0), 0.35, cfg.alpha, 3);
+        let on_slots = f.slots();
+        // Robots on their slots: a huge forward rate is clipped to max_speed.
+        f.advance([10.0, 0.0, 0.0], 1.0, &cfg, &on_slots, (2.5, 2.5));
+        assert!((f.pose.x - cfg.max_speed).abs() < 1e-12, "{}", f.pose.x);
+        // Robots left far behind: the formation does not advance further, and is
+        // pulled back to within the leash.
+        let behind = vec![(-2.0, 0.3), (-2.2, 0.0), (-2.0, -0.3)];
+        let before = f.pose.x;
+        f.advance([10.0, 0.0, 0.0], 1.0, &cfg, &behind, (2.5, 2.5));
+        assert!(f.pose.x < before);
+        assert!(f.lag(&behind) <= cfg.leash + 1e-9);
+        // Radius stays within limits.
+        f.advance([0.0, 0.0, -100.0], 10.0, &cfg, &behind, (2.5, 2.5));
+        assert_eq!(f.radius, cfg.radius_min);
+    }
+
+    #[test]
+    fn config_validation_names_the_field() {
+        let c = FormationConfig {
+            radius_min: -1.0,
+            ..FormationConfig::default()
+        };
+        let e = c.validate().unwrap_err();
+        assert!(e.contains("swarm.formation.radius_min"), "{e}");
+    }
+}

@@ -1,0 +1,172 @@
+//! The swarm: microscopic fuzzy controllers bound to robots, and the U formation
+//! whose slots they chase.
+use serde::{Deserialize, Serialize};
+
+pub mod controller;
+pub mod formation;
+
+pub use controller::Controller;
+pub use formation::{wrap_angle, Formation, FormationConfig};
+
+use crate::sim::{zones, Pose, RobotId, World};
+
+/// The `[swarm]` config table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwarmConfig {
+    /// Number of robots.
+    pub robots: usize,
+    /// Rule base file (FLL); empty = the shipped `rules/paper.fll`.
+    pub rules: String,
+    /// Rate of LiDAR sensing + fuzzy control (Hz); rounded to a whole number of physics steps.
+    pub control_hz: f64,
+    /// The formation's shape and limits.
+    pub formation: FormationConfig,
+}
+
+impl Default for SwarmConfig {
+    fn default() -> Self {
+        SwarmConfig {
+            robots: 3,
+            rules: String::new(),
+            control_hz: 15.0,
+            formation: FormationConfig::default(),
+        }
+    }
+}
+
+impl SwarmConfig {
+    /// Check ranges; errors name the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.robots == 0 || self.robots > 64 {
+            return Err(format!(
+                "swarm.robots = {}: expected 1 to 64 robots",
+                self.robots
+            ));
+        }
+        if !(self.control_hz.is_finite() && self.control_hz > 0.0) {
+            return Err(format!(
+                "swarm.control_hz = {}: expected a rate > 0 Hz",
+                self.control_hz
+            ));
+        }
+        self.formation.validate()
+    }
+
+    /// Load and bind the configured rule base.
+    pub fn controller(&self) -> anyhow::Result<Controller> {
+        if self.rules.is_empty() {
+            return Ok(Controller::paper());
+        }
+        let text = std::fs::read_to_string(&self.rules)
+            .map_err(|e| anyhow::anyhow!("swarm.rules: cannot read `{}`: {e}", self.rules))?;
+        Controller::from_fll(&text, &self.rules)
+    }
+}
+
+/// Distance (m) and bearing (rad, CCW-positive, relative to the heading) from a pose to a point.
+pub fn range_bearing(from: Pose, to: (f64, f64)) -> (f64, f64) {
+    let dx = to.0 - from.x;
+    let dy = to.1 - from.y;
+    (
+        (dx * dx + dy * dy).sqrt(),
+        wrap_angle(dy.atan2(dx) - from.theta),
+    )
+}
+
+/// Robots of one world driven by one rule base toward their formation slots.
+#[derive(Clone, Debug)]
+pub struct Swarm {
+    /// The robots, in the order the formation indexes them.
+    pub robots: Vec<RobotId>,
+    /// The virtual formation.
+    pub formation: Formation,
+    controller: Controller,
+    scan: Vec<f64>,
+    control_every: usize,
+    tick: usize,
+}
+
+impl Swarm {
+    /// Bind `robots` (already in `world`) to a controller and a formation;
+    /// `physics_dt` fixes how many physics steps one control period spans.
+    pub fn new(
+        robots: Vec<RobotId>,
+        formation: Formation,
+        controller: Controller,
+        control_hz: f64,
+        physics_dt: f64,
+        beams: usize,
+    ) -> Swarm {
+        let control_every = ((1.0 / control_hz) / physics_dt).round().max(1.0) as usize;
+        Swarm {
+            robots,
+            formation,
+            controller,
+            scan: vec![0.0; beams],
+            control_every,
+            tick: 0,
+        }
+    }
+
+    /// Robot positions in formation order.
+    pub fn positions(&self, world: &World) -> Vec<(f64, f64)> {
+        self.robots
+            .iter()
+            .map(|&r| {
+                let p = world.robot_pose(r);
+                (p.x, p.y)
+            })
+            .collect()
+    }
+
+    /// Centroid of the robots.
+    pub fn centroid(&self, world: &World) -> (f64, f64) {
+        let n = self.robots.len().max(1) as f64;
+        self.positions(world)
+            .iter()
+            .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / n, b + y / n))
+    }
+
+    /// Sense and command every robot once: LiDAR zones + its slot's distance and
+    /// bearing → fuzzy engine → (vtrans, vrot) → wheels.
+    pub fn control(&mut self, world: &mut World) {
+        for (i, &r) in self.robots.iter().enumerate() {
+            world.scan(r, &mut self.scan);
+            let z = zones(&self.scan);
+            let (dist, ang) = range_bearing(world.robot_pose(r), self.formation.target_of(i));
+            let (vt, vr) = self.controller.command(z, dist, ang);
+            world.set_command(r, vt, vr);
+        }
+    }
+
+    /// Advance the world by `physics_steps` physics steps under the formation
+    /// rates (v_tras, v_rot, v_sca). At every control period the formation moves
+    /// by its rates over that period (so slots glide rather than jump once per
+    /// macro step) and every robot senses and is commanded once.
+    pub fn run(
+        &mut self,
+        world: &mut World,
+        physics_steps: usize,
+        rates: [f64; 3],
+        cfg: &FormationConfig,
+        half_extent: (f64, f64),
+    ) {
+        let period = self.control_every as f64 * world.dt();
+        for _ in 0..physics_steps {
+            if self.tick % self.control_every == 0 {
+                let pos = self.positions(world);
+                self.formation
+                    .advance(rates, period, cfg, &pos, half_extent);
+                self.control(world);
+            }
+            self.tick += 1;
+            world.step();
+        }
+    }
+
+    /// Reset the control phase (at episode start).
+    pub fn reset_clock(&mut self) {
+        self.tick = 0;
+    }
+}

@@ -1,0 +1,514 @@
+//! One foraging episode: robots start in the nest, boxes lie at random reachable
+//! places, a policy moves the formation, the fuzzy controllers move the robots.
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::potential;
+use crate::learn::{Env, Step};
+use crate::sim::{BoxId, Pose, World, WorldConfig};
+use crate::swarm::{range_bearing, wrap_angle, Controller, Formation, Swarm, SwarmConfig};
+
+/// The `[task]` config table: episode, placement and reward parameters. SI units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskConfig {
+    /// Length of one macro (decision) step (s); the paper's 2/3 s.
+    pub macro_step: f64,
+    /// Truncation: macro steps per episode (the paper's 700).
+    pub max_steps: usize,
+    /// Boxes per episode, delivered one after another (Figure 8 uses 3).
+    pub boxes: usize,
+    /// Exponent β applied to the normalised potential |U|/2 (the paper: 1–100, Figure 5 uses 60).
+    pub beta: f64,
+    /// Threshold ε on (|U|/2)^β above which approaching earns nothing (the paper's 0.2).
+    pub epsilon: f64,
+    /// "Swarm at the box": the robots' centroid is within box_size/2 + robot radius
+    /// + this margin (m) of the box centre.
+    pub at_box_margin: f64,
+    /// A distance "improves" when it shrinks by more than this over a macro step (m),
+    /// so that sensor-free jitter of a resting box earns nothing.
+    pub improve_eps: f64,
+    /// Boxes are placed at least this far (m) from the walls, so the swarm can get behind them.
+    pub wall_margin: f64,
+    /// Boxes are placed at least this far (m) outside the nest's edge.
+    pub nest_margin: f64,
+    /// Reward when a box reaches the nest.
+    pub reward_goal: f64,
+    /// Reward for approaching the box (not yet at it, potential below ε).
+    pub reward_approach: f64,
+    /// Reward for pushing the box closer to the goal while at it.
+    pub reward_push: f64,
+    /// Reward in every other case.
+    pub reward_other: f64,
+}
+
+impl Default for TaskConfig {
+    fn default() -> Self {
+        TaskConfig {
+            macro_step: 2.0 / 3.0,
+            max_steps: 700,
+            boxes: 1,
+            beta: 60.0,
+            epsilon: 0.2,
+            at_box_margin: 0.25,
+            improve_eps: 0.002,
+            wall_margin: 0.6,
+            nest_margin: 0.6,
+            reward_goal: 100.0,
+            reward_approach: 1.0,
+            reward_push: 5.0,
+            reward_other: -1.0,
+        }
+    }
+}
+
+impl TaskConfig {
+    /// Check ranges; errors name the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("task.{name} = {v}: expected a finite value > 0"))
+            }
+        };
+        let nonneg = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("task.{name} = {v}: expected a finite value ≥ 0"))
+            }
+        };
+        pos("macro_step", self.macro_step)?;
+        pos("beta", self.beta)?;
+        nonneg("epsilon", self.epsilon)?;
+        nonneg("at_box_margin", self.at_box_margin)?;
+        nonneg("improve_eps", self.improve_eps)?;
+        nonneg("wall_margin", self.wall_margin)?;
+        nonneg("nest_margin", self.nest_margin)?;
+        for (n, v) in [
+            ("reward_goal", self.reward_goal),
+            ("reward_approach", self.reward_approach),
+            ("reward_push", self.reward_push),
+            ("reward_other", self.reward_other),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("task.{n} = {v}: expected a finite number"));
+            }
+        }
+        if self.max_steps == 0 {
+            return Err("task.max_steps = 0: expected at least 1 macro step".into());
+        }
+        if self.boxes == 0 || self.boxes > 32 {
+            return Err(format!("task.boxes = {}: expected 1 to 32", self.boxes));
+        }
+        Ok(())
+    }
+}
+
+/// What one episode did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeStats {
+    /// The seed the episode was reset with.
+    pub seed: u64,
+    /// Every box reached the nest.
+    pub success: bool,
+    /// Boxes delivered.
+    pub delivered: usize,
+    /// Macro steps taken.
+    pub steps: usize,
+    /// Distance (m) from the current (last undelivered) box to the nest centre at the end; 0 on success.
+    pub final_distance: f64,
+    /// Undiscounted sum of rewards.
+    pub ret: f64,
+}
+
+/// Which case of equation (7) a step fell into (for tests and logs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RewardCase {
+    /// The box reached the goal: +100.
+    Goal,
+    /// Not at the box, closer to it, potential below ε: +1.
+    Approach,
+    /// At the box and the box closer to the goal: +5.
+    Push,
+    /// Anything else: −1.
+    Other,
+}
+
+/// The geometric facts the reward looks at, before and after one macro step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RewardInputs {
+    /// Box reached the nest during the step.
+    pub box_in_goal: bool,
+    /// Swarm at the box at the end of the step.
+    pub at_box: bool,
+    /// dist(swarm, box) before and after.
+    pub swarm_box: (f64, f64),
+    /// dist(box, goal) before and after.
+    pub box_goal: (f64, f64),
+    /// (|U|/2)^β at the swarm after the step.
+    pub potential: f64,
+}
+
+impl TaskConfig {
+    /// Equation (7), exactly: the case and its reward.
+    pub fn reward(&self, r: &RewardInputs) -> (RewardCase, f64) {
+        if r.box_in_goal {
+            (RewardCase::Goal, self.reward_goal)
+        } else if !r.at_box
+            && r.swarm_box.1 < r.swarm_box.0 - self.improve_eps
+            && r.potential < self.epsilon
+        {
+            (RewardCase::Approach, self.reward_approach)
+        } else if r.at_box && r.box_goal.1 < r.box_goal.0 - self.improve_eps {
+            (RewardCase::Push, self.reward_push)
+        } else {
+            (RewardCase::Other, self.reward_other)
+        }
+    }
+}
+
+/// The foraging environment: a prepared world (cloned at every reset), the swarm
+/// and the episode's bookkeeping.
+#[derive(Clone)]
+pub struct Foraging {
+    /// The task parameters.
+    pub task: TaskConfig,
+    /// The swarm parameters.
+    pub swarm_cfg: SwarmConfig,
+    prepared: World,
+    /// The live world of the current episode.
+    pub world: World,
+    /// The live swarm of the current episode.
+    pub swarm: Swarm,
+    boxes: Vec<BoxId>,
+    current: usize,
+    steps: usize,
+    ret: f64,
+    seed: u64,
+    physics_per_macro: usize,
+    done: bool,
+    last_case: Option<RewardCase>,
+}
+
+/// Observation size: (dist, angle) swarm→box, (dist, angle) box→goal, rotation, scale.
+pub const OBS_DIM: usize = 6;
+/// Action size: (v_tras, v_rot, v_sca).
+pub const ACT_DIM: usize = 3;
+
+impl Foraging {
+    /// Build the environment; `world`, `swarm` and `task` must be validated.
+    pub fn new(
+        world: &WorldConfig,
+        swarm: &SwarmConfig,
+        task: &TaskConfig,
+    ) -> anyhow::Result<Foraging> {
+        let controller = swarm.controller()?;
+        Ok(Foraging::with_controller(world, swarm, task, controller))
+    }
+
+    /// Build the environment with an already bound controller.
+    pub fn with_controller(
+        world: &WorldConfig,
+        swarm: &SwarmConfig,
+        task: &TaskConfig,
+        controller: Controller,
+    ) -> Foraging {
+        let mut prepared = World::new(world);
+        let robots: Vec<_> = (0..swarm.robots)
+            .map(|_| prepared.add_robot(Pose::new(0.0, 0.0, 0.0)))
+            .collect();
+        // Boxes start parked outside the arena's interior corner cells; reset places them.
+        let boxes: Vec<_> = (0..task.boxes)
+            .map(|_| prepared.add_box(Pose::new(0.0, 0.0, 0.0), world.boxes.size, world.boxes.mass))
+            .collect();
+        let f = &swarm.formation;
+        let formation = Formation::new(Pose::new(0.0, 0.0, 0.0), f.radius, f.alpha, swarm.robots);
+        let beams = world.lidar.angles_deg.len();
+        let swarm_live = Swarm::new(
+            robots,
+            formation,
+            controller,
+            swarm.control_hz,
+            prepared.dt(),
+            beams,
+        );
+        let physics_per_macro = (task.macro_step / prepared.dt()).round().max(1.0) as usize;
+        Foraging {
+            task: task.clone(),
+            swarm_cfg: swarm.clone(),
+            world: prepared.clone(),
+            prepared,
+            swarm: swarm_live,
+            boxes,
+            current: 0,
+            steps: 0,
+            ret: 0.0,
+            seed: 0,
+            physics_per_macro,
+            done: false,
+            last_case: None,
+        }
+    }
+
+    /// Nest centre (the goal point).
+    pub fn goal(&self) -> (f64, f64) {
+        let n = &self.world.config().nest;
+        (n.x, n.y)
+    }
+
+    /// The box the swarm is working on now.
+    pub fn current_box(&self) -> Option<BoxId> {
+        self.boxes.get(self.current).copied()
+    }
+
+    /// Boxes of the episode in delivery order.
+    pub fn boxes(&self) -> &[BoxId] {
+        &self.boxes
+    }
+
+    /// Macro steps taken in this episode.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// The reward case of the last step.
+    pub fn last_case(&self) -> Option<RewardCase> {
+        self.last_case
+    }
+
+    /// Physics steps per macro step.
+    pub fn physics_per_macro(&self) -> usize {
+        self.physics_per_macro
+    }
+
+    /// Start an episode: a fresh copy of the prepared world, robots on their slots
+    /// in the nest (formation centred on the nest, random heading), boxes uniformly
+    /// at random off the walls and outside the nest, not overlapping each other.
+    pub fn reset_episode(&mut self, seed: u64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        self.world = self.prepared.clone();
+        self.world.reseed(rng.random::<u64>());
+        let cfg = self.world.config().clone();
+        let goal = (cfg.nest.x, cfg.nest.y);
+        let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        let f = &self.swarm_cfg.formation;
+        self.swarm.formation = Formation::new(
+            Pose {
+                x: goal.0,
+                y: goal.1,
+                theta: heading,
+            },
+            f.radius,
+            f.alpha,
+            self.swarm.robots.len(),
+        );
+        for (i, &r) in self.swarm.robots.iter().enumerate() {
+            let (x, y) = self.swarm.formation.target_of(i);
+            self.world.set_robot_pose(
+                r,
+                Pose {
+                    x,
+                    y,
+                    theta: heading,
+                },
+            );
+        }
+        let hx = cfg.arena.width / 2.0 - self.task.wall_margin;
+        let hy = cfg.arena.height / 2.0 - self.task.wall_margin;
+        let min_goal = cfg.nest.radius + self.task.nest_margin;
+        let mut placed: Vec<(f64, f64)> = Vec::new();
+        for &b in &self.boxes {
+            let size = self.world.box_size(b);
+            let mut p = (hx.max(0.0), hy.max(0.0));
+            // Rejection sampling; bounded so an impossible config cannot hang.
+            for _ in 0..10_000 {
+                let x = rng.random_range(-hx.max(1e-9)..hx.max(1e-9));
+                let y = rng.random_range(-hy.max(1e-9)..hy.max(1e-9));
+                let far_goal = (x - goal.0).hypot(y - goal.1) >= min_goal;
+                let apart = placed
+                    .iter()
+                    .all(|&(px, py)| (x - px).hypot(y - py) > 2.0 * size + 0.3);
+                if far_goal && apart {
+                    p = (x, y);
+                    break;
+                }
+            }
+            placed.push(p);
+            let theta = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            self.world.set_box_pose(
+                b,
+                Pose {
+                    x: p.0,
+                    y: p.1,
+                    theta,
+                },
+            );
+        }
+        self.current = 0;
+        self.steps = 0;
+        self.ret = 0.0;
+        self.seed = seed;
+        self.done = false;
+        self.swarm.reset_clock();
+        self.last_case = None;
+    }
+
+    /// The observation: (dist, angle) formation→box, (dist, angle) box→goal,
+    /// formation heading, formation scale. Angles are relative to the formation
+    /// heading and divided by π; distances are divided by the arena's larger side;
+    /// the scale maps [radius_min, radius_max] to [−1, 1]. The heading itself is
+    /// the one world-frame quantity (the paper lists it); divided by π.
+    pub fn observe(&self, obs: &mut [f64]) {
+        let pi = std::f64::consts::PI;
+        let cfg = self.world.config();
+        let l = cfg.arena.width.max(cfg.arena.height);
+        let fp = self.swarm.formation.pose;
+        let goal = self.goal();
+        let bxy = match self.current_box() {
+            Some(b) => {
+                let p = self.world.box_pose(b);
+                (p.x, p.y)
+            }
+            None => goal,
+        };
+        let (d_sb, a_sb) = range_bearing(fp, bxy);
+        let (d_bg, _) = range_bearing(fp, goal);
+        let dir_bg = wrap_angle((goal.1 - bxy.1).atan2(goal.0 - bxy.0) - fp.theta);
+        let _ = d_bg;
+        let d_bg = (goal.0 - bxy.0).hypot(goal.1 - bxy.1);
+        let f = &self.swarm_cfg.formation;
+        let span = (f.radius_max - f.radius_min).max(1e-9);
+        obs[0] = d_sb / l;
+        obs[1] = a_sb / pi;
+        obs[2] = d_bg / l;
+        obs[3] = dir_bg / pi;
+        obs[4] = fp.theta / pi;
+        obs[5] = 2.0 * (self.swarm.formation.radius - f.radius_min) / span - 1.0;
+    }
+
+    /// Whether the swarm is at box `b` (see `TaskConfig::at_box_margin`).
+    pub fn at_box(&self, b: BoxId) -> bool {
+        let c = self.swarm.centroid(&self.world);
+        let p = self.world.box_pose(b);
+        let reach = self.world.box_size(b) / 2.0
+            + self.world.config().robot.radius
+            + self.task.at_box_margin;
+        (c.0 - p.x).hypot(c.1 - p.y) < reach
+    }
+
+    fn distances(&self, b: BoxId) -> (f64, f64) {
+        let c = self.swarm.centroid(&self.world);
+        let p = self.world.box_pose(b);
+        let g = self.goal();
+        ((c.0 - p.x).hypot(c.1 - p.y), (g.0 - p.x).hypot(g.1 - p.y))
+    }
+
+    /// One macro step with action `a` = (v_tras, v_rot, v_sca) in [−1, 1] (scaled
+    /// by the formation limits; values outside are clipped). Returns the reward
+    /// and whether the episode is over (all boxes home, or truncated).
+    pub fn step_action(&mut self, a: &[f64]) -> (f64, bool, bool) {
+        if self.done {
+            return (0.0, true, false);
+        }
+        let Some(b) = self.current_box() else {
+            self.done = true;
+            return (0.0, true, false);
+        };
+        let f = &self.swarm_cfg.formation;
+        let clip = |v: f64| {
+            if v.is_finite() {
+                v.clamp(-1.0, 1.0)
+            } else {
+                0.0
+            }
+        };
+        let rates = [
+            clip(a[0]) * f.max_speed,
+            clip(a[1]) * f.max_turn_rate,
+            clip(a[2]) * f.max_scale_rate,
+        ];
+        let (sb0, bg0) = self.distances(b);
+        let positions = self.swarm.positions(&self.world);
+        self.swarm.formation.reassign(&positions);
+        let half = {
+            let c = self.world.config();
+            (c.arena.width / 2.0, c.arena.height / 2.0)
+        };
+        self.swarm
+            .run(&mut self.world, self.physics_per_macro, rates, f, half);
+        self.steps += 1;
+        let in_goal = self.world.box_in_nest(b);
+        let (sb1, bg1) = self.distances(b);
+        let p = self.world.box_pose(b);
+        let offset = self.world.box_size(b) / 2.0 + self.world.config().robot.radius;
+        let pot = potential::magnitude_beta(
+            self.swarm.centroid(&self.world),
+            (p.x, p.y),
+            self.goal(),
+            offset,
+            self.task.beta,
+        );
+        let inputs = RewardInputs {
+            box_in_goal: in_goal,
+            at_box: self.at_box(b),
+            swarm_box: (sb0, sb1),
+            box_goal: (bg0, bg1),
+            potential: pot,
+        };
+        let (case, r) = self.task.reward(&inputs);
+        self.last_case = Some(case);
+        self.ret += r;
+        if in_goal {
+            self.world.remove_box(b);
+            self.current += 1;
+        }
+        let all_home = self.current >= self.boxes.len();
+        let truncated = !all_home && self.steps >= self.task.max_steps;
+        self.done = all_home || truncated;
+        (r, all_home, truncated)
+    }
+
+    /// The statistics of the episode so far.
+    pub fn stats(&self) -> EpisodeStats {
+        let final_distance = match self.current_box() {
+            Some(b) => self.distances(b).1,
+            None => 0.0,
+        };
+        EpisodeStats {
+            seed: self.seed,
+            success: self.current >= self.boxes.len(),
+            delivered: self.current,
+            steps: self.steps,
+            final_distance,
+            ret: self.ret,
+        }
+    }
+}
+
+impl Env for Foraging {
+    fn obs_dim(&self) -> usize {
+        OBS_DIM
+    }
+
+    fn act_dim(&self) -> usize {
+        ACT_DIM
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [f64]) {
+        self.reset_episode(seed);
+        self.observe(obs);
+    }
+
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
+        let (reward, done, truncated) = self.step_action(action);
+        self.observe(obs);
+        Step {
+            reward,
+            done,
+            truncated,
+        }
+    }
+}

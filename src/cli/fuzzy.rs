@@ -1,11 +1,283 @@
-//! `forage fuzzy` (in progress).
-use clap::Args;
+//! `forage fuzzy`: evaluate a rule base on CSV rows, or draw its membership functions.
+use anyhow::{anyhow, bail, Context, Result};
+use clap::{Args, Subcommand};
+use forage_fuzzy::Engine;
+use std::io::{BufRead, BufWriter, Write};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `forage fuzzy`.
 #[derive(Args, Debug)]
-pub struct FuzzyArgs {}
+pub struct FuzzyArgs {
+    /// What to do with the rule base.
+    #[command(subcommand)]
+    pub command: FuzzyCommand,
+}
+
+/// The `forage fuzzy` subcommands.
+#[derive(Subcommand, Debug)]
+pub enum FuzzyCommand {
+    /// Read CSV input rows from stdin (header = input variable names, any order) and write
+    /// the inputs and outputs as CSV to stdout.
+    Eval(EvalArgs),
+    /// Draw every variable's terms (the paper's Figure 1), one PNG per variable.
+    Plot(PlotArgs),
+}
+
+/// Arguments of `forage fuzzy eval`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// The rule base (FLL).
+    #[arg(long)]
+    pub rules: PathBuf,
+    /// Add each rule's firing strength (weight × antecedent) as columns rule1..ruleN; the
+    /// rules' texts go to stderr.
+    #[arg(long)]
+    pub explain: bool,
+    /// Reject NaN or out-of-range inputs instead of evaluating them.
+    #[arg(long)]
+    pub strict: bool,
+}
+
+/// Arguments of `forage fuzzy plot`.
+#[derive(Args, Debug)]
+pub struct PlotArgs {
+    /// The rule base (FLL).
+    #[arg(long)]
+    pub rules: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Picture width in pixels.
+    #[arg(long, default_value_t = 900)]
+    pub width: u32,
+    /// Picture height in pixels.
+    #[arg(long, default_value_t = 450)]
+    pub height: u32,
+}
+
+/// Read and parse an FLL file, naming it in errors.
+pub fn load_engine(path: &Path) -> Result<Engine> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    Engine::from_fll(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
+}
 
 /// Run `forage fuzzy`.
-pub fn run(_a: FuzzyArgs) -> anyhow::Result<()> {
-    anyhow::bail!("forage fuzzy: not implemented yet")
+pub fn run(a: FuzzyArgs) -> Result<()> {
+    match a.command {
+        FuzzyCommand::Eval(a) => {
+            let engine = load_engine(&a.rules)?;
+            if a.explain {
+                for k in 0..engine.n_rules() {
+                    eprintln!("rule{}: {}", k + 1, engine.rule_text(k).unwrap_or_default());
+                }
+            }
+            let stdin = std::io::stdin();
+            let stdout = std::io::stdout();
+            let mut out = BufWriter::new(stdout.lock());
+            eval_csv(&engine, stdin.lock(), &mut out, a.explain, a.strict)?;
+            out.flush()?;
+            Ok(())
+        }
+        FuzzyCommand::Plot(a) => {
+            let engine = load_engine(&a.rules)?;
+            let files = crate::render::membership::plot_engine(&engine, &a.out, a.width, a.height)?;
+            for f in files {
+                println!("{}", f.display());
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Split a CSV line into trimmed fields (no quoting: names and numbers need none).
+fn fields(line: &str) -> Vec<&str> {
+    line.split(',').map(str::trim).collect()
+}
+
+/// Evaluate every CSV row of `input` and write the result CSV to `out`. Errors name the
+/// row (1 = first data row), its line and the column.
+pub fn eval_csv(
+    engine: &Engine,
+    input: impl BufRead,
+    mut out: impl Write,
+    explain: bool,
+    strict: bool,
+) -> Result<()> {
+    let mut lines = input.lines().enumerate();
+    let header = loop {
+        match lines.next() {
+            Some((_, l)) => {
+                let l = l.context("reading the CSV header")?;
+                if !l.trim().is_empty() {
+                    break l;
+                }
+            }
+            None => bail!("empty input: expected a CSV header naming the input variables"),
+        }
+    };
+    let names = fields(&header);
+    let mut col_of_input = vec![usize::MAX; engine.n_inputs()];
+    for (c, name) in names.iter().enumerate() {
+        let Some(i) = engine.input_index(name) else {
+            let all: Vec<&str> = engine.inputs().iter().map(|v| v.name()).collect();
+            bail!(
+                "header, column {}: '{name}' is not an input variable (expected: {})",
+                c + 1,
+                all.join(", ")
+            );
+        };
+        if col_of_input[i] != usize::MAX {
+            bail!("header, column {}: '{name}' appears twice", c + 1);
+        }
+        col_of_input[i] = c;
+    }
+    if let Some(i) = col_of_input.iter().position(|&c| c == usize::MAX) {
+        bail!(
+            "header: no column for input variable '{}'",
+            engine.inputs()[i].name()
+        );
+    }
+    let mut head: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+    head.extend(engine.outputs().iter().map(|v| v.name().to_string()));
+    if explain {
+        head.extend((1..=engine.n_rules()).map(|k| format!("rule{k}")));
+    }
+    writeln!(out, "{}", head.join(","))?;
+
+    let mut s = engine.scratch();
+    let mut x = vec![0.0; engine.n_inputs()];
+    let mut row_vals = vec![0.0; names.len()];
+    let mut y = vec![0.0; engine.n_outputs()];
+    let mut row = 0usize;
+    let mut buf = String::new();
+    for (ln, l) in lines {
+        let l = l.with_context(|| format!("reading line {}", ln + 1))?;
+        if l.trim().is_empty() {
+            continue;
+        }
+        row += 1;
+        let f = fields(&l);
+        if f.len() != names.len() {
+            bail!(
+                "row {row} (line {}): {} field(s), the header has {}",
+                ln + 1,
+                f.len(),
+                names.len()
+            );
+        }
+        for (c, v) in f.iter().enumerate() {
+            row_vals[c] = v.parse::<f64>().map_err(|_| {
+                anyhow!(
+                    "row {row} (line {}), column '{}': '{v}' is not a number",
+                    ln + 1,
+                    names[c]
+                )
+            })?;
+        }
+        for (i, &c) in col_of_input.iter().enumerate() {
+            x[i] = row_vals[c];
+        }
+        if strict {
+            engine
+                .process_strict(&mut s, &x, &mut y)
+                .map_err(|e| anyhow!("row {row} (line {}): {e}", ln + 1))?;
+        } else {
+            engine.process(&mut s, &x, &mut y);
+        }
+        buf.clear();
+        for (k, v) in row_vals
+            .iter()
+            .chain(&y)
+            .chain(if explain {
+                engine.firing_strengths(&s)
+            } else {
+                &[]
+            })
+            .enumerate()
+        {
+            if k > 0 {
+                buf.push(',');
+            }
+            // `{}` prints the shortest text that parses back to the same f64.
+            use std::fmt::Write as _;
+            let _ = write!(buf, "{v}");
+        }
+        writeln!(out, "{buf}")?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FLL: &str = "InputVariable: a
+  range: 0 1
+  term: lo Ramp 1 0
+  term: hi Ramp 0 1
+InputVariable: b
+  range: 0 1
+  term: hi Ramp 0 1
+OutputVariable: y
+  defuzzifier: WeightedAverage
+  default: 0
+  term: z0 Constant 0
+  term: z2 Constant 2
+RuleBlock:
+  conjunction: AlgebraicProduct
+  rule: if a is hi and b is hi then y is z2
+  rule: if a is lo then y is z0
+";
+
+    fn run_csv(input: &str, explain: bool, strict: bool) -> Result<String> {
+        let e = Engine::from_fll(FLL).unwrap();
+        let mut out = Vec::new();
+        eval_csv(&e, input.as_bytes(), &mut out, explain, strict)?;
+        Ok(String::from_utf8(out).unwrap())
+    }
+
+    #[test]
+    fn columns_in_any_order_and_round_trip_numbers() {
+        let out = run_csv("b,a\n0.3,0.6\n\n1,0\n", false, false).unwrap();
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(lines[0], "b,a,y");
+        // w1 = 0.18, w2 = 0.4: y = 0.36 / 0.58.
+        let y: f64 = lines[1].split(',').nth(2).unwrap().parse().unwrap();
+        assert_eq!(y, 0.18 * 2.0 / (0.18 + 0.4));
+        assert_eq!(lines[2], "1,0,0");
+    }
+
+    #[test]
+    fn explain_adds_firing_strengths() {
+        let out = run_csv("a,b\n0.6,0.5\n", true, false).unwrap();
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(lines[0], "a,b,y,rule1,rule2");
+        let v: Vec<f64> = lines[1].split(',').map(|x| x.parse().unwrap()).collect();
+        assert!((v[3] - 0.3).abs() < 1e-15 && (v[4] - 0.4).abs() < 1e-15);
+    }
+
+    #[test]
+    fn errors_name_row_and_column() {
+        let e = run_csv("a,c\n1,2\n", false, false).unwrap_err().to_string();
+        assert!(e.contains("column 2") && e.contains("'c'"), "{e}");
+        let e = run_csv("a\n1\n", false, false).unwrap_err().to_string();
+        assert!(e.contains("'b'"), "{e}");
+        let e = run_csv("a,b\n1,2\n0.5,x\n", false, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("row 2") && e.contains("column 'b'"), "{e}");
+        let e = run_csv("a,b\n1\n", false, false).unwrap_err().to_string();
+        assert!(e.contains("row 1"), "{e}");
+        // Strict mode rejects what the lenient one evaluates.
+        assert!(run_csv("a,b\n1.5,0.2\n", false, false).is_ok());
+        let e = run_csv("a,b\n0.5,0.2\n1.5,0.2\n", false, true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("row 2") && e.contains("'a'"), "{e}");
+        let e = run_csv("a,b\nnan,0.2\n", false, true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("NaN"), "{e}");
+    }
 }

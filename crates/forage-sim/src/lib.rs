@@ -15,6 +15,32 @@
 //!
 //! Determinism: all randomness comes from one ChaCha8 stream set by
 //! [`World::reseed`]; same config, same seed, same commands → bit-identical states.
+//!
+//! # Model notes
+//!
+//! - **Top-down.** rapier runs with zero gravity; the floor acts through forces
+//!   this crate adds before every step (rapier 0.36 keeps added forces, so they are
+//!   reset each step).
+//! - **Wheels.** The commanded wheel speeds give a target (v, ω) (equation (1)).
+//!   Forward force and torque drive the speed error to zero with time constant
+//!   `robot.drive_time_constant`, each wheel bounded by `max_drive_force / 2`;
+//!   sideways slip is cancelled up to `max_lateral_force`. The forces act in the
+//!   body frame at mid-step heading, which is the direction of equation (1)'s exact
+//!   chord, so a free robot follows equation (1) to a few mm over metres. Being a
+//!   proportional speed loop, a loaded robot slows down like a DC motor (pushing a
+//!   1 kg box alone: ~0.1 m/s) and a blocked one stalls at its force limit.
+//! - **Box floor friction.** Coulomb: −μ·m·g·v̂, capped at m·|v|/dt so friction
+//!   alone stops a box but never reverses it, and a torque −μ·m·g·k·size against
+//!   spin, capped at I·|ω|/dt. Because the force is explicit (computed from the
+//!   velocity before the step, not solved with the contacts), a push weaker than
+//!   μ·m·g does not leave the box perfectly still: it creeps at F·dt/m (one robot,
+//!   3 N, on a 2 kg box: 2.5 cm/s instead of 0; a 0.5 kg box under the same robot
+//!   goes ~8× farther in the pushing test). A box left alone stops exactly.
+//! - **LiDAR.** Rays start at the robot's centre (readings include the robot's
+//!   radius), skip the robot's own collider and delivered boxes, see walls, robots
+//!   and boxes as solid; nothing within `range_max` reads `range_max`.
+//! - **Clipping.** [`drive::command_to_wheels`] gives turning priority: the rotation
+//!   is clipped first, then the translation reduced to fit the wheel limit.
 pub mod config;
 pub mod drive;
 pub mod lidar;

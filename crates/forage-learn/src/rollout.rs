@@ -155,6 +155,7 @@ mod tests {
         let norm = ObsNorm {
             mean: vec![0.1, -0.1],
             std: vec![0.5, 2.0],
+            clip: None,
         };
         let run = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()

@@ -59,13 +59,17 @@ pub struct Architecture {
     pub activations: Vec<String>,
 }
 
-/// Observation normalisation applied before the network: `(obs − mean) / std`.
+/// Observation normalisation applied before the network:
+/// `(obs − mean) / std`, then clipped to `±clip` if `clip` is given.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ObsNorm {
     /// Per-dimension mean.
     pub mean: Vec<f64>,
     /// Per-dimension standard deviation (positive).
     pub std: Vec<f64>,
+    /// Optional symmetric clip of the normalised values (PPO uses 10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip: Option<f64>,
 }
 
 impl ObsNorm {
@@ -73,6 +77,9 @@ impl ObsNorm {
     pub fn apply(&self, obs: &[f64], out: &mut [f64]) {
         for (((o, x), m), s) in out.iter_mut().zip(obs).zip(&self.mean).zip(&self.std) {
             *o = (x - m) / s;
+            if let Some(c) = self.clip {
+                *o = o.clamp(-c, c);
+            }
         }
     }
 }
@@ -115,6 +122,8 @@ struct RawPolicy {
 struct RawObsNorm {
     mean: Vec<serde_json::Value>,
     std: Vec<serde_json::Value>,
+    #[serde(default)]
+    clip: Option<f64>,
 }
 
 fn invalid(path: &Path, field: impl Into<String>, message: impl Into<String>) -> PolicyError {
@@ -250,6 +259,15 @@ impl PolicyFile {
                     ));
                 }
             }
+            if let Some(c) = n.clip {
+                if !(c.is_finite() && c > 0.0) {
+                    return Err(invalid(
+                        path,
+                        "obs_norm.clip",
+                        format!("must be positive, found {c}"),
+                    ));
+                }
+            }
             if let Some(i) = n.std.iter().position(|&s| s <= 0.0) {
                 return Err(invalid(
                     path,
@@ -273,6 +291,7 @@ impl PolicyFile {
             Some(n) => Some(ObsNorm {
                 mean: finite_numbers(path, "obs_norm.mean", &n.mean)?,
                 std: finite_numbers(path, "obs_norm.std", &n.std)?,
+                clip: n.clip,
             }),
         };
         let p = PolicyFile {
@@ -388,6 +407,7 @@ mod tests {
             Some(ObsNorm {
                 mean: vec![0.0, 0.1, 0.2, 0.3, 0.4, 0.5],
                 std: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+                clip: Some(10.0),
             }),
             serde_json::json!({"algorithm": "cma-es", "seed": 3, "iteration": 10, "fitness": -1.5,
                                 "git_commit": "abc", "config": {"robots": 3}}),
@@ -522,6 +542,11 @@ mod tests {
             &modified(|v| v["obs_norm"]["std"][2] = serde_json::json!(0.0)),
         );
         assert_invalid(e, "obs_norm.std[2]", "positive");
+        let e = load_text(
+            "normclip",
+            &modified(|v| v["obs_norm"]["clip"] = serde_json::json!(-1.0)),
+        );
+        assert_invalid(e, "obs_norm.clip", "positive");
     }
 
     #[test]

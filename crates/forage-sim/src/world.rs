@@ -77,7 +77,10 @@ pub struct World {
     robots: Vec<Robot>,
     boxes: Vec<BoxBody>,
     beams: Vec<f64>,
+    /// Wheel biases and per-step wheel noise (stream 0 of the episode seed).
     rng: SimRng,
+    /// LiDAR noise (stream 1 of the episode seed): extra scans never change motion.
+    lidar_rng: SimRng,
     time: f64,
     steps: u64,
     /// Bodies were added, moved or removed since the last step: the ray-cast
@@ -106,6 +109,7 @@ impl Clone for World {
             boxes: self.boxes.clone(),
             beams: self.beams.clone(),
             rng: self.rng.clone(),
+            lidar_rng: self.lidar_rng.clone(),
             time: self.time,
             steps: self.steps,
             dirty: self.dirty,
@@ -120,13 +124,27 @@ fn new_pipeline() -> PhysicsPipeline {
     p
 }
 
+/// Stream `stream` of the episode seed `seed`.
+fn episode_stream(seed: u64, stream: u64) -> SimRng {
+    let mut r = SimRng::seed_from_u64(seed);
+    r.set_stream(stream);
+    r
+}
+
 fn v2(x: f64, y: f64) -> Vector {
     Vector::new(x as f32, y as f32)
 }
 
 impl World {
+    /// Like [`World::new`], after checking `cfg` with [`WorldConfig::validate`].
+    pub fn try_new(cfg: &WorldConfig) -> Result<World, crate::ConfigError> {
+        cfg.validate()?;
+        Ok(World::new(cfg))
+    }
+
     /// A world with walls and the nest, no robots or boxes. `cfg` should have passed
-    /// [`WorldConfig::validate`]; values are used as given.
+    /// [`WorldConfig::validate`] (see [`World::try_new`]); values are used as given.
+    /// Ids passed to the other methods must come from this world (else they panic).
     pub fn new(cfg: &WorldConfig) -> World {
         let params = IntegrationParameters {
             dt: cfg.physics.dt as f32,
@@ -151,7 +169,8 @@ impl World {
             robots: Vec::new(),
             boxes: Vec::new(),
             beams: beam_offsets(&cfg.lidar),
-            rng: SimRng::seed_from_u64(0),
+            rng: episode_stream(0, 0),
+            lidar_rng: episode_stream(0, 1),
             time: 0.0,
             steps: 0,
             dirty: true,
@@ -205,8 +224,13 @@ impl World {
         RobotId(self.robots.len() - 1)
     }
 
-    /// Add a square box of side `size` (m) and `mass` (kg) at `pose`, at rest.
+    /// Add a square box of side `size` (m) and `mass` (kg) at `pose`, at rest. A size
+    /// or mass that is not a finite positive number is replaced by the config's
+    /// default (`boxes.size` / `boxes.mass`) rather than breaking the physics.
     pub fn add_box(&mut self, pose: Pose, size: f64, mass: f64) -> BoxId {
+        let ok = |v: f64| v.is_finite() && v > 0.0;
+        let size = if ok(size) { size } else { self.cfg.boxes.size };
+        let mass = if ok(mass) { mass } else { self.cfg.boxes.mass };
         let body = RigidBodyBuilder::dynamic()
             .translation(v2(pose.x, pose.y))
             .rotation(pose.theta as f32)
@@ -255,10 +279,12 @@ impl World {
         self.boxes[id.0].last_pose = pose;
     }
 
-    /// Start a new random stream for an episode: noise draws and every robot's wheel
-    /// bias come from `seed` only.
+    /// Start new random streams for an episode: every noise draw and every robot's
+    /// wheel bias come from `seed` only. Actuator and LiDAR noise use separate
+    /// streams, so how often robots scan never changes how they move.
     pub fn reseed(&mut self, seed: u64) {
-        self.rng = SimRng::seed_from_u64(seed);
+        self.rng = episode_stream(seed, 0);
+        self.lidar_rng = episode_stream(seed, 1);
         for i in 0..self.robots.len() {
             self.robots[i].bias = noise::wheel_bias(&self.cfg.noise.actuator, &mut self.rng);
         }
@@ -287,6 +313,8 @@ impl World {
 
     /// Advance one physics step of `dt` seconds.
     pub fn step(&mut self) {
+        // Same collision state whether or not a scan came first after a teleport.
+        self.refresh_queries();
         let dt = self.cfg.physics.dt;
         let g = self.cfg.physics.gravity;
         let rc = self.cfg.robot.clone();
@@ -443,7 +471,7 @@ impl World {
         if ln.enabled {
             let range = self.cfg.lidar.range_max;
             for o in out.iter_mut().take(self.beams.len()) {
-                *o = noise::lidar_reading(ln, *o, range, &mut self.rng);
+                *o = noise::lidar_reading(ln, *o, range, &mut self.lidar_rng);
             }
         }
     }

@@ -66,3 +66,38 @@ fn same_seed_identical_other_seed_differs() {
         "a world that has moved is a different start"
     );
 }
+
+/// Poses over an episode where each robot scans every `scan_every` steps (0: never).
+fn motion(scan_every: usize) -> Vec<u64> {
+    let mut w = prepared();
+    w.reseed(8);
+    let mut out = Vec::new();
+    let mut scan = [0.0; 13];
+    for s in 0..600 {
+        if scan_every > 0 && s % scan_every == 0 {
+            for i in 0..3 {
+                w.scan(RobotId(i), &mut scan);
+            }
+        }
+        if s % 40 == 0 {
+            for i in 0..3 {
+                w.set_command(RobotId(i), 0.25, 0.4 * (i as f64 - 1.0));
+            }
+        }
+        w.step();
+        for i in 0..3 {
+            let p = w.robot_pose(RobotId(i));
+            out.extend([p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()]);
+        }
+    }
+    out
+}
+
+#[test]
+fn scanning_never_changes_motion() {
+    // LiDAR noise has its own stream, and a scan right after a reset refreshes the
+    // collision state exactly as the next step would.
+    let never = motion(0);
+    assert_eq!(motion(1), never);
+    assert_eq!(motion(4), never);
+}

@@ -122,7 +122,7 @@ impl Driver for ScriptedDriver {
             // from the goal), at most `step` rad of the orbit at a time, so the
             // formation never cuts across the box.
             let p = (-b.0, -b.1); // formation centre relative to the box
-            let behind = (-u.0, -u.1);
+            let behind = (-u.0, -u.1); // direction from the box away from the goal
             let psi = wrap_angle(p.1.atan2(p.0) - behind.1.atan2(behind.0));
             let step = 0.7;
             let aim = behind.1.atan2(behind.0) + psi - psi.clamp(-step, step);

@@ -18,3 +18,4 @@ pub mod render;
 pub mod render_episode;
 pub mod swarm;
 pub mod task;
+pub mod train;

@@ -8,6 +8,7 @@ pub mod eval;
 pub mod fuzzy;
 pub mod render;
 pub mod sim;
+pub mod train;
 
 /// forage: swarm foraging with fuzzy microscopic controllers and a learned formation policy.
 #[derive(Parser, Debug)]
@@ -24,6 +25,8 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// Evaluate or plot a fuzzy rule base (FLL) on its own.
     Fuzzy(fuzzy::FuzzyArgs),
+    /// Train a formation policy with CMA-ES (the paper's setting by default).
+    Train(train::TrainArgs),
     /// Evaluate a trained policy: success rate, failed box–goal distance, CV.
     Eval(eval::EvalArgs),
     /// Run the scripted formation driver (no learning), the reference to beat.
@@ -40,6 +43,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(a) => sim::run(a),
         Command::Fuzzy(a) => fuzzy::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Train(a) => train::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Baseline(a) => baseline::run(a),
         Command::Render(a) => render::run(a),

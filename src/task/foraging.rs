@@ -33,6 +33,11 @@ pub struct TaskConfig {
     pub wall_margin: f64,
     /// Boxes are placed at least this far (m) outside the nest's edge.
     pub nest_margin: f64,
+    /// What the observation's "formation rotation" is: `rate` = the rotation rate
+    /// applied in the last macro step (normalised to [−1, 1]; keeps the
+    /// observation invariant under rotating the whole scene), or `heading` = the
+    /// formation heading in the world frame divided by π.
+    pub rotation_obs: RotationObs,
     /// Reward when a box reaches the nest.
     pub reward_goal: f64,
     /// Reward for approaching the box (not yet at it, potential below ε).
@@ -55,6 +60,7 @@ impl Default for TaskConfig {
             improve_eps: 0.002,
             wall_margin: 0.6,
             nest_margin: 0.6,
+            rotation_obs: RotationObs::Rate,
             reward_goal: 100.0,
             reward_approach: 1.0,
             reward_push: 5.0,
@@ -105,6 +111,16 @@ impl TaskConfig {
         }
         Ok(())
     }
+}
+
+/// The observation's formation-rotation entry (see `TaskConfig::rotation_obs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RotationObs {
+    /// Last applied rotation rate / max rate.
+    Rate,
+    /// World-frame heading / π.
+    Heading,
 }
 
 /// What one episode did.
@@ -191,6 +207,7 @@ pub struct Foraging {
     physics_per_macro: usize,
     done: bool,
     last_case: Option<RewardCase>,
+    last_rates: [f64; 3],
 }
 
 /// Observation size: (dist, angle) swarm→box, (dist, angle) box→goal, rotation, scale.
@@ -250,6 +267,7 @@ impl Foraging {
             physics_per_macro,
             done: false,
             last_case: None,
+            last_rates: [0.0; 3],
         }
     }
 
@@ -359,8 +377,8 @@ impl Foraging {
     /// The observation: (dist, angle) formation→box, (dist, angle) box→goal,
     /// formation heading, formation scale. Angles are relative to the formation
     /// heading and divided by π; distances are divided by the arena's larger side;
-    /// the scale maps [radius_min, radius_max] to [−1, 1]. The heading itself is
-    /// the one world-frame quantity (the paper lists it); divided by π.
+    /// the scale maps [radius_min, radius_max] to [−1, 1]; the rotation entry is
+    /// per `TaskConfig::rotation_obs`.
     pub fn observe(&self, obs: &mut [f64]) {
         let pi = std::f64::consts::PI;
         let cfg = self.world.config();
@@ -375,9 +393,7 @@ impl Foraging {
             None => goal,
         };
         let (d_sb, a_sb) = range_bearing(fp, bxy);
-        let (d_bg, _) = range_bearing(fp, goal);
         let dir_bg = wrap_angle((goal.1 - bxy.1).atan2(goal.0 - bxy.0) - fp.theta);
-        let _ = d_bg;
         let d_bg = (goal.0 - bxy.0).hypot(goal.1 - bxy.1);
         let f = &self.swarm_cfg.formation;
         let span = (f.radius_max - f.radius_min).max(1e-9);
@@ -385,7 +401,10 @@ impl Foraging {
         obs[1] = a_sb / pi;
         obs[2] = d_bg / l;
         obs[3] = dir_bg / pi;
-        obs[4] = fp.theta / pi;
+        obs[4] = match self.task.rotation_obs {
+            RotationObs::Rate => self.last_rates[1],
+            RotationObs::Heading => fp.theta / pi,
+        };
         obs[5] = 2.0 * (self.swarm.formation.radius - f.radius_min) / span - 1.0;
     }
 
@@ -430,6 +449,7 @@ impl Foraging {
             clip(a[1]) * f.max_turn_rate,
             clip(a[2]) * f.max_scale_rate,
         ];
+        self.last_rates = [clip(a[0]), clip(a[1]), clip(a[2])];
         let (sb0, bg0) = self.distances(b);
         let positions = self.swarm.positions(&self.world);
         self.swarm.formation.reassign(&positions);

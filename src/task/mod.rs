@@ -5,4 +5,4 @@
 pub mod foraging;
 pub mod potential;
 
-pub use foraging::{EpisodeStats, Foraging, TaskConfig};
+pub use foraging::{EpisodeStats, Foraging, RewardCase, RewardInputs, RotationObs, TaskConfig};

@@ -1,0 +1,348 @@
+//! `forage train` with CMA-ES: the run folder, the iteration loop, checkpoints
+//! and resume.
+//!
+//! Every candidate of an iteration is scored on the same episodes (common random
+//! numbers): seeds come from (run seed, iteration, episode index) only, so the
+//! result does not depend on the number of threads, and a resumed run continues
+//! exactly where the killed one stopped.
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+use crate::driver::MlpDriver;
+use crate::eval::{episode_seed, run_episode, SeedDomain};
+use crate::learn::cmaes::{CmaEs, CmaMode, CmaOptions};
+use crate::policy::{write_atomic, Mlp, PolicyFile};
+use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
+use crate::task::EpisodeStats;
+
+/// The paper's network: 6 → 64 tanh → 64 tanh → 3 linear.
+pub const PAPER_SIZES: [usize; 4] = [OBS_DIM, 64, 64, ACT_DIM];
+
+/// Training options (stored in the run folder as `train.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainOptions {
+    /// Iterations (CMA-ES generations) to run in total.
+    pub iterations: usize,
+    /// Run seed: network initialisation, CMA-ES sampling, episode seeds.
+    pub seed: u64,
+    /// `full` (the paper's full covariance) or `sep` (diagonal).
+    pub cma: String,
+    /// Population size λ (the paper: 8).
+    pub popsize: usize,
+    /// Initial step size σ₀ (the paper: 0.1).
+    pub sigma0: f64,
+    /// Episodes per candidate (the paper: 3).
+    pub episodes: usize,
+    /// Hidden layer widths (the paper: 64, 64).
+    pub hidden: Vec<usize>,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        TrainOptions {
+            iterations: 200,
+            seed: 1,
+            cma: "full".into(),
+            popsize: 8,
+            sigma0: 0.1,
+            episodes: 3,
+            hidden: vec![64, 64],
+        }
+    }
+}
+
+impl TrainOptions {
+    fn mode(&self) -> anyhow::Result<CmaMode> {
+        match self.cma.as_str() {
+            "full" => Ok(CmaMode::Full),
+            "sep" => Ok(CmaMode::Sep),
+            o => bail!("--cma {o}: expected `full` or `sep`"),
+        }
+    }
+
+    /// Layer sizes of the network.
+    pub fn sizes(&self) -> Vec<usize> {
+        let mut s = vec![OBS_DIM];
+        s.extend(&self.hidden);
+        s.push(ACT_DIM);
+        s
+    }
+}
+
+/// One row of `log.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LogRow {
+    /// Iteration (1-based).
+    pub iteration: usize,
+    /// Mean over candidates of their mean episode return.
+    pub mean_reward: f64,
+    /// Best candidate's mean episode return.
+    pub max_reward: f64,
+    /// Fraction of this iteration's episodes that delivered the box.
+    pub success_rate: f64,
+    /// Macro steps simulated in this iteration.
+    pub sim_steps: u64,
+    /// Wall seconds this iteration took.
+    pub wall_seconds: f64,
+}
+
+const LOG_HEADER: &str = "iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds";
+
+impl LogRow {
+    fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{:.3}",
+            self.iteration,
+            self.mean_reward,
+            self.max_reward,
+            self.success_rate,
+            self.sim_steps,
+            self.wall_seconds
+        )
+    }
+}
+
+/// What the checkpoint holds besides the optimiser state.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Progress {
+    iterations_done: usize,
+    /// The optimiser state file (in the run folder) matching `iterations_done`.
+    cma_file: String,
+    best_fitness: f64,
+    best_params: Vec<f64>,
+    best_iteration: usize,
+    log: Vec<LogRow>,
+}
+
+/// The files of a run folder.
+pub struct RunDir {
+    /// The folder.
+    pub dir: PathBuf,
+}
+
+impl RunDir {
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+}
+
+/// Score candidates: every candidate on the same `seeds`, in parallel over
+/// (candidate, episode) pairs, results in index order.
+pub fn score(
+    template: &Foraging,
+    sizes: &[usize],
+    candidates: &[Vec<f64>],
+    seeds: &[u64],
+) -> Vec<Vec<EpisodeStats>> {
+    let jobs: Vec<(usize, usize)> = (0..candidates.len())
+        .flat_map(|c| (0..seeds.len()).map(move |e| (c, e)))
+        .collect();
+    let results: Vec<EpisodeStats> = jobs
+        .par_iter()
+        .map(|&(c, e)| {
+            let mut mlp = Mlp::new(sizes);
+            mlp.set_flat(&candidates[c]);
+            let mut driver = MlpDriver::new(mlp, None).expect("sizes match the task");
+            let mut env = template.clone();
+            run_episode(&mut env, &mut driver, seeds[e], None)
+        })
+        .collect();
+    results.chunks(seeds.len()).map(|c| c.to_vec()).collect()
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 {
+        0.0
+    } else {
+        s / n as f64
+    }
+}
+
+/// Write a policy file for `params` with the run's metadata.
+pub fn policy_file(
+    sizes: &[usize],
+    params: &[f64],
+    cfg: &Config,
+    opts: &TrainOptions,
+    iteration: usize,
+    fitness: f64,
+) -> PolicyFile {
+    let mut mlp = Mlp::new(sizes);
+    mlp.set_flat(params);
+    let meta = serde_json::json!({
+        "algorithm": "cma-es",
+        "cma": opts.cma,
+        "seed": opts.seed,
+        "iteration": iteration,
+        "fitness_mean_return": fitness,
+        "git_commit": git_commit(),
+        "train_options": opts,
+        "config": cfg,
+    });
+    PolicyFile::new(&mlp, None, meta)
+}
+
+/// The current git commit, if the binary runs inside a checkout.
+pub fn git_commit() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Called after every iteration with the new log row (for progress output).
+pub type OnIteration<'a> = &'a mut dyn FnMut(&LogRow, usize);
+
+/// Train (or resume) into `out`; returns the log.
+pub fn train(
+    cfg: &Config,
+    opts: &TrainOptions,
+    out: &Path,
+    resume: bool,
+    on_iter: OnIteration,
+) -> anyhow::Result<Vec<LogRow>> {
+    let run = RunDir {
+        dir: out.to_path_buf(),
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
+    let mode = opts.mode()?;
+    let sizes = opts.sizes();
+    let prog_path = run.path("checkpoint.json");
+    let (mut es, mut prog) = if resume && prog_path.exists() {
+        let stored: TrainOptions = serde_json::from_str(
+            &std::fs::read_to_string(run.path("train.json"))
+                .with_context(|| format!("{}: cannot read train.json to resume", out.display()))?,
+        )
+        .with_context(|| format!("{}/train.json", out.display()))?;
+        let same = TrainOptions {
+            iterations: opts.iterations,
+            ..stored.clone()
+        } == *opts;
+        if !same {
+            bail!(
+                "{}: cannot resume: the run was started with different options ({:?})",
+                out.display(),
+                stored
+            );
+        }
+        let stored_cfg = Config::load(&run.path("config.toml"))?;
+        if stored_cfg != *cfg {
+            bail!(
+                "{}: cannot resume: config differs from the run's config.toml",
+                out.display()
+            );
+        }
+        let prog: Progress = serde_json::from_str(&std::fs::read_to_string(&prog_path)?)
+            .with_context(|| format!("{}: corrupt checkpoint", prog_path.display()))?;
+        let ckpt = run.path(&prog.cma_file);
+        let es = CmaEs::load(&ckpt).with_context(|| format!("{}", ckpt.display()))?;
+        (es, prog)
+    } else {
+        if resume {
+            eprintln!("note: no checkpoint in {}, starting a new run", out.display());
+        }
+        write_atomic(&run.path("config.toml"), cfg.to_toml().as_bytes())?;
+        write_atomic(
+            &run.path("train.json"),
+            serde_json::to_string_pretty(opts)?.as_bytes(),
+        )?;
+        let mut mlp = Mlp::new(&sizes);
+        mlp.init(opts.seed);
+        let es = CmaEs::new(
+            mlp.flat().to_vec(),
+            opts.sigma0,
+            CmaOptions {
+                popsize: Some(opts.popsize),
+                mode,
+                seed: opts.seed,
+            },
+        )?;
+        let prog = Progress {
+            iterations_done: 0,
+            cma_file: String::new(),
+            best_fitness: f64::NEG_INFINITY,
+            best_params: mlp.flat().to_vec(),
+            best_iteration: 0,
+            log: Vec::new(),
+        };
+        (es, prog)
+    };
+    let template = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
+    write_log(&run, &prog.log)?;
+    while prog.iterations_done < opts.iterations {
+        let t0 = Instant::now();
+        let it = prog.iterations_done + 1;
+        let seeds: Vec<u64> = (0..opts.episodes as u64)
+            .map(|e| episode_seed(SeedDomain::Train, opts.seed, it as u64, e))
+            .collect();
+        let cands = es.ask();
+        let stats = score(&template, &sizes, &cands, &seeds);
+        let returns: Vec<f64> = stats
+            .iter()
+            .map(|eps| mean(eps.iter().map(|s| s.ret)))
+            .collect();
+        let fitness: Vec<f64> = returns.iter().map(|r| -r).collect();
+        es.tell(&fitness)?;
+        let (bi, &br) = returns
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(&a.0)))
+            .expect("population is not empty");
+        if br > prog.best_fitness {
+            prog.best_fitness = br;
+            prog.best_params = cands[bi].clone();
+            prog.best_iteration = it;
+            policy_file(&sizes, &cands[bi], cfg, opts, it, br).save(run.path("best.json"))?;
+        }
+        let all: Vec<&EpisodeStats> = stats.iter().flatten().collect();
+        let row = LogRow {
+            iteration: it,
+            mean_reward: mean(returns.iter().copied()),
+            max_reward: br,
+            success_rate: mean(all.iter().map(|s| s.success as u8 as f64)),
+            sim_steps: all.iter().map(|s| s.steps as u64).sum(),
+            wall_seconds: t0.elapsed().as_secs_f64(),
+        };
+        prog.log.push(row.clone());
+        prog.iterations_done = it;
+        // Optimiser state under a new name first, then the progress that names
+        // it, then drop the old state: a kill at any point leaves a consistent pair.
+        let old = std::mem::replace(&mut prog.cma_file, format!("checkpoint-{it:05}.cma"));
+        es.save(&run.path(&prog.cma_file))?;
+        write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
+        if !old.is_empty() {
+            let _ = std::fs::remove_file(run.path(&old));
+        }
+        policy_file(&sizes, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
+        write_log(&run, &prog.log)?;
+        on_iter(&row, it);
+    }
+    draw_curve(&run, &prog.log)?;
+    Ok(prog.log)
+}
+
+fn write_log(run: &RunDir, log: &[LogRow]) -> anyhow::Result<()> {
+    let mut s = Vec::new();
+    writeln!(s, "{LOG_HEADER}")?;
+    for r in log {
+        writeln!(s, "{}", r.csv())?;
+    }
+    write_atomic(&run.path("log.csv"), &s)?;
+    Ok(())
+}
+
+fn draw_curve(run: &RunDir, log: &[LogRow]) -> anyhow::Result<()> {
+    let _ = (run, log);
+    Ok(())
+}

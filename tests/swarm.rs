@@ -1,0 +1,109 @@
+//! The microscopic controllers and the formation on the real simulator.
+use forage::config::Config;
+use forage::sim::{Pose, World};
+use forage::swarm::{range_bearing, Controller, Formation, Swarm};
+use rand::{RngExt, SeedableRng};
+
+fn quiet_world() -> (Config, World) {
+    let mut c = Config::default();
+    c.world.noise.lidar.enabled = false;
+    c.world.noise.actuator.enabled = false;
+    let w = World::new(&c.world);
+    (c, w)
+}
+
+#[test]
+fn one_robot_reaches_random_targets_without_touching_walls() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for trial in 0..8 {
+        let (c, mut w) = quiet_world();
+        let half = c.world.arena.width / 2.0 - 0.5;
+        let start = Pose::new(
+            rng.random_range(-half..half),
+            rng.random_range(-half..half),
+            rng.random_range(-3.0..3.0),
+        );
+        let target = (rng.random_range(-half..half), rng.random_range(-half..half));
+        let r = w.add_robot(start);
+        let f = Formation::new(Pose::new(target.0, target.1, 0.0), 0.0001, 1.0, 1);
+        let mut s = Swarm::new(vec![r], f, Controller::paper(), 15.0, w.dt(), 13);
+        let mut reached = None;
+        let limit = (60.0 / w.dt()) as usize;
+        let wall = c.world.arena.width / 2.0 - c.world.robot.radius;
+        for k in 0..limit {
+            s.run(&mut w, 1, [0.0; 3], &c.swarm.formation, (2.5, 2.5));
+            let p = w.robot_pose(r);
+            assert!(
+                p.x.abs() < wall - 0.005 && p.y.abs() < wall - 0.005,
+                "trial {trial}: robot touched a wall at {p:?}"
+            );
+            let slot = s.formation.target_of(0);
+            if range_bearing(p, slot).0 < 0.1 {
+                reached = Some(k as f64 * w.dt());
+                break;
+            }
+        }
+        assert!(
+            reached.is_some(),
+            "trial {trial}: {start:?} → {target:?} not reached in 60 s"
+        );
+    }
+}
+
+/// vrot commanded by the paper controller with an obstacle at `bearing` (rad, CCW)
+/// 0.3 m ahead and a far target straight ahead.
+fn vrot_with_obstacle(bearing: f64) -> f64 {
+    let (_, mut w) = quiet_world();
+    let r = w.add_robot(Pose::new(-1.5, 0.0, 0.0));
+    let d = 0.3 + 0.1 + 0.1; // centre distance: gap 0.3 m to a 0.2 m box
+    w.add_box(
+        Pose::new(-1.5 + d * bearing.cos(), d * bearing.sin(), 0.0),
+        0.2,
+        1.0,
+    );
+    let f = Formation::new(Pose::new(2.0, 0.0, 0.0), 0.0001, 1.0, 1);
+    let mut s = Swarm::new(vec![r], f, Controller::paper(), 15.0, w.dt(), 13);
+    s.control(&mut w);
+    let (vl, vr) = w.wheel_speeds(r);
+    vr - vl
+}
+
+#[test]
+fn avoidance_turns_away_on_the_correct_side() {
+    // Obstacle on the front-left → turn right (clockwise, vr < vl), and mirrored.
+    let left = vrot_with_obstacle(0.9);
+    let right = vrot_with_obstacle(-0.9);
+    assert!(left < 0.0, "obstacle on the left: wheel difference {left}");
+    assert!(
+        right > 0.0,
+        "obstacle on the right: wheel difference {right}"
+    );
+}
+
+#[test]
+fn three_robots_settle_into_the_u() {
+    let (c, mut w) = quiet_world();
+    let pose = Pose::new(0.3, -0.2, 0.7);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let robots: Vec<_> = (0..3)
+        .map(|i| {
+            w.add_robot(Pose::new(
+                -1.2 + 0.5 * i as f64,
+                1.2 + rng.random_range(-0.2..0.2),
+                rng.random_range(-3.0..3.0),
+            ))
+        })
+        .collect();
+    let f = Formation::new(pose, 0.4, c.swarm.formation.alpha, 3);
+    let mut s = Swarm::new(robots.clone(), f, Controller::paper(), 15.0, w.dt(), 13);
+    // The formation holds still (rates 0) but reassigns slots like the task does.
+    for _ in 0..60 {
+        let pos = s.positions(&w);
+        s.formation.reassign(&pos);
+        s.run(&mut w, 60, [0.0; 3], &c.swarm.formation, (2.5, 2.5));
+    }
+    for (i, &r) in robots.iter().enumerate() {
+        let (d, _) = range_bearing(w.robot_pose(r), s.formation.target_of(i));
+        assert!(d < 0.12, "robot {i} is {d:.3} m from its slot");
+    }
+}

@@ -1,0 +1,139 @@
+//! The foraging MDP: reward cases of equation (7), observation invariance, determinism.
+use forage::config::Config;
+use forage::driver::ScriptedDriver;
+use forage::eval::{episode_seed, run_many, SeedDomain};
+use forage::sim::Pose;
+use forage::task::{Foraging, RewardCase, RewardInputs, TaskConfig};
+
+fn inputs(in_goal: bool, at_box: bool, sb: (f64, f64), bg: (f64, f64), pot: f64) -> RewardInputs {
+    RewardInputs {
+        box_in_goal: in_goal,
+        at_box,
+        swarm_box: sb,
+        box_goal: bg,
+        potential: pot,
+    }
+}
+
+#[test]
+fn reward_cases_of_equation_7() {
+    let t = TaskConfig::default();
+    let case = |r: RewardInputs| t.reward(&r);
+    // Box in goal wins over everything.
+    assert_eq!(
+        case(inputs(true, true, (1.0, 1.0), (1.0, 1.0), 0.9)),
+        (RewardCase::Goal, 100.0)
+    );
+    // Approaching, low potential: +1.
+    assert_eq!(
+        case(inputs(false, false, (1.0, 0.9), (1.0, 1.0), 0.1)),
+        (RewardCase::Approach, 1.0)
+    );
+    // Approaching but in the high-potential region: −1.
+    assert_eq!(
+        case(inputs(false, false, (1.0, 0.9), (1.0, 1.0), 0.3)),
+        (RewardCase::Other, -1.0)
+    );
+    // Not approaching: −1.
+    assert_eq!(
+        case(inputs(false, false, (1.0, 1.1), (1.0, 1.0), 0.0)),
+        (RewardCase::Other, -1.0)
+    );
+    // A change below improve_eps is not an improvement.
+    assert_eq!(
+        case(inputs(false, false, (1.0, 0.999), (1.0, 1.0), 0.0)),
+        (RewardCase::Other, -1.0)
+    );
+    // At the box, box closer to goal: +5.
+    assert_eq!(
+        case(inputs(false, true, (0.3, 0.3), (1.0, 0.9), 0.9)),
+        (RewardCase::Push, 5.0)
+    );
+    // At the box, box pushed away from the goal: −1 (approach never counts at the box).
+    assert_eq!(
+        case(inputs(false, true, (0.5, 0.3), (1.0, 1.1), 0.0)),
+        (RewardCase::Other, -1.0)
+    );
+}
+
+fn env() -> Foraging {
+    let c = Config::default();
+    Foraging::new(&c.world, &c.swarm, &c.task).unwrap()
+}
+
+/// Put the box and formation where we want them (robots on their slots).
+fn place(e: &mut Foraging, boxp: (f64, f64), f: Pose) {
+    e.reset_episode(3);
+    let b = e.current_box().unwrap();
+    e.world.set_box_pose(b, Pose::new(boxp.0, boxp.1, 0.0));
+    e.swarm.formation.pose = f;
+    let robots = e.swarm.robots.clone();
+    for (i, r) in robots.into_iter().enumerate() {
+        let (x, y) = e.swarm.formation.target_of(i);
+        e.world.set_robot_pose(r, Pose::new(x, y, f.theta));
+    }
+}
+
+#[test]
+fn observation_is_invariant_under_rotating_the_whole_scene() {
+    // The arena is square and the nest at its centre, so a quarter turn about the
+    // centre maps the scene onto itself.
+    let mut a = env();
+    let mut b = env();
+    let (bx, by) = (1.3, -0.7);
+    let f = Pose::new(-0.4, 0.9, 0.3);
+    place(&mut a, (bx, by), f);
+    let rot = |(x, y): (f64, f64)| (-y, x);
+    let (rx, ry) = rot((f.x, f.y));
+    place(
+        &mut b,
+        rot((bx, by)),
+        Pose::new(rx, ry, f.theta + std::f64::consts::FRAC_PI_2),
+    );
+    let (mut oa, mut ob) = ([0.0; 6], [0.0; 6]);
+    a.observe(&mut oa);
+    b.observe(&mut ob);
+    for i in 0..6 {
+        assert!((oa[i] - ob[i]).abs() < 1e-9, "entry {i}: {oa:?} vs {ob:?}");
+    }
+    // And the observation does see the box: moving it changes the observation.
+    place(&mut b, (bx + 0.5, by), f);
+    b.observe(&mut ob);
+    assert!((oa[0] - ob[0]).abs() > 1e-3);
+}
+
+#[test]
+fn episodes_are_deterministic_and_thread_count_independent() {
+    let e = env();
+    let seeds: Vec<u64> = (0..4)
+        .map(|i| episode_seed(SeedDomain::Eval, 9, 0, i))
+        .collect();
+    let d = ScriptedDriver::new();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let a = one.install(|| run_many(&e, &d, &seeds));
+    let b = two.install(|| run_many(&e, &d, &seeds));
+    assert_eq!(a, b);
+    // Different seeds give different episodes.
+    assert_ne!(a[0], a[1]);
+}
+
+#[test]
+fn scripted_baseline_delivers_most_boxes() {
+    let e = env();
+    let seeds: Vec<u64> = (0..10)
+        .map(|i| episode_seed(SeedDomain::Eval, 4242, 0, i))
+        .collect();
+    let stats = run_many(&e, &ScriptedDriver::new(), &seeds);
+    let wins = stats.iter().filter(|s| s.success).count();
+    assert!(wins >= 5, "baseline delivered {wins}/10");
+    for s in stats.iter().filter(|s| s.success) {
+        assert!(s.steps < 700 && s.final_distance == 0.0 && s.ret > 0.0);
+    }
+}

@@ -5,6 +5,21 @@ use anyhow::{bail, Context, Result};
 use std::borrow::Borrow;
 use std::path::Path;
 
+/// How frames are reduced to GIF's 256 colours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantise {
+    /// One fixed palette for every frame, built from the scene colours, their anti-aliasing
+    /// blends with the floor, a grey ramp and a coarse colour cube: small objects (a green box
+    /// among thousands of floor pixels) keep their exact colours and frames do not flicker.
+    SceneColours,
+    /// NeuQuant per frame (the gif crate's `from_rgba_speed`), speed 1..=30; for pictures
+    /// whose colours are not the scene's.
+    NeuQuant {
+        /// 1 = best, 30 = fastest.
+        speed: i32,
+    },
+}
+
 /// How an animation is made.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GifOptions {
@@ -16,8 +31,8 @@ pub struct GifOptions {
     pub every: usize,
     /// Extra delay on the last frame (ms), so the final state can be seen before the loop restarts.
     pub hold_last_ms: u32,
-    /// NeuQuant speed 1..=30 (higher = faster, coarser palette).
-    pub quantise_speed: i32,
+    /// Colour reduction.
+    pub quantise: Quantise,
     /// Loop forever (otherwise play once).
     pub repeat: bool,
     /// How the scenes are drawn.
@@ -31,7 +46,7 @@ impl Default for GifOptions {
             delay_ms: 80,
             every: 1,
             hold_last_ms: 1500,
-            quantise_speed: 10,
+            quantise: Quantise::SceneColours,
             repeat: true,
             scene: SceneOptions::default(),
         }
@@ -40,7 +55,101 @@ impl Default for GifOptions {
 
 fn centis(ms: u32) -> u16 {
     // Browsers treat delays below 2 cs as 10 cs, so 2 cs is the useful minimum.
-    ((ms + 5) / 10).clamp(2, u16::MAX as u32) as u16
+    ((ms.saturating_add(5)) / 10).clamp(2, u16::MAX as u32) as u16
+}
+
+/// The fixed palette of [`Quantise::SceneColours`] (at most 256 RGB entries).
+pub fn scene_palette() -> Vec<[u8; 3]> {
+    use super::scene::{BOX, FLOOR, NEST, ROBOT, TRAIL_COLOURS, WALL};
+    let mut base: Vec<[u8; 3]> = vec![
+        FLOOR,
+        WALL,
+        ROBOT,
+        BOX,
+        NEST,
+        [255, 170, 0],
+        [200, 90, 0],
+        [110, 40, 150],
+        [200, 0, 160],
+        [90, 90, 110],
+        [90, 10, 10],
+        [20, 90, 20],
+        [25, 25, 25],
+    ];
+    base.extend_from_slice(&TRAIL_COLOURS);
+    let mix = |a: [u8; 3], b: [u8; 3], t: f64| -> [u8; 3] {
+        let m = |x: u8, y: u8| (x as f64 * (1.0 - t) + y as f64 * t).round() as u8;
+        [m(a[0], b[0]), m(a[1], b[1]), m(a[2], b[2])]
+    };
+    let mut pal: Vec<[u8; 3]> = Vec::with_capacity(256);
+    let push = |c: [u8; 3], pal: &mut Vec<[u8; 3]>| {
+        if !pal.contains(&c) && pal.len() < 256 {
+            pal.push(c);
+        }
+    };
+    // Exact colours, then their edges against the floor, then against each other's neighbours
+    // that matter most: robot on nest, box on nest.
+    for &c in &base {
+        push(c, &mut pal);
+    }
+    for &c in &base {
+        for t in [0.2, 0.4, 0.6, 0.8] {
+            push(mix(FLOOR, c, t), &mut pal);
+        }
+    }
+    let nest_on_floor = mix(FLOOR, NEST, 80.0 / 255.0);
+    for &c in &[nest_on_floor, mix(nest_on_floor, BOX, 70.0 / 255.0)] {
+        push(c, &mut pal);
+    }
+    for &c in &[ROBOT, BOX, [25, 25, 25], WALL] {
+        for t in [0.33, 0.66] {
+            push(mix(nest_on_floor, c, t), &mut pal);
+        }
+    }
+    for g in 0..24u32 {
+        let v = (g * 255 / 23) as u8;
+        push([v, v, v], &mut pal);
+    }
+    // Whatever is left: a coarse colour cube, for anything else drawn on a scene.
+    for r in 0..5u32 {
+        for g in 0..5u32 {
+            for b in 0..5u32 {
+                push(
+                    [
+                        (r * 255 / 4) as u8,
+                        (g * 255 / 4) as u8,
+                        (b * 255 / 4) as u8,
+                    ],
+                    &mut pal,
+                );
+            }
+        }
+    }
+    pal
+}
+
+/// Map RGB pixels to their nearest palette entries (weighted RGB distance), caching repeats.
+fn index_pixels(
+    rgb: &[u8],
+    pal: &[[u8; 3]],
+    cache: &mut std::collections::HashMap<[u8; 3], u8>,
+) -> Vec<u8> {
+    rgb.chunks_exact(3)
+        .map(|p| {
+            let c = [p[0], p[1], p[2]];
+            *cache.entry(c).or_insert_with(|| {
+                let d = |q: &[u8; 3]| {
+                    let e = |k: usize, w: i32| w * (c[k] as i32 - q[k] as i32).pow(2);
+                    e(0, 3) + e(1, 4) + e(2, 2)
+                };
+                // The palette has ≤ 256 entries, so the index fits in a u8.
+                pal.iter()
+                    .enumerate()
+                    .min_by_key(|(_, q)| d(q))
+                    .map_or(0, |(i, _)| i as u8)
+            })
+        })
+        .collect()
 }
 
 /// Encode the frames as an animated GIF, in memory.
@@ -52,12 +161,14 @@ where
     if opts.every == 0 {
         bail!("gif: `every` must be ≥ 1 (keep one frame out of every N)");
     }
-    if !(1..=30).contains(&opts.quantise_speed) {
-        bail!(
-            "gif: quantise_speed = {} must be in 1..=30",
-            opts.quantise_speed
-        );
+    if let Quantise::NeuQuant { speed } = opts.quantise {
+        if !(1..=30).contains(&speed) {
+            bail!("gif: NeuQuant speed = {speed} must be in 1..=30");
+        }
     }
+    let pal = scene_palette();
+    let pal_bytes: Vec<u8> = pal.iter().flatten().copied().collect();
+    let mut cache = std::collections::HashMap::new();
     // The encoder owns its buffer and hands it back, trailer written, from `into_inner`.
     let mut enc: Option<gif::Encoder<Vec<u8>>> = None;
     let mut size = (0u16, 0u16);
@@ -69,7 +180,7 @@ where
     let write = |enc: &mut gif::Encoder<Vec<u8>>, f: &gif::Frame| -> Result<()> {
         enc.write_frame(f).context("gif: cannot write frame")
     };
-    let make = |scene: &Scene, size: &mut (u16, u16)| -> Result<gif::Frame<'static>> {
+    let mut make = |scene: &Scene, size: &mut (u16, u16)| -> Result<gif::Frame<'static>> {
         let img = render_rgb(scene, opts.width_px, &opts.scene)?;
         let (w, h) = (
             u16::try_from(img.width).context("gif: frame too wide")?,
@@ -83,10 +194,22 @@ where
             );
         }
         *size = (w, h);
-        let mut rgba = img.to_rgba();
-        let mut f = gif::Frame::from_rgba_speed(w, h, &mut rgba, opts.quantise_speed);
+        let mut f = match opts.quantise {
+            Quantise::SceneColours => {
+                let idx = index_pixels(&img.data, &pal, &mut cache);
+                gif::Frame::from_indexed_pixels(w, h, idx, None)
+            }
+            Quantise::NeuQuant { speed } => {
+                let mut rgba = img.to_rgba();
+                gif::Frame::from_rgba_speed(w, h, &mut rgba, speed)
+            }
+        };
         f.delay = delay;
         Ok(f)
+    };
+    let global: &[u8] = match opts.quantise {
+        Quantise::SceneColours => &pal_bytes,
+        Quantise::NeuQuant { .. } => &[],
     };
     for (i, item) in frames.into_iter().enumerate() {
         let scene = item.borrow();
@@ -95,7 +218,7 @@ where
             let e = match enc.as_mut() {
                 Some(e) => e,
                 None => {
-                    let mut e = gif::Encoder::new(Vec::new(), size.0, size.1, &[])
+                    let mut e = gif::Encoder::new(Vec::new(), size.0, size.1, global)
                         .context("gif: cannot start")?;
                     if opts.repeat {
                         e.set_repeat(gif::Repeat::Infinite)
@@ -127,7 +250,7 @@ where
     let (Some(mut e), Some(mut last)) = (enc, pending) else {
         bail!("gif: no frames to write");
     };
-    last.delay = centis(opts.delay_ms + opts.hold_last_ms);
+    last.delay = centis(opts.delay_ms.saturating_add(opts.hold_last_ms));
     write(&mut e, &last)?;
     e.into_inner().context("gif: cannot finish")
 }
@@ -179,6 +302,18 @@ mod tests {
             assert_eq!(px.len(), 200 * 200 * 4);
             assert!(distinct_colours(px, 4) > 10);
         }
+        if let Some(dir) = std::env::var_os("FORAGE_RENDER_OUT") {
+            // One decoded frame as PNG, to look at the quantised colours.
+            let png = crate::render::io::encode_png(200, 200, png::ColorType::Rgba, &frames[2].1);
+            look("anim_frame.png", &png.unwrap());
+            let _ = dir;
+        }
+        // The scene's own colours survive quantisation exactly (the green box is a few dozen
+        // pixels among 40,000).
+        let has = |px: &[u8], c: [u8; 3]| px.chunks_exact(4).filter(|p| p[..3] == c).count();
+        assert!(has(&frames[2].1, crate::render::scene::BOX) > 10);
+        assert!(has(&frames[2].1, crate::render::scene::ROBOT) > 10);
+        assert!(scene_palette().len() <= 256);
         // The robots move, so consecutive frames differ.
         assert_ne!(frames[0].1, frames[1].1);
     }
@@ -190,6 +325,18 @@ mod tests {
         let one = vec![sample_scene(0.3)];
         let bad = GifOptions {
             every: 0,
+            ..GifOptions::default()
+        };
+        assert!(encode_gif(&one, &bad).is_err());
+        let nq = GifOptions {
+            quantise: Quantise::NeuQuant { speed: 10 },
+            width_px: 120,
+            ..GifOptions::default()
+        };
+        let (_, _, f) = decode(&encode_gif(&one, &nq).unwrap());
+        assert_eq!(f.len(), 1);
+        let bad = GifOptions {
+            quantise: Quantise::NeuQuant { speed: 0 },
             ..GifOptions::default()
         };
         assert!(encode_gif(&one, &bad).is_err());

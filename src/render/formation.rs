@@ -63,7 +63,7 @@ fn arc(c: Point, r: f64, a0: f64, a1: f64) -> Vec<Point> {
 /// Draw the diagram into an RGB image.
 pub fn render_formation(d: &FormationDiagram) -> Result<RgbImage> {
     let fin = |v: f64| v.is_finite();
-    if !(fin(d.x) && fin(d.y) && fin(d.theta)) || !(fin(d.radius) && d.radius > 0.0) {
+    if !(fin(d.x) && fin(d.y) && fin(d.theta) && fin(d.radius) && d.radius > 0.0) {
         bail!(
             "formation diagram: pose must be finite and radius > 0 (radius = {})",
             d.radius

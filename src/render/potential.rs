@@ -104,14 +104,14 @@ impl PotentialFigure {
         if !fin(self.box_xy) || !fin(self.goal) || !self.box_theta.is_finite() {
             bail!("potential figure: box and goal positions must be finite");
         }
-        if !pos(self.box_size) || !(self.robot_radius.is_finite() && self.robot_radius >= 0.0) {
+        if !(pos(self.box_size) && self.robot_radius.is_finite() && self.robot_radius >= 0.0) {
             bail!(
                 "potential figure: box_size = {} must be > 0 and robot_radius = {} ≥ 0",
                 self.box_size,
                 self.robot_radius
             );
         }
-        if !pos(self.beta) || !pos(self.half_view) || !(self.epsilon > 0.0 && self.epsilon < 1.0) {
+        if !(pos(self.beta) && pos(self.half_view) && self.epsilon > 0.0 && self.epsilon < 1.0) {
             bail!(
                 "potential figure: need beta > 0 (got {}), half_view > 0 (got {}), 0 < epsilon < 1 (got {})",
                 self.beta,

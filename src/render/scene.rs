@@ -187,7 +187,7 @@ fn circle(
     fill: Option<&Paint>,
     edge: Option<(&Paint, f32)>,
 ) {
-    if !finite(c) || !(r.is_finite() && r > 0.0) {
+    if !(finite(c) && r.is_finite() && r > 0.0) {
         return;
     }
     let (x, y) = v.px(c);
@@ -347,7 +347,7 @@ pub fn render_pixmap(scene: &Scene, width_px: u32, opts: &SceneOptions) -> Resul
 
     // Boxes.
     for b in &s.boxes {
-        if !finite((b.x, b.y)) || !b.theta.is_finite() || !(b.size.is_finite() && b.size > 0.0) {
+        if !(finite((b.x, b.y)) && b.theta.is_finite() && b.size.is_finite() && b.size > 0.0) {
             continue;
         }
         let h = b.size / 2.0;

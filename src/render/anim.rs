@@ -290,7 +290,12 @@ mod tests {
             every: 4,
             ..GifOptions::default()
         };
+        let t0 = std::time::Instant::now();
         let bytes = encode_gif(&scenes, &opts).unwrap();
+        eprintln!(
+            "gif: 4 frames of 200 px in {:.1} ms",
+            t0.elapsed().as_secs_f64() * 1e3
+        );
         look("anim.gif", &bytes);
         let (w, h, frames) = decode(&bytes);
         assert_eq!((w, h), (200, 200));

@@ -690,7 +690,15 @@ pub(crate) mod tests {
             render_pixmap(&s, 500, &opts).unwrap();
         }
         let per = t0.elapsed().as_secs_f64() / n as f64;
-        eprintln!("scene 500 px frame: {:.3} ms", per * 1e3);
+        let t1 = std::time::Instant::now();
+        for _ in 0..10 {
+            render_png(&s, 500).unwrap();
+        }
+        eprintln!(
+            "scene 500 px: raster {:.3} ms/frame, with label + PNG encoding {:.3} ms",
+            per * 1e3,
+            t1.elapsed().as_secs_f64() / 10.0 * 1e3
+        );
         // Generous bound for a shared 2-core machine; the target is ~1 ms.
         assert!(per < 0.05, "{per} s per frame");
     }

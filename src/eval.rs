@@ -16,6 +16,8 @@ pub enum SeedDomain {
     Train = 1,
     /// Evaluation episodes (`forage eval`, sweeps, the baseline).
     Eval = 2,
+    /// Held-out episodes training uses to choose its best policy.
+    Validation = 3,
 }
 
 /// A 64-bit seed for episode `index` of `group` (e.g. an iteration) of a run

@@ -42,6 +42,14 @@ pub struct TrainOptions {
     pub episodes: usize,
     /// Hidden layer widths (the paper: 64, 64).
     pub hidden: Vec<usize>,
+    /// Every this many iterations, the distribution mean and the iteration's best
+    /// candidate are scored on `validate_episodes` held-out episodes, and
+    /// `best.json` is the best validated policy (0 = never; then `best.json` is
+    /// the best 3-episode candidate, which selection on noise flatters).
+    pub validate_every: usize,
+    /// Episodes of each validation (seeds of their own domain, never used for
+    /// training updates or for `forage eval`).
+    pub validate_episodes: usize,
 }
 
 impl Default for TrainOptions {
@@ -54,6 +62,8 @@ impl Default for TrainOptions {
             sigma0: 0.1,
             episodes: 3,
             hidden: vec![64, 64],
+            validate_every: 10,
+            validate_episodes: 24,
         }
     }
 }
@@ -91,20 +101,28 @@ pub struct LogRow {
     pub sim_steps: u64,
     /// Wall seconds this iteration took.
     pub wall_seconds: f64,
+    /// Validation success rate of the policy kept as best after this iteration
+    /// (NaN when no validation ran this iteration).
+    pub val_success: f64,
+    /// Its validation mean return (NaN when no validation ran).
+    pub val_return: f64,
 }
 
-const LOG_HEADER: &str = "iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds";
+const LOG_HEADER: &str =
+    "iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds,val_success,val_return";
 
 impl LogRow {
     fn csv(&self) -> String {
         format!(
-            "{},{},{},{},{},{:.3}",
+            "{},{},{},{},{},{:.3},{},{}",
             self.iteration,
             self.mean_reward,
             self.max_reward,
             self.success_rate,
             self.sim_steps,
-            self.wall_seconds
+            self.wall_seconds,
+            self.val_success,
+            self.val_return
         )
     }
 }
@@ -118,6 +136,8 @@ struct Progress {
     best_fitness: f64,
     best_params: Vec<f64>,
     best_iteration: usize,
+    /// (success rate, mean return) of `best_params` on the validation episodes.
+    best_validation: Option<(f64, f64)>,
     log: Vec<LogRow>,
 }
 
@@ -250,7 +270,10 @@ pub fn train(
         (es, prog)
     } else {
         if resume {
-            eprintln!("note: no checkpoint in {}, starting a new run", out.display());
+            eprintln!(
+                "note: no checkpoint in {}, starting a new run",
+                out.display()
+            );
         }
         write_atomic(&run.path("config.toml"), cfg.to_toml().as_bytes())?;
         write_atomic(
@@ -274,6 +297,7 @@ pub fn train(
             best_fitness: f64::NEG_INFINITY,
             best_params: mlp.flat().to_vec(),
             best_iteration: 0,
+            best_validation: None,
             log: Vec::new(),
         };
         (es, prog)
@@ -299,11 +323,39 @@ pub fn train(
             .enumerate()
             .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(&a.0)))
             .expect("population is not empty");
-        if br > prog.best_fitness {
+        if opts.validate_every == 0 && br > prog.best_fitness {
             prog.best_fitness = br;
             prog.best_params = cands[bi].clone();
             prog.best_iteration = it;
             policy_file(&sizes, &cands[bi], cfg, opts, it, br).save(run.path("best.json"))?;
+        }
+        let (mut val_success, mut val_return) = (f64::NAN, f64::NAN);
+        if opts.validate_every > 0 && it % opts.validate_every == 0 {
+            let vseeds: Vec<u64> = (0..opts.validate_episodes as u64)
+                .map(|e| episode_seed(SeedDomain::Validation, opts.seed, 0, e))
+                .collect();
+            let pair = [es.mean().to_vec(), cands[bi].clone()];
+            let vstats = score(&template, &sizes, &pair, &vseeds);
+            for (params, st) in pair.iter().zip(&vstats) {
+                let v = (
+                    mean(st.iter().map(|s| s.success as u8 as f64)),
+                    mean(st.iter().map(|s| s.ret)),
+                );
+                let better = match prog.best_validation {
+                    None => true,
+                    Some(b) => v.0 > b.0 || (v.0 == b.0 && v.1 > b.1),
+                };
+                if better {
+                    prog.best_validation = Some(v);
+                    prog.best_fitness = v.1;
+                    prog.best_params = params.clone();
+                    prog.best_iteration = it;
+                    policy_file(&sizes, params, cfg, opts, it, v.1).save(run.path("best.json"))?;
+                }
+            }
+            if let Some(b) = prog.best_validation {
+                (val_success, val_return) = b;
+            }
         }
         let all: Vec<&EpisodeStats> = stats.iter().flatten().collect();
         let row = LogRow {
@@ -313,6 +365,8 @@ pub fn train(
             success_rate: mean(all.iter().map(|s| s.success as u8 as f64)),
             sim_steps: all.iter().map(|s| s.steps as u64).sum(),
             wall_seconds: t0.elapsed().as_secs_f64(),
+            val_success,
+            val_return,
         };
         prog.log.push(row.clone());
         prog.iterations_done = it;

@@ -35,6 +35,16 @@ pub struct TrainArgs {
     /// Episodes per candidate per iteration (common to all candidates).
     #[arg(long, default_value_t = 3)]
     pub episodes: usize,
+    /// Validate the CMA-ES mean and the best candidate every N iterations on
+    /// held-out episodes; best.json is the best validated policy (0 = off).
+    #[arg(long, default_value_t = 10)]
+    pub validate_every: usize,
+    /// Episodes per validation.
+    #[arg(long, default_value_t = 24)]
+    pub validate_episodes: usize,
+    /// Hidden layer widths, comma-separated (the paper: 64,64).
+    #[arg(long, value_delimiter = ',', default_value = "64,64")]
+    pub hidden: Vec<usize>,
     /// Continue a killed run in --out from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
@@ -50,7 +60,9 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         popsize: a.popsize,
         sigma0: a.sigma0,
         episodes: a.episodes,
-        ..TrainOptions::default()
+        hidden: a.hidden.clone(),
+        validate_every: a.validate_every,
+        validate_episodes: a.validate_episodes,
     };
     let pb = progress(a.iterations as u64, "train");
     let t0 = std::time::Instant::now();
@@ -77,10 +89,7 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
             100.0 * r.success_rate
         );
     }
-    println!(
-        "this session    {:.1} s wall",
-        t0.elapsed().as_secs_f64()
-    );
+    println!("this session    {:.1} s wall", t0.elapsed().as_secs_f64());
     println!(
         "evaluate with   forage eval --policy {}",
         a.out.join("best.json").display()

@@ -16,8 +16,9 @@
 //! `(‖U‖/2)^β > ε` ⇔ φ > 2·asin(ε^(1/β)) ≈ 153.6°: a thin lens around the segment a–b, i.e. the
 //! strip behind the box where a pushing robot belongs.
 //!
-//! The math functions are pure and independent of rendering, for the task's reward to reuse.
+//! The math lives in `task::potential` (the reward uses it); this module draws it.
 use super::io::{check_size, RgbImage};
+use crate::task::potential;
 use anyhow::{anyhow, bail, Result};
 use std::path::Path;
 
@@ -35,28 +36,21 @@ fn unit((x, y): Vec2) -> Vec2 {
     }
 }
 
-/// Where the attractive (+1) charge sits: `box + offset · unit(box − goal)`. If the box is at the
-/// goal the direction is undefined; the charge then coincides with the box centre and U ≡ 0.
+/// Where the attractive (+1) charge sits (the reward's own definition, `task::potential`).
 pub fn attractive_point(box_xy: Vec2, goal: Vec2, offset: f64) -> Vec2 {
-    let d = unit((box_xy.0 - goal.0, box_xy.1 - goal.1));
-    (box_xy.0 + offset * d.0, box_xy.1 + offset * d.1)
+    potential::attractor(box_xy, goal, offset)
 }
 
-/// The field U at (x, y) (eq. 8): `unit(x − a) − unit(x − box)`; each component in [−2, 2].
+/// The field U at (x, y) (eq. 8), as the reward computes it.
 pub fn potential(x: f64, y: f64, box_xy: Vec2, goal: Vec2, offset: f64) -> Vec2 {
-    let a = attractive_point(box_xy, goal, offset);
-    let pa = unit((x - a.0, y - a.1));
-    let pb = unit((x - box_xy.0, y - box_xy.1));
-    (pa.0 - pb.0, pa.1 - pb.1)
+    potential::field((x, y), box_xy, goal, offset)
 }
 
-/// The normalised magnitude raised to β: `(‖U(x, y)‖ / 2)^β`, in [0, 1] (2 is ‖U‖'s maximum).
+/// (‖U‖/2)^β at (x, y), as the reward computes it.
 pub fn magnitude_beta(x: f64, y: f64, box_xy: Vec2, goal: Vec2, offset: f64, beta: f64) -> f64 {
-    let (ux, uy) = potential(x, y, box_xy, goal, offset);
-    (0.5 * ux.hypot(uy)).min(1.0).powf(beta)
+    potential::magnitude_beta((x, y), box_xy, goal, offset, beta)
 }
 
-/// What Figure 5 shows: one box, one goal, the exponent and the threshold.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PotentialFigure {
     /// Box centre (m).

@@ -33,6 +33,11 @@ pub struct TaskConfig {
     pub wall_margin: f64,
     /// Boxes are placed at least this far (m) outside the nest's edge.
     pub nest_margin: f64,
+    /// What "improves dist(·,·)" of equation (7) compares against: `best` = the
+    /// best (smallest) distance so far in the episode (for the current box), so
+    /// moving back and forth earns nothing; `step` = the distance one macro step
+    /// earlier (the literal reading, which oscillation can farm).
+    pub progress: Progress,
     /// What the observation's "formation rotation" is: `rate` = the rotation rate
     /// applied in the last macro step (normalised to [−1, 1]; keeps the
     /// observation invariant under rotating the whole scene), or `heading` = the
@@ -60,6 +65,7 @@ impl Default for TaskConfig {
             improve_eps: 0.002,
             wall_margin: 0.6,
             nest_margin: 0.6,
+            progress: Progress::Best,
             rotation_obs: RotationObs::Rate,
             reward_goal: 100.0,
             reward_approach: 1.0,
@@ -111,6 +117,16 @@ impl TaskConfig {
         }
         Ok(())
     }
+}
+
+/// The reference distance of "improves" (see `TaskConfig::progress`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Progress {
+    /// Best distance so far in the episode.
+    Best,
+    /// Distance one macro step earlier.
+    Step,
 }
 
 /// The observation's formation-rotation entry (see `TaskConfig::rotation_obs`).
@@ -208,6 +224,8 @@ pub struct Foraging {
     done: bool,
     last_case: Option<RewardCase>,
     last_rates: [f64; 3],
+    /// Best (swarm–box, box–goal) distances so far for the current box.
+    best: (f64, f64),
 }
 
 /// Observation size: (dist, angle) swarm→box, (dist, angle) box→goal, rotation, scale.
@@ -268,6 +286,7 @@ impl Foraging {
             done: false,
             last_case: None,
             last_rates: [0.0; 3],
+            best: (f64::INFINITY, f64::INFINITY),
         }
     }
 
@@ -450,7 +469,11 @@ impl Foraging {
             clip(a[2]) * f.max_scale_rate,
         ];
         self.last_rates = [clip(a[0]), clip(a[1]), clip(a[2])];
-        let (sb0, bg0) = self.distances(b);
+        let (mut sb0, mut bg0) = self.distances(b);
+        if self.task.progress == Progress::Best {
+            self.best = (self.best.0.min(sb0), self.best.1.min(bg0));
+            (sb0, bg0) = self.best;
+        }
         let positions = self.swarm.positions(&self.world);
         self.swarm.formation.reassign(&positions);
         let half = {
@@ -484,6 +507,7 @@ impl Foraging {
         if in_goal {
             self.world.remove_box(b);
             self.current += 1;
+            self.best = (f64::INFINITY, f64::INFINITY);
         }
         let all_home = self.current >= self.boxes.len();
         let truncated = !all_home && self.steps >= self.task.max_steps;

@@ -5,4 +5,6 @@
 pub mod foraging;
 pub mod potential;
 
-pub use foraging::{EpisodeStats, Foraging, RewardCase, RewardInputs, RotationObs, TaskConfig};
+pub use foraging::{
+    EpisodeStats, Foraging, Progress, RewardCase, RewardInputs, RotationObs, TaskConfig,
+};

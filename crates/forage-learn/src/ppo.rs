@@ -10,8 +10,17 @@
 //! truncation the value of the final observation is bootstrapped into the
 //! last reward (CleanRL treats truncation as termination).
 //!
-//! Determinism: each environment runs its rollout segment with its own RNG
-//! stream derived from (seed, update, env index), in parallel with rayon;
+//! Two rollout modes. *Continuing* (CleanRL's): every environment runs
+//! `num_steps` steps per update and carries its unfinished episode over to
+//! the next update. *Episodic* (`episodes_per_update > 0`): every update runs
+//! that many whole episodes, each from a reset with a seed from (update,
+//! episode index); nothing of an episode outlives its update, so the learner's
+//! whole state is [`PpoState`] and a run resumed from it continues exactly
+//! as if it had never stopped.
+//!
+//! Determinism: each environment (continuing) or episode (episodic) runs with
+//! its own RNG stream derived from (seed, update, index), in parallel with
+//! rayon; minibatch shuffling uses a stream derived from (seed, update);
 //! everything else is sequential, so a seed fixes the whole run for any
 //! thread count.
 
@@ -21,6 +30,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Every PPO hyper-parameter, with the paper's (γ, λ, lr) and CleanRL's
 /// defaults for the rest.
@@ -31,8 +41,14 @@ pub struct PpoConfig {
     pub seed: u64,
     /// Environments stepped in parallel.
     pub num_envs: usize,
-    /// Steps per environment per rollout (batch = num_envs × num_steps).
+    /// Steps per environment per rollout (batch = num_envs × num_steps); in
+    /// episodic mode the longest episode (longer ones are cut and bootstrapped
+    /// like a time limit).
     pub num_steps: usize,
+    /// 0: continuing rollouts. Otherwise episodic mode: each update runs this
+    /// many whole episodes from reset (spread over `num_envs` environments;
+    /// the result does not depend on `num_envs`), so the batch size varies.
+    pub episodes_per_update: usize,
     /// Total environment steps of the run (for learning-rate annealing).
     pub total_timesteps: u64,
     /// Adam learning rate (paper: 3·10⁻⁴).
@@ -75,6 +91,7 @@ impl Default for PpoConfig {
             seed: 1,
             num_envs: 8,
             num_steps: 256,
+            episodes_per_update: 0,
             total_timesteps: 1_000_000,
             learning_rate: 3e-4,
             anneal_lr: true,
@@ -251,6 +268,66 @@ pub struct UpdateStats {
     pub std: f64,
     /// Learning rate used.
     pub learning_rate: f64,
+    /// Environment steps of this update (its batch size).
+    pub env_steps: u64,
+    /// Returns of the episodes that ended during this rollout, in order.
+    pub episode_returns: Vec<f64>,
+    /// Their lengths (steps).
+    pub episode_lengths: Vec<usize>,
+    /// Whether each ended in a terminal state (not a time limit or a cut).
+    pub episode_terminated: Vec<bool>,
+}
+
+/// Seed of episode `k` (0-based) of update `u` (1-based) in episodic mode.
+pub type EpisodeSeeder = Arc<dyn Fn(u64, u64) -> u64 + Send + Sync>;
+
+/// Everything a PPO learner in episodic mode needs to continue exactly:
+/// parameters, Adam moments, observation statistics and counters. Floats are
+/// stored as their bit patterns so a JSON round trip is exact.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PpoState {
+    /// Updates done.
+    pub update: u64,
+    /// Environment steps done.
+    pub global_step: u64,
+    /// Policy-mean network parameters (bits of f64).
+    pub actor: Vec<u64>,
+    /// Log standard deviations (bits).
+    pub log_std: Vec<u64>,
+    /// Value network parameters (bits).
+    pub critic: Vec<u64>,
+    /// Adam first moments over (actor, log_std, critic) (bits).
+    pub adam_m: Vec<u64>,
+    /// Adam second moments (bits).
+    pub adam_v: Vec<u64>,
+    /// Adam step count.
+    pub adam_t: u64,
+    /// Running observation mean (bits).
+    pub obs_mean: Vec<u64>,
+    /// Running observation variance (bits).
+    pub obs_var: Vec<u64>,
+    /// Running observation count (bits).
+    pub obs_count: u64,
+}
+
+fn to_bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Decodes `bits` into `out`, checking the length.
+fn from_bits(bits: &[u64], out: &mut [f64], what: &str) -> Result<(), String> {
+    if bits.len() != out.len() {
+        return Err(format!(
+            "PPO state: `{what}` has {} values, this learner needs {}",
+            bits.len(),
+            out.len()
+        ));
+    }
+    for (o, b) in out.iter_mut().zip(bits) {
+        *o = f64::from_bits(*b);
+    }
+    Ok(())
 }
 
 /// One environment with its persistent episode state.
@@ -260,6 +337,7 @@ struct Worker<E> {
     index: usize,
     episodes: u64,
     ep_return: f64,
+    ep_len: usize,
 }
 
 /// One environment's rollout segment.
@@ -274,6 +352,72 @@ struct Segment {
     last_value: f64,
     raw_obs: Vec<f64>,
     finished_returns: Vec<f64>,
+    finished_lengths: Vec<usize>,
+    finished_terminated: Vec<bool>,
+    /// Episode index within the update (episodic mode), for ordering.
+    episode: usize,
+}
+
+/// The networks and buffers one rollout thread acts with.
+struct Actor<'a> {
+    actor: &'a Mlp,
+    critic: &'a Mlp,
+    log_std: &'a [f64],
+    norm: Option<&'a ObsNorm>,
+    sa: Scratch,
+    sc: Scratch,
+    x: Vec<f64>,
+    mu: Vec<f64>,
+    a: Vec<f64>,
+}
+
+impl<'a> Actor<'a> {
+    fn new(actor: &'a Mlp, critic: &'a Mlp, log_std: &'a [f64], norm: Option<&'a ObsNorm>) -> Self {
+        Actor {
+            sa: Scratch::new(actor),
+            sc: Scratch::new(critic),
+            x: vec![0.0; actor.input_dim()],
+            mu: vec![0.0; actor.output_dim()],
+            a: vec![0.0; actor.output_dim()],
+            actor,
+            critic,
+            log_std,
+            norm,
+        }
+    }
+
+    fn normalise(&mut self, obs: &[f64]) {
+        match self.norm {
+            Some(n) => n.apply(obs, &mut self.x),
+            None => self.x.copy_from_slice(obs),
+        }
+    }
+
+    /// V(obs).
+    fn value(&mut self, obs: &[f64]) -> f64 {
+        self.normalise(obs);
+        let mut v = [0.0];
+        self.critic.forward_with(&mut self.sc, &self.x, &mut v);
+        v[0]
+    }
+
+    /// Samples an action for `obs` into `self.a` and records the sample
+    /// (observation, action, log-probability, value) in `s`.
+    fn act(&mut self, obs: &[f64], rng: &mut ChaCha8Rng, s: &mut Segment) {
+        self.normalise(obs);
+        let mut v = [0.0];
+        self.actor.forward_with(&mut self.sa, &self.x, &mut self.mu);
+        self.critic.forward_with(&mut self.sc, &self.x, &mut v);
+        for d in 0..self.a.len() {
+            let e: f64 = StandardNormal.sample(rng);
+            self.a[d] = self.mu[d] + self.log_std[d].exp() * e;
+        }
+        s.obs.extend_from_slice(&self.x);
+        s.raw_obs.extend_from_slice(obs);
+        s.actions.extend_from_slice(&self.a);
+        s.logp.push(gaussian_logp(&self.a, &self.mu, self.log_std));
+        s.values.push(v[0]);
+    }
 }
 
 /// SplitMix64 finaliser: decorrelates seeds built from small integers.
@@ -294,8 +438,8 @@ pub struct Ppo<E: Env> {
     critic: Mlp,
     adam: Adam,
     obs_rms: RunningMeanStd,
-    rng: ChaCha8Rng,
     workers: Vec<Worker<E>>,
+    seeder: EpisodeSeeder,
     update: u64,
     global_step: u64,
 }
@@ -306,7 +450,7 @@ impl<E: Env + Send> Ppo<E> {
         if cfg.num_envs == 0 || cfg.num_steps == 0 || cfg.num_minibatches == 0 {
             return Err("num_envs, num_steps and num_minibatches must be positive".into());
         }
-        if cfg.num_envs * cfg.num_steps < cfg.num_minibatches {
+        if cfg.episodes_per_update == 0 && cfg.num_envs * cfg.num_steps < cfg.num_minibatches {
             return Err("batch (num_envs × num_steps) is smaller than num_minibatches".into());
         }
         let probe = make_env(0);
@@ -339,17 +483,21 @@ impl<E: Env + Send> Ppo<E> {
                 index: i,
                 episodes: 0,
                 ep_return: 0.0,
+                ep_len: 0,
             })
             .collect();
-        for w in &mut workers {
-            let seed = mix(mix(cfg.seed) ^ mix(w.index as u64 + 1) ^ mix(w.episodes));
-            w.env.reset(seed, &mut w.obs);
+        if cfg.episodes_per_update == 0 {
+            for w in &mut workers {
+                let seed = mix(mix(cfg.seed) ^ mix(w.index as u64 + 1) ^ mix(w.episodes));
+                w.env.reset(seed, &mut w.obs);
+            }
         }
+        let run_seed = cfg.seed;
         Ok(Ppo {
             log_std: vec![cfg.init_log_std; ad],
             adam: Adam::new(n_params),
             obs_rms: RunningMeanStd::new(od),
-            rng: ChaCha8Rng::seed_from_u64(mix(cfg.seed ^ 0xB)),
+            seeder: Arc::new(move |u, k| mix(mix(run_seed ^ 0xD) ^ mix(u) ^ mix(k + 1))),
             actor,
             critic,
             workers,
@@ -384,23 +532,98 @@ impl<E: Env + Send> Ppo<E> {
         self.global_step
     }
 
+    /// Updates done so far.
+    pub fn updates(&self) -> u64 {
+        self.update
+    }
+
+    /// The hyper-parameters.
+    pub fn config(&self) -> &PpoConfig {
+        &self.cfg
+    }
+
+    /// Replaces how episodic mode seeds its episodes (e.g. with the host
+    /// application's seed scheme); `f(update, k)`, update 1-based.
+    pub fn set_episode_seeder(&mut self, f: EpisodeSeeder) {
+        self.seeder = f;
+    }
+
+    /// The learner's state (complete in episodic mode).
+    pub fn state(&self) -> PpoState {
+        PpoState {
+            update: self.update,
+            global_step: self.global_step,
+            actor: to_bits(self.actor.flat()),
+            log_std: to_bits(&self.log_std),
+            critic: to_bits(self.critic.flat()),
+            adam_m: to_bits(&self.adam.m),
+            adam_v: to_bits(&self.adam.v),
+            adam_t: self.adam.t,
+            obs_mean: to_bits(&self.obs_rms.mean),
+            obs_var: to_bits(&self.obs_rms.var),
+            obs_count: self.obs_rms.count.to_bits(),
+        }
+    }
+
+    /// Continues from `state` (episodic mode only: a continuing learner's
+    /// unfinished episodes are not part of the state). On error nothing changes.
+    pub fn restore(&mut self, state: &PpoState) -> Result<(), String> {
+        if self.cfg.episodes_per_update == 0 {
+            return Err(
+                "PPO state can only be restored in episodic mode (episodes_per_update > 0)".into(),
+            );
+        }
+        let (mut actor, mut critic) = (self.actor.clone(), self.critic.clone());
+        let mut log_std = self.log_std.clone();
+        let mut adam = self.adam.clone();
+        let mut rms = self.obs_rms.clone();
+        from_bits(&state.actor, actor.flat_mut(), "actor")?;
+        from_bits(&state.log_std, &mut log_std, "log_std")?;
+        from_bits(&state.critic, critic.flat_mut(), "critic")?;
+        from_bits(&state.adam_m, &mut adam.m, "adam_m")?;
+        from_bits(&state.adam_v, &mut adam.v, "adam_v")?;
+        from_bits(&state.obs_mean, &mut rms.mean, "obs_mean")?;
+        from_bits(&state.obs_var, &mut rms.var, "obs_var")?;
+        adam.t = state.adam_t;
+        rms.count = f64::from_bits(state.obs_count);
+        (
+            self.actor,
+            self.critic,
+            self.log_std,
+            self.adam,
+            self.obs_rms,
+        ) = (actor, critic, log_std, adam, rms);
+        self.update = state.update;
+        self.global_step = state.global_step;
+        Ok(())
+    }
+
     /// Collects one rollout from every environment (in parallel) and trains on it.
     pub fn update(&mut self) -> UpdateStats {
         let cfg = self.cfg.clone();
-        let num_updates = (cfg.total_timesteps / (cfg.num_envs * cfg.num_steps) as u64).max(1);
-        let lr = if cfg.anneal_lr {
-            cfg.learning_rate * (1.0 - self.update as f64 / num_updates as f64).max(0.0)
-        } else {
+        let lr = if !cfg.anneal_lr {
             cfg.learning_rate
+        } else if cfg.episodes_per_update > 0 {
+            // Batches vary in size: anneal over environment steps.
+            let frac = self.global_step as f64 / cfg.total_timesteps.max(1) as f64;
+            cfg.learning_rate * (1.0 - frac).max(0.0)
+        } else {
+            let num_updates = (cfg.total_timesteps / (cfg.num_envs * cfg.num_steps) as u64).max(1);
+            cfg.learning_rate * (1.0 - self.update as f64 / num_updates as f64).max(0.0)
         };
         let norm = self.obs_norm();
-        let segments = self.collect(norm.as_ref());
+        let segments = if cfg.episodes_per_update > 0 {
+            self.collect_episodes(norm.as_ref())
+        } else {
+            self.collect(norm.as_ref())
+        };
         self.update += 1;
-        self.global_step += (cfg.num_envs * cfg.num_steps) as u64;
+        let batch: usize = segments.iter().map(|s| s.rewards.len()).sum();
+        self.global_step += batch as u64;
+        let mut rng = ChaCha8Rng::seed_from_u64(mix(cfg.seed ^ 0xB) ^ mix(self.update));
 
-        // Flatten in env order; GAE per env segment.
+        // Flatten in env (or episode) order; GAE per segment.
         let (od, ad) = (self.actor.input_dim(), self.actor.output_dim());
-        let batch = cfg.num_envs * cfg.num_steps;
         let mut b_obs = Vec::with_capacity(batch * od);
         let mut b_act = Vec::with_capacity(batch * ad);
         let (mut b_logp, mut b_val, mut b_adv, mut b_ret) = (
@@ -410,6 +633,7 @@ impl<E: Env + Send> Ppo<E> {
             Vec::new(),
         );
         let mut finished = Vec::new();
+        let (mut lengths, mut terminated) = (Vec::new(), Vec::new());
         let mut raw = Vec::with_capacity(batch * od);
         for s in &segments {
             let (adv, ret) = gae(
@@ -427,13 +651,15 @@ impl<E: Env + Send> Ppo<E> {
             b_adv.extend(adv);
             b_ret.extend(ret);
             finished.extend_from_slice(&s.finished_returns);
+            lengths.extend_from_slice(&s.finished_lengths);
+            terminated.extend_from_slice(&s.finished_terminated);
             raw.extend_from_slice(&s.raw_obs);
         }
         if cfg.norm_obs {
             self.obs_rms.update(&raw, od);
         }
 
-        let mb = batch / cfg.num_minibatches;
+        let mb = (batch / cfg.num_minibatches).max(1);
         let na = self.actor.n_params();
         let nc = self.critic.n_params();
         let mut grad = vec![0.0; na + ad + nc];
@@ -448,13 +674,16 @@ impl<E: Env + Send> Ppo<E> {
                 finished.iter().sum::<f64>() / finished.len() as f64
             },
             learning_rate: lr,
+            env_steps: batch as u64,
+            episode_lengths: lengths,
+            episode_terminated: terminated,
             ..Default::default()
         };
         let mut x = vec![0.0; mb * od];
         for _epoch in 0..cfg.update_epochs {
             // Fisher–Yates with the learner's RNG.
             for i in (1..batch).rev() {
-                let j = self.rng.random_range(0..=i);
+                let j = rng.random_range(0..=i);
                 idx.swap(i, j);
             }
             let (mut kl_sum, mut clipped, mut seen) = (0.0, 0usize, 0usize);
@@ -517,7 +746,61 @@ impl<E: Env + Send> Ppo<E> {
             stats.clip_frac = clipped as f64 / seen.max(1) as f64;
         }
         stats.std = self.log_std.iter().map(|l| l.exp()).sum::<f64>() / ad as f64;
+        stats.episode_returns = finished;
         stats
+    }
+
+    /// Episodic mode: runs `episodes_per_update` whole episodes from reset,
+    /// episode k on environment k mod num_envs; segments in episode order.
+    fn collect_episodes(&mut self, norm: Option<&ObsNorm>) -> Vec<Segment> {
+        let (actor, critic, log_std) = (&self.actor, &self.critic, &self.log_std);
+        let cfg = &self.cfg;
+        let update = self.update + 1;
+        let seeder = &self.seeder;
+        let n_envs = self.workers.len();
+        let mut segments: Vec<Segment> = self
+            .workers
+            .par_iter_mut()
+            .map(|w| {
+                let mut out = Vec::new();
+                let mut p = Actor::new(actor, critic, log_std, norm);
+                for k in (w.index..cfg.episodes_per_update).step_by(n_envs) {
+                    let mut rng = ChaCha8Rng::seed_from_u64(mix(mix(cfg.seed ^ 0xF)
+                        ^ mix(update)
+                        ^ mix(k as u64 + 1)));
+                    let mut s = Segment {
+                        episode: k,
+                        ..Segment::default()
+                    };
+                    w.env.reset(seeder(update, k as u64), &mut w.obs);
+                    let mut ret = 0.0;
+                    for t in 0..cfg.num_steps {
+                        p.act(&w.obs, &mut rng, &mut s);
+                        let step = w.env.step(&p.a, &mut w.obs);
+                        ret += step.reward;
+                        let truncated = !step.done && (step.truncated || t + 1 == cfg.num_steps);
+                        let mut reward = step.reward;
+                        if truncated {
+                            // Bootstrap through the time limit (or the cut).
+                            reward += cfg.gamma * p.value(&w.obs);
+                        }
+                        s.rewards.push(reward);
+                        s.ends.push(step.done || truncated);
+                        if step.done || truncated {
+                            s.finished_returns.push(ret);
+                            s.finished_lengths.push(t + 1);
+                            s.finished_terminated.push(step.done);
+                            break;
+                        }
+                    }
+                    out.push(s);
+                }
+                out
+            })
+            .flatten()
+            .collect();
+        segments.sort_by_key(|s| s.episode);
+        segments
     }
 
     /// Runs `num_steps` in every environment with the current policy.
@@ -528,57 +811,36 @@ impl<E: Env + Send> Ppo<E> {
         self.workers
             .par_iter_mut()
             .map(|w| {
-                let (od, ad) = (actor.input_dim(), actor.output_dim());
                 let mut rng = ChaCha8Rng::seed_from_u64(mix(mix(cfg.seed ^ 0xE)
                     ^ mix(update)
                     ^ mix(w.index as u64 + 1)));
-                let (mut sa, mut sc) = (Scratch::new(actor), Scratch::new(critic));
+                let mut p = Actor::new(actor, critic, log_std, norm);
                 let mut s = Segment::default();
-                let mut x = vec![0.0; od];
-                let mut mu = vec![0.0; ad];
-                let mut a = vec![0.0; ad];
-                let mut v = [0.0];
-                let normalise = |obs: &[f64], x: &mut [f64]| match norm {
-                    Some(n) => n.apply(obs, x),
-                    None => x.copy_from_slice(obs),
-                };
                 for _ in 0..cfg.num_steps {
-                    normalise(&w.obs, &mut x);
-                    actor.forward_with(&mut sa, &x, &mut mu);
-                    critic.forward_with(&mut sc, &x, &mut v);
-                    for d in 0..ad {
-                        let e: f64 = StandardNormal.sample(&mut rng);
-                        a[d] = mu[d] + log_std[d].exp() * e;
-                    }
-                    s.obs.extend_from_slice(&x);
-                    s.raw_obs.extend_from_slice(&w.obs);
-                    s.actions.extend_from_slice(&a);
-                    s.logp.push(gaussian_logp(&a, &mu, log_std));
-                    s.values.push(v[0]);
-                    let step = w.env.step(&a, &mut w.obs);
+                    p.act(&w.obs, &mut rng, &mut s);
+                    let step = w.env.step(&p.a, &mut w.obs);
                     let mut reward = step.reward;
                     w.ep_return += step.reward;
+                    w.ep_len += 1;
                     let ended = step.done || step.truncated;
                     if step.truncated && !step.done {
                         // Bootstrap through the time limit.
-                        normalise(&w.obs, &mut x);
-                        let mut vf = [0.0];
-                        critic.forward_with(&mut sc, &x, &mut vf);
-                        reward += cfg.gamma * vf[0];
+                        reward += cfg.gamma * p.value(&w.obs);
                     }
                     s.rewards.push(reward);
                     s.ends.push(ended);
                     if ended {
                         s.finished_returns.push(w.ep_return);
+                        s.finished_lengths.push(w.ep_len);
+                        s.finished_terminated.push(step.done);
                         w.ep_return = 0.0;
+                        w.ep_len = 0;
                         w.episodes += 1;
                         let seed = mix(mix(cfg.seed) ^ mix(w.index as u64 + 1) ^ mix(w.episodes));
                         w.env.reset(seed, &mut w.obs);
                     }
                 }
-                normalise(&w.obs, &mut x);
-                critic.forward_with(&mut sc, &x, &mut v);
-                s.last_value = v[0];
+                s.last_value = p.value(&w.obs);
                 s
             })
             .collect()
@@ -920,5 +1182,72 @@ mod tests {
             })
         };
         assert_eq!(run(1), run(2));
+    }
+    fn episodic_cfg(seed: u64, num_envs: usize) -> PpoConfig {
+        PpoConfig {
+            num_envs,
+            num_steps: 1000,
+            episodes_per_update: 12,
+            ..small_cfg(seed)
+        }
+    }
+
+    #[test]
+    fn episodic_ppo_improves_point_to_target() {
+        let mut ppo = Ppo::new(episodic_cfg(3, 4), |_| PointTarget::new(50)).unwrap();
+        let before = eval_return(&ppo);
+        let mut steps = 0;
+        while steps < 40 * 512 {
+            let s = ppo.update();
+            assert_eq!(
+                s.episode_returns.len(),
+                12,
+                "every episode of the update ends"
+            );
+            assert_eq!(s.episode_lengths.iter().sum::<usize>() as u64, s.env_steps);
+            steps += s.env_steps;
+        }
+        let after = eval_return(&ppo);
+        eprintln!("episodic PPO on PointTarget: mean return {before:.2} → {after:.2}");
+        assert!(
+            after > before + 20.0 && after > 0.0,
+            "return {before:.2} → {after:.2}"
+        );
+    }
+
+    #[test]
+    fn episodic_ppo_does_not_depend_on_env_count_and_resumes_exactly() {
+        let run = |num_envs, updates| {
+            let mut ppo = Ppo::new(episodic_cfg(9, num_envs), |_| PointTarget::new(50)).unwrap();
+            let stats: Vec<UpdateStats> = (0..updates).map(|_| ppo.update()).collect();
+            (ppo, stats)
+        };
+        let (a, sa) = run(1, 3);
+        let (b, sb) = run(5, 3);
+        assert_eq!(a.state(), b.state());
+        assert_eq!(sa, sb);
+        // Stop after two updates, go through JSON, restore into a fresh
+        // learner, do the third: identical to never stopping.
+        let (c, _) = run(3, 2);
+        let json = serde_json::to_string(&c.state()).unwrap();
+        let state: PpoState = serde_json::from_str(&json).unwrap();
+        let mut d = Ppo::new(episodic_cfg(9, 2), |_| PointTarget::new(50)).unwrap();
+        d.restore(&state).unwrap();
+        let third = d.update();
+        assert_eq!(third, sa[2]);
+        assert_eq!(d.state(), a.state());
+        // Without the restore the third update differs (the test can fail).
+        let mut e = Ppo::new(episodic_cfg(9, 2), |_| PointTarget::new(50)).unwrap();
+        assert_ne!(e.update(), sa[2]);
+        // Bad state: clear error, learner unchanged.
+        let mut bad = state.clone();
+        bad.critic.pop();
+        let before = e.state();
+        let err = e.restore(&bad).unwrap_err();
+        assert!(err.contains("critic"), "{err}");
+        assert_eq!(e.state(), before);
+        // Continuing mode refuses (its unfinished episodes are not in the state).
+        let mut f = Ppo::new(small_cfg(9), |_| PointTarget::new(50)).unwrap();
+        assert!(f.restore(&state).is_err());
     }
 }

@@ -16,6 +16,8 @@ pub mod driver;
 pub mod eval;
 pub mod render;
 pub mod render_episode;
+pub mod report;
 pub mod swarm;
+pub mod sweep;
 pub mod task;
 pub mod train;

@@ -6,8 +6,10 @@ pub mod bench;
 pub mod common;
 pub mod eval;
 pub mod fuzzy;
+pub mod paper;
 pub mod render;
 pub mod sim;
+pub mod sweep;
 pub mod train;
 
 /// forage: swarm foraging with fuzzy microscopic controllers and a learned formation policy.
@@ -35,6 +37,10 @@ pub enum Command {
     Render(render::RenderArgs),
     /// Measure throughput: physics steps/s, LiDAR scans/s, fuzzy evaluations/s, ...
     Bench(bench::BenchArgs),
+    /// Sweep box mass, box size or swarm size (Tables 2–4), ours beside the paper's.
+    Sweep(sweep::SweepArgs),
+    /// Run every sweep and draw every figure of the paper into one report (report/index.md).
+    Paper(paper::PaperArgs),
 }
 
 /// Run the parsed command line.
@@ -47,5 +53,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(a) => eval::run(a),
         Command::Baseline(a) => baseline::run(a),
         Command::Render(a) => render::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Paper(a) => paper::run(a),
     }
 }

@@ -1,0 +1,96 @@
+//! `forage sweep`: one setting over a list of values (the paper's Tables 2–4),
+//! ours beside the paper's; table or JSON on stdout, CSV + bar chart in `--out`.
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::common::{progress, with_threads, SettingArgs};
+use crate::sweep::{markdown_table, parse_values, run_sweep, save_sweep, AnyDriver, Param};
+
+/// Arguments of `forage sweep`.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Policy file (JSON) written by `forage train`.
+    #[arg(
+        long,
+        required_unless_present = "baseline",
+        conflicts_with = "baseline"
+    )]
+    pub policy: Option<PathBuf>,
+    /// Sweep the scripted baseline driver instead of a policy.
+    #[arg(long)]
+    pub baseline: bool,
+    /// What to vary: box-mass (kg), box-size (m) or robots.
+    #[arg(long)]
+    pub param: Param,
+    /// Comma-separated values in kg, m or robots; default: the paper's (e.g. 0.5,1,1.5,2).
+    #[arg(long, allow_hyphen_values = true)]
+    pub values: Option<String>,
+    /// The base setting; the swept value overrides the same field.
+    #[command(flatten)]
+    pub setting: SettingArgs,
+    /// Episodes per value (the paper: 100).
+    #[arg(long, default_value_t = 100)]
+    pub episodes: usize,
+    /// Evaluation seed; row k uses episode seeds (seed, group k + 1, i).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (0 = all cores); results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Print a JSON array of rows instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Folder for `<param>.csv` and `<param>.png`.
+    #[arg(long, default_value = "sweeps")]
+    pub out: PathBuf,
+}
+
+/// Run `forage sweep`.
+pub fn run(a: SweepArgs) -> anyhow::Result<()> {
+    let base = a.setting.config()?;
+    let values = match &a.values {
+        Some(v) => parse_values(v)?,
+        None => a.param.paper_values(),
+    };
+    // Fail on a bad value before loading anything or running an episode.
+    for &v in &values {
+        a.param.apply(&base, v)?;
+    }
+    let (driver, who) = match &a.policy {
+        Some(p) => (AnyDriver::policy(p)?, p.display().to_string()),
+        None => (AnyDriver::baseline(), "scripted baseline".to_string()),
+    };
+    let pb = progress(
+        (values.len() * a.episodes) as u64,
+        &format!("sweep {}", a.param.name()),
+    );
+    if a.json {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let t0 = std::time::Instant::now();
+    let rows = with_threads(a.threads, || {
+        run_sweep(&base, a.param, &values, &driver, a.episodes, a.seed, &|n| {
+            pb.inc(n)
+        })
+    })??;
+    pb.finish_and_clear();
+    let (csv, png) = save_sweep(&a.out, a.param, &rows, &who)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!(
+            "{} — {who}, {} episodes per value, seed {}",
+            a.param.table(),
+            a.episodes,
+            a.seed
+        );
+        println!();
+        print!("{}", markdown_table(a.param, &rows));
+        println!();
+        println!("wall time  {:.1} s", t0.elapsed().as_secs_f64());
+        println!("wrote      {}", csv.display());
+        println!("wrote      {}", png.display());
+    }
+    Ok(())
+}

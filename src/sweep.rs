@@ -1,0 +1,502 @@
+//! Sweeps over one setting (box mass, box size, swarm size): the paper's Tables 2–4.
+//!
+//! A sweep runs the same driver under one config per value; every row gets its own
+//! evaluation seeds (`episode_seed(Eval, seed, row + 1, i)`, so no row shares
+//! episodes with another row or with `forage eval`, which uses group 0). The
+//! paper's published figures are constants here, in our units (kg, m, robots),
+//! so that tables and charts can put them beside ours.
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+use crate::driver::{Driver, MlpDriver, ScriptedDriver};
+use crate::eval::{episode_seed, run_many, SeedDomain, Summary};
+use crate::render::charts::{grouped_bar_chart, BarChart, BarGroup};
+use crate::task::foraging::Foraging;
+
+/// One row of a table of the paper: the setting (our units) and its published figures.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PaperRow {
+    /// The swept value in our units (kg, m or robots).
+    pub value: f64,
+    /// "Correct executions" (%).
+    pub success_pct: f64,
+    /// Failed episodes' box–goal distance, mean (cm).
+    pub fail_mean_cm: f64,
+    /// Failed episodes' box–goal distance, standard deviation (cm).
+    pub fail_std_cm: f64,
+    /// Coefficient of variation std/mean × 100; only Table 4 publishes it.
+    pub cv: Option<f64>,
+}
+
+const fn pr(value: f64, success_pct: f64, fail_mean_cm: f64, fail_std_cm: f64) -> PaperRow {
+    PaperRow {
+        value,
+        success_pct,
+        fail_mean_cm,
+        fail_std_cm,
+        cv: None,
+    }
+}
+
+const fn pr_cv(value: f64, s: f64, m: f64, sd: f64, cv: f64) -> PaperRow {
+    PaperRow {
+        value,
+        success_pct: s,
+        fail_mean_cm: m,
+        fail_std_cm: sd,
+        cv: Some(cv),
+    }
+}
+
+/// The paper's Table 2 (box mass; the paper's 500–2000 g as kg), 100 episodes per row.
+pub const PAPER_TABLE2_BOX_MASS: [PaperRow; 4] = [
+    pr(0.5, 81.0, 236.92, 90.78),
+    pr(1.0, 80.0, 182.13, 80.15),
+    pr(1.5, 83.0, 171.59, 90.75),
+    pr(2.0, 85.0, 193.76, 82.59),
+];
+
+/// The paper's Table 3 (square box side; the paper's 10–40 cm as m), 100 episodes per row.
+pub const PAPER_TABLE3_BOX_SIZE: [PaperRow; 4] = [
+    pr(0.1, 70.0, 264.94, 147.51),
+    pr(0.2, 80.0, 182.13, 80.15),
+    pr(0.3, 68.0, 182.12, 85.18),
+    pr(0.4, 29.0, 167.12, 65.69),
+];
+
+/// The paper's Table 4 (number of robots), 100 episodes per row, with its CV column.
+pub const PAPER_TABLE4_ROBOTS: [PaperRow; 9] = [
+    pr_cv(2.0, 65.0, 173.68, 75.54, 43.49),
+    pr_cv(3.0, 80.0, 182.13, 80.15, 44.00),
+    pr_cv(4.0, 83.0, 192.22, 113.61, 59.10),
+    pr_cv(5.0, 67.0, 221.05, 114.64, 51.86),
+    pr_cv(6.0, 64.0, 216.78, 125.35, 57.82),
+    pr_cv(7.0, 59.0, 223.71, 130.62, 58.38),
+    pr_cv(8.0, 40.0, 236.16, 123.38, 52.24),
+    pr_cv(9.0, 30.0, 258.02, 137.79, 53.40),
+    pr_cv(10.0, 37.0, 241.39, 134.42, 55.68),
+];
+
+/// The setting a sweep varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Param {
+    /// `world.boxes.mass` (kg): Table 2.
+    BoxMass,
+    /// `world.boxes.size` (m): Table 3.
+    BoxSize,
+    /// `swarm.robots`: Table 4.
+    Robots,
+}
+
+impl std::str::FromStr for Param {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> anyhow::Result<Param> {
+        match s {
+            "box-mass" => Ok(Param::BoxMass),
+            "box-size" => Ok(Param::BoxSize),
+            "robots" => Ok(Param::Robots),
+            o => bail!("--param {o}: expected box-mass, box-size or robots"),
+        }
+    }
+}
+
+impl Param {
+    /// All three, in the paper's table order.
+    pub const ALL: [Param; 3] = [Param::BoxMass, Param::BoxSize, Param::Robots];
+
+    /// The command-line name (`box-mass`, `box-size`, `robots`), also the file stem.
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::BoxMass => "box-mass",
+            Param::BoxSize => "box-size",
+            Param::Robots => "robots",
+        }
+    }
+
+    /// The config field it sets.
+    pub fn field(self) -> &'static str {
+        match self {
+            Param::BoxMass => "world.boxes.mass",
+            Param::BoxSize => "world.boxes.size",
+            Param::Robots => "swarm.robots",
+        }
+    }
+
+    /// Human description with our unit, for table headers and chart axes.
+    pub fn title(self) -> &'static str {
+        match self {
+            Param::BoxMass => "box mass (kg)",
+            Param::BoxSize => "box size (m)",
+            Param::Robots => "robots",
+        }
+    }
+
+    /// The paper's table number and caption.
+    pub fn table(self) -> &'static str {
+        match self {
+            Param::BoxMass => "Table 2: box mass",
+            Param::BoxSize => "Table 3: box size",
+            Param::Robots => "Table 4: swarm size",
+        }
+    }
+
+    /// The paper's published rows for this parameter.
+    pub fn paper_rows(self) -> &'static [PaperRow] {
+        match self {
+            Param::BoxMass => &PAPER_TABLE2_BOX_MASS,
+            Param::BoxSize => &PAPER_TABLE3_BOX_SIZE,
+            Param::Robots => &PAPER_TABLE4_ROBOTS,
+        }
+    }
+
+    /// The paper's values (our units).
+    pub fn paper_values(self) -> Vec<f64> {
+        self.paper_rows().iter().map(|r| r.value).collect()
+    }
+
+    /// The paper's row for `value`, if the paper has one.
+    pub fn paper_row(self, value: f64) -> Option<PaperRow> {
+        self.paper_rows()
+            .iter()
+            .copied()
+            .find(|r| (r.value - value).abs() < 1e-9)
+    }
+
+    /// A short label for a value, e.g. "0.5 kg", "0.2 m", "3".
+    pub fn label(self, value: f64) -> String {
+        match self {
+            Param::BoxMass => format!("{value} kg"),
+            Param::BoxSize => format!("{value} m"),
+            Param::Robots => format!("{value}"),
+        }
+    }
+
+    /// `base` with the value applied, validated; errors name the option and the field.
+    pub fn apply(self, base: &Config, value: f64) -> anyhow::Result<Config> {
+        let mut c = base.clone();
+        let name = self.name();
+        if !value.is_finite() {
+            bail!("--param {name}: value {value} is not a number");
+        }
+        match self {
+            Param::BoxMass => {
+                // The paper's table is in grams: catch "500" meant as 500 g.
+                if value > 50.0 {
+                    bail!("--param box-mass: {value} kg is not a sensible box mass; values are in kg (the paper's 500 g is 0.5)");
+                }
+                c.world.boxes.mass = value;
+            }
+            Param::BoxSize => {
+                if value > 5.0 {
+                    bail!("--param box-size: {value} m is not a sensible box size; values are in m (the paper's 20 cm is 0.2)");
+                }
+                // Boxes are placed with their centre `task.wall_margin` from the walls;
+                // a larger box would start inside a wall.
+                let max = base.task.wall_margin * std::f64::consts::SQRT_2;
+                if value >= max {
+                    bail!("--param box-size: a {value} m box does not fit between the walls and the placement area (task.wall_margin = {} m): expected less than {max:.2} m", base.task.wall_margin);
+                }
+                c.world.boxes.size = value;
+            }
+            Param::Robots => {
+                if value.fract() != 0.0 || value < 1.0 {
+                    bail!("--param robots: {value} is not a whole number of robots ≥ 1");
+                }
+                c.swarm.robots = value as usize;
+            }
+        }
+        c.validate()
+            .map_err(|e| anyhow::anyhow!("--param {name} = {value}: {e}"))?;
+        // Building the task also checks that robots fit in the nest and a box fits in the arena.
+        Foraging::new(&c.world, &c.swarm, &c.task)
+            .with_context(|| format!("--param {name} = {value} ({})", self.field()))?;
+        Ok(c)
+    }
+}
+
+/// Parse a comma-separated list of values ("0.5,1,1.5,2").
+pub fn parse_values(list: &str) -> anyhow::Result<Vec<f64>> {
+    let v: Vec<f64> = list
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<f64>()
+                .with_context(|| format!("--values: `{s}` is not a number"))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    if v.is_empty() {
+        bail!("--values: empty list (expected e.g. 0.5,1,1.5,2)");
+    }
+    Ok(v)
+}
+
+/// The seeds of row `row` (0-based) of a sweep with run seed `seed`.
+pub fn row_seeds(seed: u64, row: usize, episodes: usize) -> Vec<u64> {
+    (0..episodes as u64)
+        .map(|i| episode_seed(SeedDomain::Eval, seed, row as u64 + 1, i))
+        .collect()
+}
+
+/// A learned policy or the scripted baseline, behind one type so sweeps can run either.
+#[derive(Clone, Debug)]
+pub enum AnyDriver {
+    /// A trained MLP policy.
+    Mlp(Box<MlpDriver>),
+    /// The scripted baseline.
+    Scripted(ScriptedDriver),
+}
+
+impl AnyDriver {
+    /// Load a policy file.
+    pub fn policy(path: &Path) -> anyhow::Result<AnyDriver> {
+        Ok(AnyDriver::Mlp(Box::new(
+            MlpDriver::load(path)
+                .with_context(|| format!("loading policy `{}`", path.display()))?,
+        )))
+    }
+
+    /// The scripted baseline.
+    pub fn baseline() -> AnyDriver {
+        AnyDriver::Scripted(ScriptedDriver::new())
+    }
+}
+
+impl Driver for AnyDriver {
+    fn reset(&mut self) {
+        match self {
+            AnyDriver::Mlp(d) => d.reset(),
+            AnyDriver::Scripted(d) => d.reset(),
+        }
+    }
+    fn act(&mut self, env: &Foraging, obs: &[f64], action: &mut [f64]) {
+        match self {
+            AnyDriver::Mlp(d) => d.act(env, obs, action),
+            AnyDriver::Scripted(d) => d.act(env, obs, action),
+        }
+    }
+}
+
+/// One row of a sweep: our figures, the paper's (when it has the value) and the seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepRow {
+    /// The swept parameter.
+    pub param: Param,
+    /// Its value (kg, m or robots).
+    pub value: f64,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes in which the box reached the nest.
+    pub successes: usize,
+    /// successes / episodes (0–1).
+    pub success_rate: f64,
+    /// Failed episodes' final box–goal distance, mean (cm; 0 if none failed).
+    pub fail_distance_mean_cm: f64,
+    /// Its sample standard deviation (cm).
+    pub fail_distance_std_cm: f64,
+    /// std / mean × 100.
+    pub cv: f64,
+    /// Mean macro steps of the successful episodes.
+    pub mean_success_steps: f64,
+    /// Mean undiscounted return.
+    pub mean_return: f64,
+    /// The paper's row for this value, if any.
+    pub paper: Option<PaperRow>,
+    /// Run seed of the sweep.
+    pub seed: u64,
+    /// Seed group of this row (row index + 1) in `episode_seed(Eval, seed, group, i)`.
+    pub seed_group: u64,
+    /// The episode seeds, in order.
+    pub seeds: Vec<u64>,
+}
+
+/// Run a sweep: `episodes` episodes of `driver` for each value, on the current rayon
+/// pool; `on_done(n)` is called after every `n` finished episodes (for a progress bar).
+/// Every value is validated before any episode runs.
+pub fn run_sweep<D>(
+    base: &Config,
+    param: Param,
+    values: &[f64],
+    driver: &D,
+    episodes: usize,
+    seed: u64,
+    on_done: &(dyn Fn(u64) + Sync),
+) -> anyhow::Result<Vec<SweepRow>>
+where
+    D: Driver + Clone + Send + Sync,
+{
+    if episodes == 0 {
+        bail!("--episodes 0: need at least one episode per value");
+    }
+    let cfgs: Vec<Config> = values
+        .iter()
+        .map(|&v| param.apply(base, v))
+        .collect::<anyhow::Result<_>>()?;
+    let mut rows = Vec::with_capacity(values.len());
+    // A few episodes per core per chunk keep the bar moving without changing results.
+    let chunk = 4 * rayon::current_num_threads().max(1);
+    for (row, (cfg, &value)) in cfgs.iter().zip(values).enumerate() {
+        let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
+        let seeds = row_seeds(seed, row, episodes);
+        let mut stats = Vec::with_capacity(episodes);
+        for c in seeds.chunks(chunk) {
+            stats.extend(run_many(&env, driver, c));
+            on_done(c.len() as u64);
+        }
+        let s = Summary::of(&stats);
+        rows.push(SweepRow {
+            param,
+            value,
+            episodes: s.episodes,
+            successes: s.successes,
+            success_rate: s.success_rate,
+            fail_distance_mean_cm: s.fail_distance_mean_cm,
+            fail_distance_std_cm: s.fail_distance_std_cm,
+            cv: s.cv,
+            mean_success_steps: s.mean_success_steps,
+            mean_return: s.mean_return,
+            paper: param.paper_row(value),
+            seed,
+            seed_group: row as u64 + 1,
+            seeds,
+        });
+    }
+    Ok(rows)
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("—".into(), |x| format!("{x:.digits$}"))
+}
+
+/// The rows as a Markdown table, ours beside the paper's ("—" where the paper has no figure).
+pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| {} | episodes | success (ours) | success (paper) | fail dist. mean cm (ours) | (paper) | fail dist. std cm (ours) | (paper) | CV (ours) | CV (paper) |",
+        param.title()
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let p = r.paper;
+        let fails = r.episodes - r.successes;
+        // With no failures there is no failure distance to report.
+        let ours = |x: f64| {
+            if fails == 0 {
+                "—".to_string()
+            } else {
+                format!("{x:.2}")
+            }
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.0} % | {} | {} | {} | {} | {} | {} | {} |",
+            r.value,
+            r.episodes,
+            100.0 * r.success_rate,
+            p.map_or("—".into(), |p| format!("{:.0} %", p.success_pct)),
+            ours(r.fail_distance_mean_cm),
+            opt(p.map(|p| p.fail_mean_cm), 2),
+            if fails < 2 {
+                "—".into()
+            } else {
+                format!("{:.2}", r.fail_distance_std_cm)
+            },
+            opt(p.map(|p| p.fail_std_cm), 2),
+            if fails < 2 {
+                "—".into()
+            } else {
+                format!("{:.2}", r.cv)
+            },
+            opt(p.and_then(|p| p.cv), 2),
+        );
+    }
+    s
+}
+
+/// The CSV header of [`write_csv`].
+pub const CSV_HEADER: &str = "param,value,episodes,successes,success_pct,fail_distance_mean_cm,fail_distance_std_cm,cv,mean_success_steps,mean_return,paper_success_pct,paper_fail_mean_cm,paper_fail_std_cm,paper_cv,seed,seed_group,seeds";
+
+/// The rows as CSV text (seeds space-separated in the last column; empty paper cells when absent).
+pub fn csv_text(rows: &[SweepRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{CSV_HEADER}");
+    let o = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    for r in rows {
+        let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.param.name(),
+            r.value,
+            r.episodes,
+            r.successes,
+            100.0 * r.success_rate,
+            r.fail_distance_mean_cm,
+            r.fail_distance_std_cm,
+            r.cv,
+            r.mean_success_steps,
+            r.mean_return,
+            o(r.paper.map(|p| p.success_pct)),
+            o(r.paper.map(|p| p.fail_mean_cm)),
+            o(r.paper.map(|p| p.fail_std_cm)),
+            o(r.paper.and_then(|p| p.cv)),
+            r.seed,
+            r.seed_group,
+            seeds.join(" ")
+        );
+    }
+    s
+}
+
+/// Write the rows as CSV, atomically.
+pub fn write_csv(path: &Path, rows: &[SweepRow]) -> anyhow::Result<()> {
+    crate::policy::write_atomic(path, csv_text(rows).as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+/// Draw success % per value, ours beside the paper's, as a grouped bar chart PNG.
+pub fn save_chart(path: &Path, param: Param, rows: &[SweepRow], who: &str) -> anyhow::Result<()> {
+    let chart = BarChart {
+        title: format!("{} — success rate, {who} vs the paper", param.table()),
+        x_label: param.title().into(),
+        y_label: "success (%)".into(),
+        categories: rows.iter().map(|r| param.label(r.value)).collect(),
+        groups: vec![
+            BarGroup {
+                name: format!("ours ({who})"),
+                values: rows.iter().map(|r| Some(100.0 * r.success_rate)).collect(),
+            },
+            BarGroup {
+                name: "paper".into(),
+                values: rows
+                    .iter()
+                    .map(|r| r.paper.map(|p| p.success_pct))
+                    .collect(),
+            },
+        ],
+        y_range: Some((0.0, 105.0)),
+        ..BarChart::default()
+    };
+    grouped_bar_chart(path, &chart)
+}
+
+/// Write `<param>.csv` and `<param>.png` into `dir`; returns their paths.
+pub fn save_sweep(
+    dir: &Path,
+    param: Param,
+    rows: &[SweepRow],
+    who: &str,
+) -> anyhow::Result<(std::path::PathBuf, std::path::PathBuf)> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let csv = dir.join(format!("{}.csv", param.name()));
+    let png = dir.join(format!("{}.png", param.name()));
+    write_csv(&csv, rows)?;
+    save_chart(&png, param, rows, who)?;
+    Ok((csv, png))
+}

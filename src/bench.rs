@@ -1,10 +1,18 @@
 //! Throughput measurements behind `forage bench`.
 //!
-//! A report is a list of [`Section`]s (one per part of the system: `sim` here;
-//! fuzzy, policy, CMA-ES, ... add their own), each a list of named figures. Every
-//! figure is the median over several repeats, measured on one thread.
-use forage_sim::{Pose, RobotId, World, WorldConfig};
+//! A report is a list of [`Section`]s (`sim`, `fuzzy`, `policy`, `cmaes`,
+//! `episodes`, `split`), each a list of named figures. Every figure is the median
+//! over several repeats (with the smallest and largest repeat), measured on one
+//! thread unless its section says "all cores".
+use crate::driver::{Driver, MlpDriver};
+use crate::eval::{episode_seed, run_episode, run_many, SeedDomain};
+use crate::swarm::{range_bearing, Controller};
+use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
+use forage_learn::{bench_generation, CmaMode};
+use forage_policy::{BatchWorkspace, Mlp, Scratch};
+use forage_sim::{zones, Pose, RobotId, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::hint::black_box;
 use std::time::Instant;
@@ -66,10 +74,14 @@ pub struct Section {
 /// A whole `forage bench` run.
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchReport {
-    /// Logical CPUs of the machine (the figures themselves are single-threaded).
+    /// Logical CPUs of the machine (= threads of the "all cores" figures).
     pub cpus: usize,
     /// Whether `--quick` was used.
     pub quick: bool,
+    /// 1-minute load average when the run started (Linux only): above 0 means
+    /// other work shared the cores, which lowers every figure, most of all the
+    /// all-cores ones.
+    pub load_average: Option<f64>,
     /// One section per part.
     pub sections: Vec<Section>,
 }
@@ -257,12 +269,495 @@ impl SimBench {
     }
 }
 
+/// A figure from its repeats: median, min and max.
+fn figure(metric: &str, unit: &str, samples: Vec<f64>) -> Figure {
+    let (value, min, max) = stats(samples);
+    Figure {
+        metric: metric.to_string(),
+        value,
+        unit: unit.to_string(),
+        min,
+        max,
+    }
+}
+
+/// A figure derived from others, with its range given explicitly.
+fn derived(metric: &str, unit: &str, value: f64, min: f64, max: f64) -> Figure {
+    Figure {
+        metric: metric.to_string(),
+        value,
+        unit: unit.to_string(),
+        min,
+        max,
+    }
+}
+
+/// Run `f` on a fresh rayon pool of `threads` threads (0 = one per CPU).
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(f),
+        // A pool cannot be built only when the OS refuses threads: measure on
+        // the global pool rather than not at all.
+        Err(_) => f(),
+    }
+}
+
+/// `n` pseudo-random rows of `dim` values in [lo, hi), deterministic.
+fn random_rows(n: usize, dim: usize, lo: f64, hi: f64, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n * dim).map(|_| rng.random_range(lo..hi)).collect()
+}
+
+/// Fuzzy engine: evaluations/s of the paper's 16-rule base on varied inputs.
+pub fn bench_fuzzy(opts: &BenchOptions) -> Section {
+    let engine = forage_fuzzy::Engine::from_fll(crate::swarm::controller::PAPER_RULES)
+        .expect("the shipped rules/paper.fll is tested to parse");
+    let n = opts.scale(400_000);
+    let mut per_s = Vec::new();
+    let mut us = Vec::new();
+    for _ in 0..opts.repeats {
+        let t = forage_fuzzy::measure_throughput(&engine, n);
+        per_s.push(t.per_second());
+        us.push(1e6 * t.seconds / t.evaluations.max(1) as f64);
+    }
+    Section {
+        name: "fuzzy".to_string(),
+        setup: format!(
+            "rules/paper.fll ({} rules, {} inputs), 256 random input sets cycled, 1 thread",
+            engine.n_rules(),
+            engine.n_inputs()
+        ),
+        figures: vec![
+            figure("fuzzy evaluations/s", "evals/s", per_s),
+            figure("fuzzy evaluation", "µs", us),
+        ],
+    }
+}
+
+/// Policy network: single inferences/s and a batch-2048 forward + backward.
+pub fn bench_policy(opts: &BenchOptions) -> Section {
+    let sizes = [OBS_DIM, 64, 64, ACT_DIM];
+    let mut mlp = Mlp::new(&sizes);
+    mlp.init(3);
+    const SETS: usize = 256;
+    let xs = random_rows(SETS, OBS_DIM, -1.0, 1.0, 11);
+    let n_inf = opts.scale(50_000);
+    let batch = 2048;
+    let xb = random_rows(batch, OBS_DIM, -1.0, 1.0, 12);
+    let dout = random_rows(batch, ACT_DIM, -1.0, 1.0, 13);
+    let n_upd = opts.scale(30);
+    let mut grad = vec![0.0; mlp.n_params()];
+    let mut ws = BatchWorkspace::new();
+    let mut s = Scratch::new(&mlp);
+    let mut out = [0.0; ACT_DIM];
+    let mut inf = Vec::new();
+    let mut upd = Vec::new();
+    for _ in 0..opts.repeats {
+        let mut sink = 0.0;
+        let t = Instant::now();
+        for k in 0..n_inf {
+            let x = &xs[(k % SETS) * OBS_DIM..(k % SETS + 1) * OBS_DIM];
+            mlp.forward_with(&mut s, black_box(x), &mut out);
+            sink += out[0];
+        }
+        inf.push(n_inf as f64 / t.elapsed().as_secs_f64());
+        black_box(sink);
+
+        let t = Instant::now();
+        for _ in 0..n_upd {
+            grad.fill(0.0);
+            black_box(mlp.forward_batch(&mut ws, black_box(&xb), batch));
+            mlp.backward(&mut ws, &dout, &mut grad, None);
+            black_box(&grad);
+        }
+        upd.push(1e3 * t.elapsed().as_secs_f64() / n_upd as f64);
+    }
+    let us: Vec<f64> = inf.iter().map(|r| 1e6 / r).collect();
+    Section {
+        name: "policy".to_string(),
+        setup: format!(
+            "MLP 6-64-64-3 tanh ({} params, f64), 1 thread",
+            mlp.n_params()
+        ),
+        figures: vec![
+            figure("policy inferences/s (single input)", "inf/s", inf),
+            figure("policy inference", "µs", us),
+            figure("batch-2048 forward + backward (PPO)", "ms", upd),
+        ],
+    }
+}
+
+/// CMA-ES figures that other sections reuse.
+struct CmaFigures {
+    section: Section,
+    /// Median full-CMA generation on all cores (s).
+    full_gen_all_s: f64,
+    /// Eigendecomposition amortised per generation (s), if it was measured.
+    eig_per_gen_s: Option<f64>,
+}
+
+/// CMA-ES at the policy's dimension: generation time (full and sep, 1 thread and
+/// full on all cores) and, unless quick, the full eigendecomposition.
+fn bench_cmaes(opts: &BenchOptions) -> CmaFigures {
+    let n = Mlp::count_params(&[OBS_DIM, 64, 64, ACT_DIM]);
+    let lambda = 8;
+    let gens = if opts.quick { 1 } else { 3 };
+    let reps = if opts.quick { 2 } else { 5 };
+    let mut full1 = Vec::new();
+    let mut sep1 = Vec::new();
+    let mut full_all = Vec::new();
+    let mut gap = 1;
+    for _ in 0..reps {
+        let b = on_threads(1, || {
+            bench_generation(n, lambda, CmaMode::Full, gens, false)
+        });
+        gap = b.eigen_gap;
+        full1.push(1e3 * b.generation_s);
+        let b = on_threads(1, || {
+            bench_generation(n, lambda, CmaMode::Sep, gens * 10, false)
+        });
+        sep1.push(1e3 * b.generation_s);
+        let b = on_threads(0, || {
+            bench_generation(n, lambda, CmaMode::Full, gens, false)
+        });
+        full_all.push(1e3 * b.generation_s);
+    }
+    let mut figures = vec![
+        figure("full CMA-ES generation (ask + tell)", "ms", full1),
+        figure("full CMA-ES generation, all cores", "ms", full_all.clone()),
+        figure("sep-CMA-ES generation (ask + tell)", "ms", sep1),
+    ];
+    let mut eig_per_gen_s = None;
+    let mut setup = format!(
+        "n = {n}, λ = {lambda}, sphere fitness, 1 thread unless stated; eigendecomposition every {gap} generations"
+    );
+    if opts.quick {
+        setup.push_str("; eigendecomposition skipped in --quick");
+    } else {
+        // One sample: it takes tens of seconds (faer, sequential).
+        let b = on_threads(1, || bench_generation(n, lambda, CmaMode::Full, 1, true));
+        figures.push(derived(
+            "full eigendecomposition (1 sample)",
+            "s",
+            b.eigen_s,
+            b.eigen_s,
+            b.eigen_s,
+        ));
+        let per = b.eigen_s / b.eigen_gap.max(1) as f64;
+        figures.push(derived(
+            "  … amortised per generation",
+            "ms",
+            1e3 * per,
+            1e3 * per,
+            1e3 * per,
+        ));
+        eig_per_gen_s = Some(per);
+    }
+    let (fa, _, _) = stats(full_all);
+    CmaFigures {
+        section: Section {
+            name: "cmaes".to_string(),
+            setup,
+            figures,
+        },
+        full_gen_all_s: fa / 1e3,
+        eig_per_gen_s,
+    }
+}
+
+/// The episode driver used by the benches: a first-generation CMA-ES candidate
+/// (`init` plus N(0, 0.1²) on every parameter), so the formation really moves.
+fn bench_driver() -> MlpDriver {
+    let mut mlp = Mlp::new(&[OBS_DIM, 64, 64, ACT_DIM]);
+    mlp.init(7);
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    for p in mlp.flat_mut() {
+        let z: f64 = rng.sample(rand_distr::StandardNormal);
+        *p += 0.1 * z;
+    }
+    MlpDriver::new(mlp, None).expect("6-64-64-3 fits the foraging task")
+}
+
+/// The default environment (the paper's setting).
+fn bench_env() -> Foraging {
+    let cfg = crate::config::Config::default();
+    Foraging::new(&cfg.world, &cfg.swarm, &cfg.task).expect("the default config is valid")
+}
+
+/// Full episodes of the default task under a fixed random policy: one thread,
+/// and all cores (24 episodes = one CMA-ES training iteration).
+fn bench_episodes(opts: &BenchOptions, cma: &CmaFigures) -> Section {
+    let template = bench_env();
+    let driver = bench_driver();
+    let (per_rep1, reps1) = if opts.quick { (1, 2) } else { (2, 5) };
+    let reps_all = if opts.quick { 1 } else { 3 };
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+
+    let mut steps1 = Vec::new();
+    let mut eps1 = Vec::new();
+    let mut max_steps = 0;
+    for rep in 0..reps1 {
+        let (steps, secs) = on_threads(1, || {
+            let mut env = template.clone();
+            let mut d = driver.clone();
+            let t = Instant::now();
+            let mut steps = 0;
+            for i in 0..per_rep1 {
+                let seed = episode_seed(SeedDomain::Train, 99, rep as u64, i as u64);
+                steps += run_episode(&mut env, &mut d, seed, None).steps;
+            }
+            (steps, t.elapsed().as_secs_f64())
+        });
+        max_steps = max_steps.max(steps / per_rep1);
+        steps1.push(steps as f64 / secs);
+        eps1.push(per_rep1 as f64 / secs);
+    }
+
+    let mut steps_all = Vec::new();
+    let mut eps_all = Vec::new();
+    let mut iter_s = Vec::new();
+    for rep in 0..reps_all {
+        let seeds: Vec<u64> = (0..24)
+            .map(|i| episode_seed(SeedDomain::Train, 98, rep as u64, i))
+            .collect();
+        let (steps, secs) = on_threads(0, || {
+            let t = Instant::now();
+            let stats = run_many(&template, &driver, &seeds);
+            let steps: usize = stats.iter().map(|s| s.steps).sum();
+            (steps, t.elapsed().as_secs_f64())
+        });
+        steps_all.push(steps as f64 / secs);
+        eps_all.push(24.0 / secs);
+        iter_s.push(secs);
+    }
+    let (s1, s1lo, s1hi) = stats(steps1.clone());
+    let (sa, salo, sahi) = stats(steps_all.clone());
+    let (it, itlo, ithi) = stats(iter_s.clone());
+    let eig = cma.eig_per_gen_s.unwrap_or(0.0);
+    let gen = cma.full_gen_all_s + eig;
+    let mut figures = vec![
+        figure("macro steps/s, 1 thread", "steps/s", steps1),
+        figure("episodes/s, 1 thread", "episodes/s", eps1),
+        figure(
+            &format!("macro steps/s, all cores ({cpus})"),
+            "steps/s",
+            steps_all,
+        ),
+        figure(
+            &format!("episodes/s, all cores ({cpus})"),
+            "episodes/s",
+            eps_all,
+        ),
+        derived(
+            "all cores / 1 thread (macro steps/s)",
+            "×",
+            sa / s1,
+            salo / s1hi,
+            sahi / s1lo,
+        ),
+        figure("training iteration: 24 episodes, all cores", "s", iter_s),
+        derived(
+            "CMA-ES iteration ≈ 24 episodes + generation",
+            "s",
+            it + gen,
+            itlo + gen,
+            ithi + gen,
+        ),
+    ];
+    // Physics steps per wall second inside episodes, for comparison with `sim`.
+    let ppm = template.physics_per_macro() as f64;
+    figures.push(derived(
+        "simulated physics steps/s, all included, 1 thr.",
+        "steps/s",
+        s1 * ppm,
+        s1lo * ppm,
+        s1hi * ppm,
+    ));
+    Section {
+            name: "episodes".to_string(),
+            setup: format!(
+                "Config::default() (3 robots, 1 box, ≤ 700 macro steps of 2/3 s; here {max_steps} steps/episode), \
+                 fixed random 6-64-64-3 policy (a first-generation CMA-ES candidate); \
+                 CMA-ES iteration adds the all-cores full generation{}",
+                if cma.eig_per_gen_s.is_some() {
+                    " and the amortised eigendecomposition"
+                } else {
+                    " (eigendecomposition not measured in --quick)"
+                }
+            ),
+            figures,
+    }
+}
+
+/// Where a macro step's time goes: a replica of `Swarm::run` + the policy call,
+/// timed per part, on one episode of the default task (1 thread), beside the
+/// uninstrumented episode of the same seed. Scans of all robots run before their
+/// fuzzy evaluations (commands only act at the next physics step, so the order
+/// does not change the simulation).
+fn bench_split(opts: &BenchOptions) -> Section {
+    let mut env = bench_env();
+    let mut driver = bench_driver();
+    let mut ctrl = Controller::paper();
+    let steps = crate::config::Config::default().task.max_steps;
+    let reps = if opts.quick { 1 } else { 3 };
+    let ppm = env.physics_per_macro();
+    let cfg = crate::config::Config::default();
+    let every = ((1.0 / cfg.swarm.control_hz) / env.world.dt())
+        .round()
+        .max(1.0) as usize;
+    let fcfg = cfg.swarm.formation.clone();
+    let half = (cfg.world.arena.width / 2.0, cfg.world.arena.height / 2.0);
+    let n_r = env.swarm.robots.len();
+    let beams = cfg.world.lidar.angles_deg.len();
+    let mut parts: [Vec<f64>; 5] = Default::default();
+    let mut real = Vec::new();
+    on_threads(1, || {
+        for rep in 0..reps {
+            let mut t_phys = 0.0;
+            let mut t_scan = 0.0;
+            let mut t_fuzzy = 0.0;
+            let mut t_policy = 0.0;
+            let mut t_other = 0.0;
+            let mut obs = [0.0; OBS_DIM];
+            let mut act = [0.0; ACT_DIM];
+            let mut scan = vec![0.0; beams];
+            let mut z = Vec::with_capacity(n_r);
+            let mut cmd = vec![(0.0, 0.0); n_r];
+            let seed = episode_seed(SeedDomain::Train, 97, rep as u64, 0);
+            // The real thing first, as the reference total.
+            let t = Instant::now();
+            let st = run_episode(&mut env, &mut driver, seed, None);
+            real.push(1e6 * t.elapsed().as_secs_f64() / st.steps.max(1) as f64);
+            env.reset_episode(seed);
+            env.observe(&mut obs);
+            driver.reset();
+            let robots = env.swarm.robots.clone();
+            let period = every as f64 * env.world.dt();
+            let mut tick: usize = 0;
+            for _ in 0..steps {
+                let t = Instant::now();
+                driver.act(&env, &obs, &mut act);
+                t_policy += t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let clip = |v: f64| v.clamp(-1.0, 1.0);
+                let rates = [
+                    clip(act[0]) * fcfg.max_speed,
+                    clip(act[1]) * fcfg.max_turn_rate,
+                    clip(act[2]) * fcfg.max_scale_rate,
+                ];
+                let pos = env.swarm.positions(&env.world);
+                env.swarm.formation.reassign(&pos);
+                t_other += t.elapsed().as_secs_f64();
+                for _ in 0..ppm {
+                    if tick.is_multiple_of(every) {
+                        let t = Instant::now();
+                        let pos = env.swarm.positions(&env.world);
+                        env.swarm
+                            .formation
+                            .advance(rates, period, &fcfg, &pos, half);
+                        t_other += t.elapsed().as_secs_f64();
+                        let t = Instant::now();
+                        z.clear();
+                        for &r in &robots {
+                            env.world.scan(r, &mut scan);
+                            z.push(zones(&scan));
+                        }
+                        t_scan += t.elapsed().as_secs_f64();
+                        let t = Instant::now();
+                        for (i, &r) in robots.iter().enumerate() {
+                            let target = env.swarm.formation.target_of(i);
+                            let (d, a) = range_bearing(env.world.robot_pose(r), target);
+                            cmd[i] = ctrl.command(z[i], d, a);
+                        }
+                        t_fuzzy += t.elapsed().as_secs_f64();
+                        for (i, &r) in robots.iter().enumerate() {
+                            env.world.set_command(r, cmd[i].0, cmd[i].1);
+                        }
+                    }
+                    tick += 1;
+                    let t = Instant::now();
+                    env.world.step();
+                    t_phys += t.elapsed().as_secs_f64();
+                }
+                let t = Instant::now();
+                env.observe(&mut obs);
+                t_other += t.elapsed().as_secs_f64();
+            }
+            let k = 1e6 / steps as f64;
+            for (v, x) in parts
+                .iter_mut()
+                .zip([t_phys, t_scan, t_fuzzy, t_policy, t_other])
+            {
+                v.push(x * k);
+            }
+        }
+    });
+    let medians: Vec<f64> = parts.iter().map(|v| stats(v.clone()).0).collect();
+    let total: f64 = medians.iter().sum();
+    let names = [
+        format!("physics ({ppm} steps)"),
+        format!("LiDAR ({} scans)", n_r * ppm.div_ceil(every)),
+        format!("fuzzy ({} evaluations)", n_r * ppm.div_ceil(every)),
+        "policy (1 inference)".to_string(),
+        "formation + observation".to_string(),
+    ];
+    let mut figures: Vec<Figure> = names
+        .iter()
+        .zip(parts)
+        .map(|(n, v)| figure(&format!("{n} per macro step"), "µs", v))
+        .collect();
+    figures.push(derived(
+        "sum of the parts per macro step",
+        "µs",
+        total,
+        total,
+        total,
+    ));
+    figures.push(figure("uninstrumented macro step (same seed)", "µs", real));
+    for (n, m) in [
+        "physics",
+        "LiDAR",
+        "fuzzy",
+        "policy",
+        "formation + observation",
+    ]
+    .iter()
+    .zip(&medians)
+    {
+        let p = 100.0 * m / total;
+        figures.push(derived(&format!("share: {n}"), "%", p, p, p));
+    }
+    Section {
+        name: "split".to_string(),
+        setup: format!(
+            "one macro step = {ppm} physics steps, control every {every} steps ({:.0} Hz); \
+             instrumented replica of an episode ({steps} steps), 1 thread",
+            cfg.swarm.control_hz
+        ),
+        figures,
+    }
+}
+
+/// The 1-minute load average from `/proc/loadavg`, if there is one.
+fn load_average() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
+    text.split_whitespace().next()?.parse().ok()
+}
+
 /// Run every benchmark section.
 pub fn run_all(opts: &BenchOptions) -> BenchReport {
+    let load_average = load_average();
+    let sim = bench_sim(opts).section();
+    let fuzzy = bench_fuzzy(opts);
+    let policy = bench_policy(opts);
+    let cma = bench_cmaes(opts);
+    let ep = bench_episodes(opts, &cma);
+    let split = bench_split(opts);
     BenchReport {
         cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
         quick: opts.quick,
-        sections: vec![bench_sim(opts).section()],
+        load_average,
+        sections: vec![sim, fuzzy, policy, cma.section, ep, split],
     }
 }
 
@@ -292,9 +787,13 @@ impl BenchReport {
     /// A plain-text table, one block per section.
     pub fn to_table(&self) -> String {
         let mut s = format!(
-            "forage bench{} — medians, single thread ({} CPUs on this machine)\n",
+            "forage bench{} — medians over repeats, 1 thread unless stated ({} CPUs on this machine{})\n",
             if self.quick { " --quick" } else { "" },
-            self.cpus
+            self.cpus,
+            match self.load_average {
+                Some(l) => format!(", load average {l:.2} at start"),
+                None => String::new(),
+            }
         );
         for sec in &self.sections {
             s.push_str(&format!("\n[{}] {}\n", sec.name, sec.setup));
@@ -335,5 +834,37 @@ mod tests {
         assert!(b.steps_per_s > 0.0 && b.scans_per_s > 0.0 && b.clone_us > 0.0);
         let sec = b.section();
         assert_eq!(sec.figures.len(), 5);
+    }
+
+    #[test]
+    fn quick_report_has_every_section_with_positive_figures() {
+        let report = run_all(&BenchOptions::new(true));
+        let names: Vec<&str> = report.sections.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["sim", "fuzzy", "policy", "cmaes", "episodes", "split"]
+        );
+        for sec in &report.sections {
+            assert!(!sec.figures.is_empty(), "section {} is empty", sec.name);
+            for f in &sec.figures {
+                for v in [f.value, f.min, f.max] {
+                    assert!(
+                        v.is_finite() && v > 0.0,
+                        "[{}] {} = {v}",
+                        sec.name,
+                        f.metric
+                    );
+                }
+                assert!(f.min <= f.value && f.value <= f.max, "{}: range", f.metric);
+            }
+        }
+        // --quick skips the eigendecomposition and says so.
+        let cma = &report.sections[3];
+        assert!(cma.setup.contains("skipped"));
+        assert!(!cma.figures.iter().any(|f| f.metric.contains("eigen")));
+        // The JSON form parses back with every section.
+        let json = serde_json::to_string(&report).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["sections"].as_array().map(|a| a.len()), Some(6));
     }
 }

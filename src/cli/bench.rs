@@ -7,7 +7,8 @@ pub struct BenchArgs {
     /// Print the report as JSON (sections → figures with metric, value, unit, min, max).
     #[arg(long)]
     pub json: bool,
-    /// Short run (about a tenth of the work, 3 repeats): for a smoke test; noisier figures.
+    /// Short run (about a tenth of the work, fewer repeats, no eigendecomposition):
+    /// ~10 s instead of ~1.5 min; noisier figures.
     #[arg(long)]
     pub quick: bool,
 }
@@ -15,6 +16,11 @@ pub struct BenchArgs {
 /// Run `forage bench`.
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let opts = crate::bench::BenchOptions::new(a.quick);
+    // The report goes to stdout in one piece; say on stderr that work is under way.
+    eprintln!(
+        "forage bench: measuring sim, fuzzy, policy, CMA-ES, episodes (about {})…",
+        if a.quick { "10 s" } else { "1.5 min" }
+    );
     let report = crate::bench::run_all(&opts);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

@@ -75,6 +75,14 @@ fn bar(len: u64, what: &str, quiet: bool) -> indicatif::ProgressBar {
     pb
 }
 
+/// Report the stage just finished on stderr (the bars vanish when done, and are
+/// hidden altogether when stderr is not a terminal, e.g. in a log file).
+fn say(o: &PaperOptions, stages: &[(String, f64)]) {
+    if let (false, Some((name, t))) = (o.quiet, stages.last()) {
+        eprintln!("{name}: done in {t:.1} s");
+    }
+}
+
 /// The training log of a policy file: `<stem>.log.csv` beside it, else `log.csv` in its folder.
 pub fn find_training_log(policy: &Path) -> Option<PathBuf> {
     let dir = policy.parent().unwrap_or(Path::new("."));
@@ -229,9 +237,15 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
             pb.finish_and_clear();
             let p = dir.join("best.json");
             stages.push(("train".into(), t.elapsed().as_secs_f64()));
+            say(o, &stages);
             (AnyDriver::policy(&p)?, p.display().to_string(), Some(p))
         }
     };
+    // Pictures name the policy by its file name only: a long path would not fit.
+    let short = policy_path
+        .as_deref()
+        .and_then(|p| p.file_name())
+        .map_or(who.clone(), |n| n.to_string_lossy().to_string());
     // Validate every sweep value before the long part starts.
     for p in Param::ALL {
         for v in p.paper_values() {
@@ -252,10 +266,11 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
         );
         let rows = run_sweep(cfg, p, &values, &driver, o.episodes, o.seed, &|n| pb.inc(n))?;
         pb.finish_and_clear();
-        let (csv, png) = save_sweep(&sweep_dir, p, &rows, &who)?;
+        let (csv, png) = save_sweep(&sweep_dir, p, &rows, &short)?;
         files.push(csv);
         files.push(png);
         stages.push((format!("sweep {}", p.name()), t.elapsed().as_secs_f64()));
+        say(o, &stages);
         sweeps.push((p, rows));
     }
     let json_path = sweep_dir.join("sweeps.json");
@@ -372,7 +387,7 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
     // Figure 7: snapshots of one episode in the base setting.
     pb.set_message("Fig. 7 snapshots");
     let (trace, what7) = figure_episode(cfg, &driver, o.seed, 1000, 8)?;
-    let f7 = save_episode(&trace, &out.join("fig7_snapshots"), &who, 6, false)?;
+    let f7 = save_episode(&trace, &out.join("fig7_snapshots"), &short, 6, false)?;
     figs.push((
         "Figure 7 — snapshots of one episode".into(),
         f7.clone(),
@@ -391,7 +406,7 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
     c8.validate()
         .map_err(|e| anyhow!("Figure 8 setting (3 robots, 3 boxes): {e}"))?;
     let (trace, what8) = figure_episode(&c8, &driver, o.seed, 1001, 4)?;
-    let f8 = save_episode(&trace, &out.join("fig8_three_boxes"), &who, 0, true)?;
+    let f8 = save_episode(&trace, &out.join("fig8_three_boxes"), &short, 0, true)?;
     figs.push((
         "Figure 8 — three robots, three boxes".into(),
         f8.clone(),
@@ -401,6 +416,7 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
     pb.inc(1);
     pb.finish_and_clear();
     stages.push(("figures".into(), t.elapsed().as_secs_f64()));
+    say(o, &stages);
 
     let wall = t_all.elapsed().as_secs_f64();
     let index = out.join("index.md");

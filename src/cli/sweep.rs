@@ -75,7 +75,13 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
         })
     })??;
     pb.finish_and_clear();
-    let (csv, png) = save_sweep(&a.out, a.param, &rows, &who)?;
+    // The chart names the policy by its file name only: a long path would not fit.
+    let short = a
+        .policy
+        .as_deref()
+        .and_then(|p| p.file_name())
+        .map_or(who.clone(), |n| n.to_string_lossy().to_string());
+    let (csv, png) = save_sweep(&a.out, a.param, &rows, &short)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {

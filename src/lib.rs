@@ -21,3 +21,4 @@ pub mod swarm;
 pub mod sweep;
 pub mod task;
 pub mod train;
+pub mod train_ppo;

@@ -48,10 +48,40 @@ pub struct TrainArgs {
     /// Continue a killed run in --out from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
+    /// Training algorithm: `cmaes` (the paper's) or `ppo` (the comparison);
+    /// the CMA-ES flags above do not apply to PPO and vice versa.
+    #[arg(long, default_value = "cmaes")]
+    pub algo: String,
+    /// PPO: whole episodes per update (the batch; each from reset).
+    #[arg(long, default_value_t = 24)]
+    pub batch: usize,
+    /// PPO: epochs over each batch.
+    #[arg(long, default_value_t = 10)]
+    pub epochs: usize,
+    /// PPO: minibatches per epoch.
+    #[arg(long, default_value_t = 32)]
+    pub minibatches: usize,
+    /// PPO: Adam learning rate (the paper: 3e-4).
+    #[arg(long, default_value_t = 3e-4)]
+    pub lr: f64,
+    /// PPO: entropy bonus coefficient.
+    #[arg(long, default_value_t = 0.0)]
+    pub ent_coef: f64,
+    /// PPO: initial log standard deviation of the Gaussian policy.
+    #[arg(long, default_value_t = 0.0)]
+    pub init_log_std: f64,
+    /// PPO: also stop once training has simulated this many macro steps (0 = no limit).
+    #[arg(long, default_value_t = 0)]
+    pub max_sim_steps: u64,
 }
 
 /// Run `forage train`.
 pub fn run(a: TrainArgs) -> anyhow::Result<()> {
+    match a.algo.as_str() {
+        "cmaes" | "cma-es" => {}
+        "ppo" => return run_ppo(a),
+        o => anyhow::bail!("--algo {o}: expected `cmaes` or `ppo`"),
+    }
     let cfg = a.setting.config()?;
     let opts = TrainOptions {
         iterations: a.iterations,
@@ -84,6 +114,65 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
     if let Some(r) = last {
         println!(
             "last iteration  mean reward {:.1}, max {:.1}, success {:.0} %",
+            r.mean_reward,
+            r.max_reward,
+            100.0 * r.success_rate
+        );
+    }
+    println!("this session    {:.1} s wall", t0.elapsed().as_secs_f64());
+    println!(
+        "evaluate with   forage eval --policy {}",
+        a.out.join("best.json").display()
+    );
+    Ok(())
+}
+
+/// `forage train --algo ppo`: the same run folder and progress bar as CMA-ES.
+fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
+    use crate::train_ppo::{train_ppo, PpoTrainOptions};
+    let cfg = a.setting.config()?;
+    let d = PpoTrainOptions::default();
+    let opts = PpoTrainOptions {
+        iterations: a.iterations,
+        max_sim_steps: a.max_sim_steps,
+        validate_every: a.validate_every,
+        validate_episodes: a.validate_episodes,
+        ppo: crate::learn::PpoConfig {
+            seed: a.seed,
+            episodes_per_update: a.batch,
+            num_envs: a.batch,
+            update_epochs: a.epochs,
+            num_minibatches: a.minibatches,
+            learning_rate: a.lr,
+            ent_coef: a.ent_coef,
+            init_log_std: a.init_log_std,
+            hidden: a.hidden.clone(),
+            ..d.ppo
+        },
+    };
+    let pb = progress(a.iterations as u64, "train ppo");
+    let t0 = std::time::Instant::now();
+    let log = with_threads(a.threads, || {
+        train_ppo(&cfg, &opts, &a.out, a.resume, &mut |row, it| {
+            pb.set_position(it as u64);
+            pb.set_message(format!(
+                "reward mean {:.0} max {:.0} success {:.0} %",
+                row.mean_reward,
+                row.max_reward,
+                100.0 * row.success_rate
+            ));
+        })
+    })??;
+    pb.finish_and_clear();
+    println!("run folder      {}", a.out.display());
+    println!("updates         {}", log.len());
+    println!(
+        "macro steps     {}",
+        log.iter().map(|r| r.sim_steps).sum::<u64>()
+    );
+    if let Some(r) = log.last() {
+        println!(
+            "last update     mean reward {:.1}, max {:.1}, success {:.0} %",
             r.mean_reward,
             r.max_reward,
             100.0 * r.success_rate

@@ -1,0 +1,482 @@
+//! `forage train --algo ppo`: the PPO run folder, the update loop, checkpoints
+//! and resume — the same layout as CMA-ES's (`src/train.rs`): `config.toml`,
+//! `train.json`, `log.csv`, `checkpoint.json`, `best.json`, `mean.json`,
+//! `curve.png`.
+//!
+//! PPO runs in episodic mode: every update collects `episodes_per_update` whole
+//! episodes, each from a reset seeded by (run seed, update, episode index), so no
+//! episode outlives its update. The learner's whole state (networks, log-std,
+//! Adam moments, observation statistics, counters) is then a
+//! [`PpoState`](crate::learn::ppo::PpoState), written atomically after every
+//! update: a resumed run does exactly the update the uninterrupted run would
+//! have done, for any `--threads`.
+//!
+//! The saved policies (`mean.json`, `best.json`) are the deterministic mean
+//! network with PPO's observation normalisation in `PolicyFile.obs_norm`, which
+//! [`MlpDriver`] applies, so `forage eval --policy` runs them unchanged.
+use std::io::Write;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+use crate::driver::MlpDriver;
+use crate::eval::{episode_seed, run_many, SeedDomain};
+use crate::learn::ppo::{Ppo, PpoConfig, PpoState, UpdateStats};
+use crate::learn::{Env, Step};
+use crate::policy::{write_atomic, PolicyFile};
+use crate::render::charts;
+use crate::task::foraging::Foraging;
+use crate::train::git_commit;
+
+/// PPO training options (stored in the run folder as `train.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PpoTrainOptions {
+    /// Updates to run in total (each = one rollout + its epochs of minibatches).
+    pub iterations: usize,
+    /// Also stop once training has simulated at least this many macro steps
+    /// (0 = no limit); for comparisons at an equal budget.
+    pub max_sim_steps: u64,
+    /// Every this many updates the deterministic policy is scored on
+    /// `validate_episodes` held-out episodes and `best.json` is the best
+    /// validated policy (0 = never; then `best.json` is the policy of the
+    /// update with the best training mean return).
+    pub validate_every: usize,
+    /// Episodes of each validation (the validation seed domain, as CMA-ES's).
+    pub validate_episodes: usize,
+    /// The PPO hyper-parameters: `seed` is the run seed, `episodes_per_update`
+    /// the batch (whole episodes), `num_envs` is set equal to it (it does not
+    /// change results), `num_steps` only cuts runaway episodes.
+    pub ppo: PpoConfig,
+}
+
+impl Default for PpoTrainOptions {
+    fn default() -> Self {
+        PpoTrainOptions {
+            iterations: 200,
+            max_sim_steps: 0,
+            validate_every: 10,
+            validate_episodes: 24,
+            ppo: PpoConfig {
+                episodes_per_update: 24,
+                num_envs: 24,
+                num_steps: 100_000,
+                // The paper gives γ, λ and lr; a constant lr keeps a resumed run
+                // with a larger --iterations identical to one planned that long.
+                anneal_lr: false,
+                ..PpoConfig::default()
+            },
+        }
+    }
+}
+
+impl PpoTrainOptions {
+    fn check(&self) -> anyhow::Result<()> {
+        let p = &self.ppo;
+        if p.episodes_per_update == 0 {
+            bail!("--batch: PPO needs at least 1 episode per update");
+        }
+        if p.num_minibatches == 0 || p.update_epochs == 0 {
+            bail!("--minibatches and --epochs must be at least 1");
+        }
+        if !(p.learning_rate > 0.0 && p.learning_rate.is_finite()) {
+            bail!("--lr {}: expected a positive number", p.learning_rate);
+        }
+        if self.validate_every > 0 && self.validate_episodes == 0 {
+            bail!("--validate-episodes must be at least 1 when validating");
+        }
+        Ok(())
+    }
+}
+
+/// One row of `log.csv` (the CMA-ES columns; iteration = PPO update).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PpoLogRow {
+    /// Update (1-based).
+    pub iteration: usize,
+    /// Mean return of the episodes of this update (stochastic policy).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub mean_reward: f64,
+    /// Best return among them.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_reward: f64,
+    /// Fraction of them that delivered the box.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub success_rate: f64,
+    /// Macro steps simulated in this update (its batch size).
+    pub sim_steps: u64,
+    /// Wall seconds this update took.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub wall_seconds: f64,
+    /// Validation success rate of the policy kept as best after this update
+    /// (NaN when no validation ran this update).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub val_success: f64,
+    /// Its validation mean return (NaN when no validation ran).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub val_return: f64,
+}
+
+/// serde_json writes non-finite floats as `null`; read them back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+const LOG_HEADER: &str =
+    "iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds,val_success,val_return";
+
+impl PpoLogRow {
+    fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{:.3},{},{}",
+            self.iteration,
+            self.mean_reward,
+            self.max_reward,
+            self.success_rate,
+            self.sim_steps,
+            self.wall_seconds,
+            self.val_success,
+            self.val_return
+        )
+    }
+}
+
+/// The checkpoint: learner state and run progress in one atomically written file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Checkpoint {
+    /// Always "ppo" (a CMA-ES checkpoint has another layout).
+    algorithm: String,
+    updates_done: usize,
+    state: PpoState,
+    /// (success rate, mean return) of `best.json` on the validation episodes.
+    best_validation: Option<(f64, f64)>,
+    /// Best training mean return (used when not validating); None before the first.
+    best_return: Option<f64>,
+    best_iteration: usize,
+    log: Vec<PpoLogRow>,
+}
+
+/// The foraging task as PPO's environment, every episode on a fresh copy of
+/// the template: `Foraging::reset_episode` does not clear everything of the
+/// previous episode (e.g. the best-distance-so far of the reward, the last
+/// action rates), and PPO's exact resume and env-count independence need an
+/// episode to depend on its seed only (CMA-ES and `forage eval` clone per
+/// episode too).
+#[derive(Clone)]
+pub struct FreshForaging {
+    template: Foraging,
+    /// The episode being run.
+    pub env: Foraging,
+}
+
+impl FreshForaging {
+    /// Episodes of `template`'s task.
+    pub fn new(template: &Foraging) -> FreshForaging {
+        FreshForaging {
+            template: template.clone(),
+            env: template.clone(),
+        }
+    }
+}
+
+impl Env for FreshForaging {
+    fn obs_dim(&self) -> usize {
+        Env::obs_dim(&self.env)
+    }
+
+    fn act_dim(&self) -> usize {
+        Env::act_dim(&self.env)
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [f64]) {
+        self.env.clone_from(&self.template);
+        Env::reset(&mut self.env, seed, obs);
+    }
+
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
+        Env::step(&mut self.env, action, obs)
+    }
+}
+
+/// Called after every update with the new log row and the update number.
+pub type OnUpdate<'a> = &'a mut dyn FnMut(&PpoLogRow, usize);
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        s / n as f64
+    }
+}
+
+/// The learner's current deterministic policy as a policy file with the run's metadata.
+fn policy_file(
+    ppo: &Ppo<FreshForaging>,
+    cfg: &Config,
+    opts: &PpoTrainOptions,
+    iteration: usize,
+    fitness: f64,
+) -> PolicyFile {
+    let meta = serde_json::json!({
+        "algorithm": "ppo",
+        "seed": opts.ppo.seed,
+        "iteration": iteration,
+        "sim_steps": ppo.global_step(),
+        "fitness_mean_return": fitness,
+        "log_std": ppo.log_std(),
+        "git_commit": git_commit(),
+        "train_options": opts,
+        "config": cfg,
+    });
+    ppo.policy_file(meta)
+}
+
+/// A PPO learner on the foraging task for `opts` (episodic mode, the project's
+/// training seeds), before any update.
+pub fn learner(cfg: &Config, opts: &PpoTrainOptions) -> anyhow::Result<Ppo<FreshForaging>> {
+    opts.check()?;
+    let template = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
+    let mut pc = opts.ppo.clone();
+    pc.num_envs = pc.episodes_per_update;
+    let mut ppo = Ppo::new(pc, |_| FreshForaging::new(&template))
+        .map_err(|e| anyhow::anyhow!("PPO options: {e}"))?;
+    let seed = opts.ppo.seed;
+    ppo.set_episode_seeder(Arc::new(move |u, k| {
+        episode_seed(SeedDomain::Train, seed, u, k)
+    }));
+    Ok(ppo)
+}
+
+/// Success rate and mean return of the learner's deterministic policy on the
+/// run's validation episodes.
+fn validate(ppo: &Ppo<FreshForaging>, template: &Foraging, opts: &PpoTrainOptions) -> (f64, f64) {
+    let seeds: Vec<u64> = (0..opts.validate_episodes as u64)
+        .map(|e| episode_seed(SeedDomain::Validation, opts.ppo.seed, 0, e))
+        .collect();
+    let driver = MlpDriver::new(ppo.actor().clone(), ppo.obs_norm()).expect("sizes match the task");
+    let st = run_many(template, &driver, &seeds);
+    (
+        mean(st.iter().map(|s| s.success as u8 as f64)),
+        mean(st.iter().map(|s| s.ret)),
+    )
+}
+
+/// The log row of one update's statistics.
+fn row_of(it: usize, s: &UpdateStats, wall: f64) -> PpoLogRow {
+    PpoLogRow {
+        iteration: it,
+        mean_reward: mean(s.episode_returns.iter().copied()),
+        max_reward: s
+            .episode_returns
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max),
+        success_rate: mean(s.episode_terminated.iter().map(|&t| t as u8 as f64)),
+        sim_steps: s.env_steps,
+        wall_seconds: wall,
+        val_success: f64::NAN,
+        val_return: f64::NAN,
+    }
+}
+
+/// Train (or resume) PPO into `out`; returns the log.
+pub fn train_ppo(
+    cfg: &Config,
+    opts: &PpoTrainOptions,
+    out: &Path,
+    resume: bool,
+    on_update: OnUpdate,
+) -> anyhow::Result<Vec<PpoLogRow>> {
+    opts.check()?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
+    let ckpt_path = out.join("checkpoint.json");
+    let mut ppo = learner(cfg, opts)?;
+    let mut ck = if resume && ckpt_path.exists() {
+        let text = std::fs::read_to_string(out.join("train.json"))
+            .with_context(|| format!("{}: cannot read train.json to resume", out.display()))?;
+        let stored: PpoTrainOptions = serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{}/train.json is not a PPO run's options (was the run trained with CMA-ES?)",
+                out.display()
+            )
+        })?;
+        let same = PpoTrainOptions {
+            iterations: opts.iterations,
+            max_sim_steps: opts.max_sim_steps,
+            ..stored.clone()
+        } == *opts;
+        if !same {
+            bail!(
+                "{}: cannot resume: the run was started with different options ({:?})",
+                out.display(),
+                stored
+            );
+        }
+        let stored_cfg = Config::load(&out.join("config.toml"))?;
+        if stored_cfg != *cfg {
+            bail!(
+                "{}: cannot resume: config differs from the run's config.toml",
+                out.display()
+            );
+        }
+        let ck: Checkpoint = serde_json::from_str(&std::fs::read_to_string(&ckpt_path)?)
+            .with_context(|| format!("{}: corrupt PPO checkpoint", ckpt_path.display()))?;
+        if ck.algorithm != "ppo" {
+            bail!(
+                "{}: not a PPO checkpoint (algorithm `{}`)",
+                ckpt_path.display(),
+                ck.algorithm
+            );
+        }
+        ppo.restore(&ck.state)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", ckpt_path.display()))?;
+        ck
+    } else {
+        if resume {
+            eprintln!(
+                "note: no checkpoint in {}, starting a new run",
+                out.display()
+            );
+        }
+        write_atomic(&out.join("config.toml"), cfg.to_toml().as_bytes())?;
+        write_atomic(
+            &out.join("train.json"),
+            serde_json::to_string_pretty(opts)?.as_bytes(),
+        )?;
+        Checkpoint {
+            algorithm: "ppo".into(),
+            updates_done: 0,
+            state: ppo.state(),
+            best_validation: None,
+            best_return: None,
+            best_iteration: 0,
+            log: Vec::new(),
+        }
+    };
+    let template = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
+    write_log(out, &ck.log)?;
+    let budget_left = |ck: &Checkpoint| {
+        opts.max_sim_steps == 0
+            || ck.log.iter().map(|r| r.sim_steps).sum::<u64>() < opts.max_sim_steps
+    };
+    while ck.updates_done < opts.iterations && budget_left(&ck) {
+        let t0 = Instant::now();
+        let it = ck.updates_done + 1;
+        let stats = ppo.update();
+        let mut row = row_of(it, &stats, 0.0);
+        if opts.validate_every == 0 && ck.best_return.is_none_or(|b| row.mean_reward > b) {
+            ck.best_return = Some(row.mean_reward);
+            ck.best_iteration = it;
+            policy_file(&ppo, cfg, opts, it, row.mean_reward).save(out.join("best.json"))?;
+        }
+        if opts.validate_every > 0 && it.is_multiple_of(opts.validate_every) {
+            let v = validate(&ppo, &template, opts);
+            let better = match ck.best_validation {
+                None => true,
+                Some(b) => v.0 > b.0 || (v.0 == b.0 && v.1 > b.1),
+            };
+            if better {
+                ck.best_validation = Some(v);
+                ck.best_return = Some(v.1);
+                ck.best_iteration = it;
+                policy_file(&ppo, cfg, opts, it, v.1).save(out.join("best.json"))?;
+            }
+            if let Some(b) = ck.best_validation {
+                (row.val_success, row.val_return) = b;
+            }
+        }
+        row.wall_seconds = t0.elapsed().as_secs_f64();
+        ck.log.push(row.clone());
+        ck.updates_done = it;
+        ck.state = ppo.state();
+        // One file holds the learner and the progress: a kill leaves either
+        // the previous or the new checkpoint, never a mix.
+        write_atomic(&ckpt_path, serde_json::to_string(&ck)?.as_bytes())?;
+        policy_file(&ppo, cfg, opts, it, row.mean_reward).save(out.join("mean.json"))?;
+        write_log(out, &ck.log)?;
+        on_update(&row, it);
+    }
+    if !out.join("best.json").exists() {
+        // Validation never ran (too few updates): the latest policy is the best known.
+        policy_file(&ppo, cfg, opts, ck.updates_done, f64::NAN).save(out.join("best.json"))?;
+    }
+    draw_curve(out, &ck.log)?;
+    Ok(ck.log)
+}
+
+fn write_log(out: &Path, log: &[PpoLogRow]) -> anyhow::Result<()> {
+    let mut s = Vec::new();
+    writeln!(s, "{LOG_HEADER}")?;
+    for r in log {
+        writeln!(s, "{}", r.csv())?;
+    }
+    write_atomic(&out.join("log.csv"), &s)?;
+    Ok(())
+}
+
+/// `curve.png`: mean and max episode return per update.
+fn draw_curve(out: &Path, log: &[PpoLogRow]) -> anyhow::Result<()> {
+    let rows: Vec<(f64, f64, f64)> = log
+        .iter()
+        .filter(|r| r.mean_reward.is_finite())
+        .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
+        .collect();
+    if rows.is_empty() {
+        return Ok(());
+    }
+    charts::training_curve(
+        &out.join("curve.png"),
+        &rows,
+        None,
+        "PPO: episode return per update",
+    )
+}
+
+/// Reads a run folder's `log.csv` (CMA-ES or PPO: the same columns) as
+/// (iteration, mean_reward, max_reward, success_rate, sim_steps) rows.
+pub fn read_log(path: &Path) -> anyhow::Result<Vec<[f64; 5]>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .with_context(|| format!("{}: empty", path.display()))?
+        .split(',')
+        .collect();
+    let want = [
+        "iteration",
+        "mean_reward",
+        "max_reward",
+        "success_rate",
+        "sim_steps",
+    ];
+    let cols: Vec<usize> = want
+        .iter()
+        .map(|w| {
+            header
+                .iter()
+                .position(|h| h == w)
+                .with_context(|| format!("{}: no `{w}` column", path.display()))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let mut rows = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let mut r = [0.0; 5];
+        for (k, &c) in cols.iter().enumerate() {
+            r[k] = f
+                .get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .with_context(|| {
+                    format!("{} line {}: bad `{}` value", path.display(), i + 2, want[k])
+                })?;
+        }
+        rows.push(r);
+    }
+    Ok(rows)
+}

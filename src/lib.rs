@@ -11,6 +11,7 @@ pub use forage_sim as sim;
 
 pub mod bench;
 pub mod cli;
+pub mod compare;
 pub mod config;
 pub mod driver;
 pub mod eval;

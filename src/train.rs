@@ -373,7 +373,7 @@ pub fn train(
         // Optimiser state under a new name first, then the progress that names
         // it, then drop the old state: a kill at any point leaves a consistent pair.
         let old = std::mem::replace(&mut prog.cma_file, format!("checkpoint-{it:05}.cma"));
-        es.save(&run.path(&prog.cma_file))?;
+        es.save(run.path(&prog.cma_file))?;
         write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
         if !old.is_empty() {
             let _ = std::fs::remove_file(run.path(&old));

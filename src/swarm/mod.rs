@@ -154,7 +154,7 @@ impl Swarm {
     ) {
         let period = self.control_every as f64 * world.dt();
         for _ in 0..physics_steps {
-            if self.tick % self.control_every == 0 {
+            if self.tick.is_multiple_of(self.control_every) {
                 let pos = self.positions(world);
                 self.formation
                     .advance(rates, period, cfg, &pos, half_extent);

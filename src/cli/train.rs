@@ -48,8 +48,9 @@ pub struct TrainArgs {
     /// Continue a killed run in --out from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
-    /// Training algorithm: `cmaes` (the paper's) or `ppo` (the comparison);
-    /// the CMA-ES flags above do not apply to PPO and vice versa.
+    /// Training algorithm: `cmaes` (the paper's) or `ppo` (the comparison).
+    /// --cma, --popsize, --sigma0 and --episodes are CMA-ES only; the flags
+    /// below marked PPO are PPO only; the others apply to both.
     #[arg(long, default_value = "cmaes")]
     pub algo: String,
     /// PPO: whole episodes per update (the batch; each from reset).

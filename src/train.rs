@@ -18,6 +18,7 @@ use crate::driver::MlpDriver;
 use crate::eval::{episode_seed, run_episode, SeedDomain};
 use crate::learn::cmaes::{CmaEs, CmaMode, CmaOptions};
 use crate::policy::{write_atomic, Mlp, PolicyFile};
+use crate::render::charts::{training_curve, Marker};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
 use crate::task::EpisodeStats;
 
@@ -139,6 +140,12 @@ struct Progress {
     /// (success rate, mean return) of `best_params` on the validation episodes.
     best_validation: Option<(f64, f64)>,
     log: Vec<LogRow>,
+}
+
+impl Progress {
+    fn best_marker(&self) -> Option<(usize, f64)> {
+        self.best_validation.map(|(s, _)| (self.best_iteration, s))
+    }
 }
 
 /// The files of a run folder.
@@ -380,9 +387,12 @@ pub fn train(
         }
         policy_file(&sizes, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
         write_log(&run, &prog.log)?;
+        if it % 10 == 0 {
+            draw_curve(&run, &prog.log, prog.best_marker())?;
+        }
         on_iter(&row, it);
     }
-    draw_curve(&run, &prog.log)?;
+    draw_curve(&run, &prog.log, prog.best_marker())?;
     Ok(prog.log)
 }
 
@@ -396,7 +406,24 @@ fn write_log(run: &RunDir, log: &[LogRow]) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn draw_curve(run: &RunDir, log: &[LogRow]) -> anyhow::Result<()> {
-    let _ = (run, log);
-    Ok(())
+/// `curve.png` (the paper's Figure 6): mean and max reward per iteration, with
+/// the iteration `best.json` comes from marked.
+fn draw_curve(run: &RunDir, log: &[LogRow], best: Option<(usize, f64)>) -> anyhow::Result<()> {
+    if log.is_empty() {
+        return Ok(());
+    }
+    let rows: Vec<(f64, f64, f64)> = log
+        .iter()
+        .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
+        .collect();
+    let marker = best.map(|(it, val)| Marker {
+        x: it as f64,
+        label: format!("best.json (validation {:.0} %)", 100.0 * val),
+    });
+    training_curve(
+        &run.path("curve.png"),
+        &rows,
+        marker,
+        "CMA-ES: reward per iteration",
+    )
 }

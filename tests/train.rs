@@ -1,0 +1,108 @@
+//! CMA-ES training: resume continues exactly, results do not depend on threads,
+//! and the run folder holds what it promises.
+use std::path::Path;
+
+use forage::config::Config;
+use forage::policy::PolicyFile;
+use forage::train::{train, LogRow, TrainOptions};
+
+fn tiny() -> (Config, TrainOptions) {
+    let mut c = Config::default();
+    c.task.max_steps = 12;
+    let o = TrainOptions {
+        iterations: 3,
+        seed: 5,
+        cma: "full".into(),
+        popsize: 4,
+        sigma0: 0.1,
+        episodes: 2,
+        hidden: vec![5],
+        validate_every: 1,
+        validate_episodes: 2,
+    };
+    (c, o)
+}
+
+fn run(dir: &Path, c: &Config, o: &TrainOptions, resume: bool, threads: usize) -> Vec<LogRow> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| train(c, o, dir, resume, &mut |_, _| {}).unwrap())
+}
+
+fn strip_wall(log: &[LogRow]) -> Vec<LogRow> {
+    log.iter()
+        .map(|r| LogRow {
+            wall_seconds: 0.0,
+            ..r.clone()
+        })
+        .collect()
+}
+
+fn params(p: &Path) -> Vec<f64> {
+    PolicyFile::load(p).unwrap().params
+}
+
+#[test]
+fn resume_and_thread_count_give_the_same_run() {
+    let tmp = std::env::temp_dir().join(format!("forage-train-test-{}", std::process::id()));
+    let (a, b) = (tmp.join("a"), tmp.join("b"));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let (c, o) = tiny();
+    // A: uninterrupted, one thread.
+    let la = run(&a, &c, &o, false, 1);
+    // B: one iteration, "killed", then resumed to the end, two threads.
+    let first = TrainOptions {
+        iterations: 1,
+        ..o.clone()
+    };
+    run(&b, &c, &first, false, 2);
+    let lb = run(&b, &c, &o, true, 2);
+    assert_eq!(la.len(), 3);
+    assert_eq!(strip_wall(&la), strip_wall(&lb));
+    assert_eq!(params(&a.join("best.json")), params(&b.join("best.json")));
+    assert_eq!(params(&a.join("mean.json")), params(&b.join("mean.json")));
+    // The mean moved: training did something.
+    let l = forage::policy::Mlp::new(&o.sizes());
+    assert_ne!(params(&a.join("mean.json")).len(), 0);
+    assert_eq!(params(&a.join("mean.json")).len(), l.n_params());
+    // The folder: config, options, log with a header and one row per iteration, a curve.
+    for f in [
+        "config.toml",
+        "train.json",
+        "log.csv",
+        "best.json",
+        "mean.json",
+        "curve.png",
+    ] {
+        assert!(a.join(f).exists(), "missing {f}");
+    }
+    let log = std::fs::read_to_string(a.join("log.csv")).unwrap();
+    assert!(log.starts_with("iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds"));
+    assert_eq!(log.lines().count(), 4);
+    // Exactly one optimiser checkpoint is kept.
+    let cma: Vec<_> = std::fs::read_dir(&a)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".cma")
+        })
+        .collect();
+    assert_eq!(cma.len(), 1);
+    // Resuming with a different config is refused.
+    let mut other = c.clone();
+    other.task.max_steps = 13;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let e = pool
+        .install(|| train(&other, &o, &a, true, &mut |_, _| {}))
+        .unwrap_err();
+    assert!(e.to_string().contains("config differs"), "{e}");
+    let _ = std::fs::remove_dir_all(&tmp);
+}

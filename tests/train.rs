@@ -19,6 +19,7 @@ fn tiny() -> (Config, TrainOptions) {
         hidden: vec![5],
         validate_every: 1,
         validate_episodes: 2,
+        randomize: None,
     };
     (c, o)
 }
@@ -42,6 +43,40 @@ fn strip_wall(log: &[LogRow]) -> Vec<LogRow> {
 
 fn params(p: &Path) -> Vec<f64> {
     PolicyFile::load(p).unwrap().params
+}
+
+#[test]
+fn randomized_settings_parse_sample_and_validate() {
+    use forage::train::Randomize;
+    let r: Randomize = "robots=2..10,box-size=0.1..0.4,box-mass=0.5..2"
+        .parse()
+        .unwrap();
+    assert_eq!(r.robots, Some((2, 10)));
+    let base = Config::default();
+    r.validate(&base).unwrap();
+    let mut robots = std::collections::BTreeSet::new();
+    for seed in 0..200 {
+        let c = r.sample(&base, seed);
+        assert!((2..=10).contains(&c.swarm.robots));
+        assert!((0.1..=0.4).contains(&c.world.boxes.size));
+        assert!((0.5..=2.0).contains(&c.world.boxes.mass));
+        robots.insert(c.swarm.robots);
+        // Deterministic per seed.
+        assert_eq!(c, r.sample(&base, seed));
+    }
+    assert_eq!(robots.len(), 9, "every robot count is drawn");
+    for bad in [
+        "robots=2..x",
+        "robots=2.5..3",
+        "size=1..2",
+        "box-mass=2..1",
+        "robots",
+    ] {
+        assert!(bad.parse::<Randomize>().is_err(), "{bad}");
+    }
+    // A range that leaves the valid configs is refused before training.
+    let r: Randomize = "box-size=0.1..9".parse().unwrap();
+    assert!(r.validate(&base).is_err());
 }
 
 #[test]

@@ -28,7 +28,7 @@ pub enum Command {
     /// Evaluate or plot a fuzzy rule base (FLL) on its own.
     Fuzzy(fuzzy::FuzzyArgs),
     /// Train a formation policy with CMA-ES (the paper's setting by default).
-    Train(train::TrainArgs),
+    Train(Box<train::TrainArgs>),
     /// Evaluate a trained policy: success rate, failed box–goal distance, CV.
     Eval(eval::EvalArgs),
     /// Run the scripted formation driver (no learning), the reference to beat.
@@ -49,7 +49,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(a) => sim::run(a),
         Command::Fuzzy(a) => fuzzy::run(a),
         Command::Bench(a) => bench::run(a),
-        Command::Train(a) => train::run(a),
+        Command::Train(a) => train::run(*a),
         Command::Eval(a) => eval::run(a),
         Command::Baseline(a) => baseline::run(a),
         Command::Render(a) => render::run(a),

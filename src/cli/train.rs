@@ -45,6 +45,10 @@ pub struct TrainArgs {
     /// Hidden layer widths, comma-separated (the paper: 64,64).
     #[arg(long, value_delimiter = ',', default_value = "64,64")]
     pub hidden: Vec<usize>,
+    /// Train over a distribution of settings, e.g.
+    /// `robots=2..10,box-size=0.1..0.4,box-mass=0.5..2` (drawn per episode).
+    #[arg(long)]
+    pub randomize: Option<crate::train::Randomize>,
     /// Continue a killed run in --out from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
@@ -53,6 +57,14 @@ pub struct TrainArgs {
     /// below marked PPO are PPO only; the others apply to both.
     #[arg(long, default_value = "cmaes")]
     pub algo: String,
+    #[command(flatten)]
+    pub ppo: Box<PpoArgs>,
+}
+
+/// The PPO flags of `forage train --algo ppo` (boxed: they would make every
+/// command's arguments as large as these).
+#[derive(Args, Debug)]
+pub struct PpoArgs {
     /// PPO: whole episodes per update (the batch; each from reset).
     #[arg(long, default_value_t = 24)]
     pub batch: usize,
@@ -71,6 +83,9 @@ pub struct TrainArgs {
     /// PPO: initial log standard deviation of the Gaussian policy.
     #[arg(long, default_value_t = 0.0)]
     pub init_log_std: f64,
+    /// PPO: rewards are multiplied by this for learning (reported returns are unscaled).
+    #[arg(long)]
+    pub reward_scale: Option<f64>,
     /// PPO: also stop once training has simulated this many macro steps (0 = no limit).
     #[arg(long, default_value_t = 0)]
     pub max_sim_steps: u64,
@@ -94,6 +109,7 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         hidden: a.hidden.clone(),
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
+        randomize: a.randomize.clone(),
     };
     let pb = progress(a.iterations as u64, "train");
     let t0 = std::time::Instant::now();
@@ -132,21 +148,23 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
 fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
     use crate::train_ppo::{train_ppo, PpoTrainOptions};
     let cfg = a.setting.config()?;
+    let p = &a.ppo;
     let d = PpoTrainOptions::default();
     let opts = PpoTrainOptions {
         iterations: a.iterations,
-        max_sim_steps: a.max_sim_steps,
+        max_sim_steps: p.max_sim_steps,
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
         ppo: crate::learn::PpoConfig {
             seed: a.seed,
-            episodes_per_update: a.batch,
-            num_envs: a.batch,
-            update_epochs: a.epochs,
-            num_minibatches: a.minibatches,
-            learning_rate: a.lr,
-            ent_coef: a.ent_coef,
-            init_log_std: a.init_log_std,
+            episodes_per_update: p.batch,
+            num_envs: p.batch,
+            update_epochs: p.epochs,
+            num_minibatches: p.minibatches,
+            learning_rate: p.lr,
+            ent_coef: p.ent_coef,
+            init_log_std: p.init_log_std,
+            reward_scale: p.reward_scale.unwrap_or(d.ppo.reward_scale),
             hidden: a.hidden.clone(),
             ..d.ppo
         },

@@ -68,6 +68,9 @@ impl Default for PpoTrainOptions {
                 // The paper gives γ, λ and lr; a constant lr keeps a resumed run
                 // with a larger --iterations identical to one planned that long.
                 anneal_lr: false,
+                // Per-step rewards are ±1 and +5, delivery +100: discounted
+                // returns of hundreds; scaled, the value targets are O(10).
+                reward_scale: 0.05,
                 ..PpoConfig::default()
             },
         }
@@ -145,6 +148,30 @@ impl PpoLogRow {
     }
 }
 
+/// One row of `ppo_stats.csv`: the learner's diagnostics of an update.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PpoDiagRow {
+    /// Update (1-based).
+    pub iteration: usize,
+    /// Value loss of the last minibatch (scaled rewards).
+    #[serde(deserialize_with = "nan_if_null")]
+    pub v_loss: f64,
+    /// Surrogate loss of the last minibatch.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub pg_loss: f64,
+    /// Approximate KL(old‖new) over the last epoch.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub approx_kl: f64,
+    /// Fraction of clipped ratios in the last epoch.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub clip_frac: f64,
+    /// Mean policy standard deviation after the update.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub std: f64,
+}
+
+const DIAG_HEADER: &str = "iteration,v_loss,pg_loss,approx_kl,clip_frac,std";
+
 /// The checkpoint: learner state and run progress in one atomically written file.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct Checkpoint {
@@ -158,6 +185,9 @@ struct Checkpoint {
     best_return: Option<f64>,
     best_iteration: usize,
     log: Vec<PpoLogRow>,
+    /// Learner diagnostics per update.
+    #[serde(default)]
+    diag: Vec<PpoDiagRow>,
 }
 
 /// The foraging task as PPO's environment, every episode on a fresh copy of
@@ -356,10 +386,11 @@ pub fn train_ppo(
             best_return: None,
             best_iteration: 0,
             log: Vec::new(),
+            diag: Vec::new(),
         }
     };
     let template = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
-    write_log(out, &ck.log)?;
+    write_log(out, &ck.log, &ck.diag)?;
     let budget_left = |ck: &Checkpoint| {
         opts.max_sim_steps == 0
             || ck.log.iter().map(|r| r.sim_steps).sum::<u64>() < opts.max_sim_steps
@@ -392,13 +423,21 @@ pub fn train_ppo(
         }
         row.wall_seconds = t0.elapsed().as_secs_f64();
         ck.log.push(row.clone());
+        ck.diag.push(PpoDiagRow {
+            iteration: it,
+            v_loss: stats.v_loss,
+            pg_loss: stats.pg_loss,
+            approx_kl: stats.approx_kl,
+            clip_frac: stats.clip_frac,
+            std: stats.std,
+        });
         ck.updates_done = it;
         ck.state = ppo.state();
         // One file holds the learner and the progress: a kill leaves either
         // the previous or the new checkpoint, never a mix.
         write_atomic(&ckpt_path, serde_json::to_string(&ck)?.as_bytes())?;
         policy_file(&ppo, cfg, opts, it, row.mean_reward).save(out.join("mean.json"))?;
-        write_log(out, &ck.log)?;
+        write_log(out, &ck.log, &ck.diag)?;
         on_update(&row, it);
     }
     if !out.join("best.json").exists() {
@@ -409,13 +448,24 @@ pub fn train_ppo(
     Ok(ck.log)
 }
 
-fn write_log(out: &Path, log: &[PpoLogRow]) -> anyhow::Result<()> {
+/// `log.csv` (the CMA-ES columns) and `ppo_stats.csv` (learner diagnostics).
+fn write_log(out: &Path, log: &[PpoLogRow], diag: &[PpoDiagRow]) -> anyhow::Result<()> {
     let mut s = Vec::new();
     writeln!(s, "{LOG_HEADER}")?;
     for r in log {
         writeln!(s, "{}", r.csv())?;
     }
     write_atomic(&out.join("log.csv"), &s)?;
+    let mut s = Vec::new();
+    writeln!(s, "{DIAG_HEADER}")?;
+    for d in diag {
+        writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            d.iteration, d.v_loss, d.pg_loss, d.approx_kl, d.clip_frac, d.std
+        )?;
+    }
+    write_atomic(&out.join("ppo_stats.csv"), &s)?;
     Ok(())
 }
 

@@ -6,7 +6,8 @@
 //! minibatches per rollout.
 //!
 //! Differences from CleanRL, on purpose: gradients come from the MLP's
-//! hand-written backward pass; rewards are not normalised; at a time-limit
+//! hand-written backward pass; rewards are scaled by a constant
+//! (`reward_scale`) instead of a running normaliser; at a time-limit
 //! truncation the value of the final observation is bootstrapped into the
 //! last reward (CleanRL treats truncation as termination).
 //!
@@ -77,6 +78,9 @@ pub struct PpoConfig {
     pub vf_coef: f64,
     /// Global gradient-norm clip.
     pub max_grad_norm: f64,
+    /// Rewards are multiplied by this before GAE (returns are reported
+    /// unscaled); keeps value targets near unit size without running state.
+    pub reward_scale: f64,
     /// Initial log standard deviation of the Gaussian policy.
     pub init_log_std: f64,
     /// Hidden layer sizes of both the policy mean and the value network.
@@ -106,6 +110,7 @@ impl Default for PpoConfig {
             ent_coef: 0.0,
             vf_coef: 0.5,
             max_grad_norm: 0.5,
+            reward_scale: 1.0,
             init_log_std: 0.0,
             hidden: vec![64, 64],
             adam_eps: 1e-5,
@@ -779,7 +784,7 @@ impl<E: Env + Send> Ppo<E> {
                         let step = w.env.step(&p.a, &mut w.obs);
                         ret += step.reward;
                         let truncated = !step.done && (step.truncated || t + 1 == cfg.num_steps);
-                        let mut reward = step.reward;
+                        let mut reward = cfg.reward_scale * step.reward;
                         if truncated {
                             // Bootstrap through the time limit (or the cut).
                             reward += cfg.gamma * p.value(&w.obs);
@@ -819,7 +824,7 @@ impl<E: Env + Send> Ppo<E> {
                 for _ in 0..cfg.num_steps {
                     p.act(&w.obs, &mut rng, &mut s);
                     let step = w.env.step(&p.a, &mut w.obs);
-                    let mut reward = step.reward;
+                    let mut reward = cfg.reward_scale * step.reward;
                     w.ep_return += step.reward;
                     w.ep_len += 1;
                     let ended = step.done || step.truncated;

@@ -388,7 +388,7 @@ struct WorldDoc {
 
 impl WorldConfig {
     /// Parse a TOML document holding a `[world]` table (and nothing else, e.g.
-    /// `configs/world.toml`), then validate it. Errors name `file_name`, the field
+    /// the `[world]` part of `configs/paper.toml`), then validate it. Errors name `file_name`, the field
     /// and what was expected. A full scenario file embeds `WorldConfig` in its own
     /// top-level struct and calls [`WorldConfig::validate`].
     pub fn from_toml_str(text: &str, file_name: &str) -> Result<WorldConfig, ConfigError> {

@@ -20,10 +20,3 @@ fn robot_drives_forward_and_sees_wall() {
     // Beam 6 points straight ahead at the east wall (x = 2.5).
     assert!((scan[6] - (2.5 - p.x)).abs() < 1e-3, "scan = {scan:?}");
 }
-
-#[test]
-fn shipped_world_toml_equals_defaults() {
-    let text = include_str!("../../../configs/world.toml");
-    let cfg = forage_sim::WorldConfig::from_toml_str(text, "configs/world.toml").unwrap();
-    assert_eq!(cfg, forage_sim::WorldConfig::default());
-}

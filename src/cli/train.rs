@@ -147,6 +147,9 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
 /// `forage train --algo ppo`: the same run folder and progress bar as CMA-ES.
 fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
     use crate::train_ppo::{train_ppo, PpoTrainOptions};
+    if a.randomize.is_some() {
+        anyhow::bail!("--randomize is CMA-ES only: PPO trains on the one setting of --config");
+    }
     let cfg = a.setting.config()?;
     let p = &a.ppo;
     let d = PpoTrainOptions::default();

@@ -40,7 +40,7 @@ pub struct CompareArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     pub seeds: Vec<u64>,
     /// PPO batch sizes to compare, in whole episodes per update.
-    #[arg(long, value_delimiter = ',', default_value = "6,24,72")]
+    #[arg(long, value_delimiter = ',', default_value = "3,12,48")]
     pub batches: Vec<usize>,
     /// Held-out evaluation episodes for each run's final and best policy.
     #[arg(long, default_value_t = 40)]
@@ -290,6 +290,14 @@ pub fn run(a: CompareArgs) -> anyhow::Result<()> {
         let mut results = Vec::new();
         for algo in &algos {
             for &seed in &a.seeds {
+                if logged(&algo.dir(&a.out, seed)) == 0 {
+                    // --plot-only over an unfinished comparison.
+                    eprintln!(
+                        "note: no run {}, left out",
+                        algo.dir(&a.out, seed).display()
+                    );
+                    continue;
+                }
                 results.push(result_of(&template, algo, seed, &a)?);
             }
         }
@@ -352,7 +360,14 @@ fn plot(a: &CompareArgs, algos: &[Algo]) -> anyhow::Result<()> {
                 })
                 .collect();
             series.push(charts::mean_with_band(
-                format!("{} ({} seeds)", algo.label(), a.seeds.len()),
+                format!(
+                    "{} ({} seeds)",
+                    algo.label(),
+                    a.seeds
+                        .iter()
+                        .filter(|&&s| logged(&algo.dir(&a.out, s)) > 0)
+                        .count()
+                ),
                 &xs,
                 &runs,
                 BandKind::MinMax,
@@ -414,20 +429,24 @@ fn table(a: &CompareArgs, algos: &[Algo], results: &[RunResult]) -> String {
     );
     let _ = writeln!(
         s,
-        "| algorithm | macro steps | train return, last 10 % | peak train return | train success, last 10 % | final policy: success | final policy: return | best.json: success | best.json: return | wall (s) |"
+        "| algorithm | runs | macro steps | train return, last 10 % | peak train return | train success, last 10 % | final policy: success | final policy: return | best.json: success | best.json: return | wall (s) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     let pm = |v: &[f64], scale: f64, d: usize| {
         let (m, sd) = mean_sd(v);
         format!("{:.d$} ± {:.d$}", m * scale, sd * scale)
     };
     for algo in algos {
         let r: Vec<&RunResult> = results.iter().filter(|r| r.algo == algo.label()).collect();
+        if r.is_empty() {
+            continue;
+        }
         let col = |f: &dyn Fn(&RunResult) -> f64| r.iter().map(|x| f(x)).collect::<Vec<f64>>();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} % | {} % | {} | {} % | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} % | {} % | {} | {} % | {} | {} |",
             algo.label(),
+            r.len(),
             pm(&col(&|x| x.sim_steps as f64), 1.0, 0),
             pm(&col(&|x| x.final_train_return), 1.0, 1),
             pm(&col(&|x| x.peak_train_return), 1.0, 1),
@@ -461,4 +480,30 @@ fn table(a: &CompareArgs, algos: &[Algo], results: &[RunResult]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cma_budget_is_never_exceeded_and_windows_average_rows() {
+        for (budget, max_steps) in [(400_000, 700), (3000, 40), (100, 700)] {
+            let o = cma_options(1, budget, max_steps);
+            let per = (o.popsize * o.episodes * max_steps) as u64;
+            assert!(o.iterations >= 1);
+            assert!(o.iterations == 1 || o.iterations as u64 * per <= budget);
+            assert!((o.iterations as u64 + 1) * per > budget);
+        }
+        let row = |x: f64, r: f64| (x, [0.0, r, 0.0, 0.0, 0.0]);
+        let c = [
+            row(10.0, 1.0),
+            row(20.0, 3.0),
+            row(30.0, f64::NAN),
+            row(40.0, 8.0),
+        ];
+        assert_eq!(window_mean(&c, 1, 5.0, 20.0), 2.0);
+        assert_eq!(window_mean(&c, 1, 10.0, 40.0), 5.5);
+        assert!(window_mean(&c, 1, 40.0, 50.0).is_nan());
+    }
 }

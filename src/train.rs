@@ -55,6 +55,10 @@ pub struct TrainOptions {
     /// (each episode draws its own from its seed); `None` = the paper's fixed setting.
     #[serde(default)]
     pub randomize: Option<Randomize>,
+    /// Start the search from this policy file's weights instead of a fresh
+    /// initialisation (fine-tuning, e.g. a robust policy from the paper's).
+    #[serde(default)]
+    pub init: Option<String>,
 }
 
 /// Ranges the setting is drawn from, uniformly and per episode
@@ -162,6 +166,7 @@ impl Default for TrainOptions {
             validate_every: 10,
             validate_episodes: 24,
             randomize: None,
+            init: None,
         }
     }
 }
@@ -408,6 +413,17 @@ pub fn train(
         )?;
         let mut mlp = Mlp::new(&sizes);
         mlp.init(opts.seed);
+        if let Some(path) = &opts.init {
+            let start = PolicyFile::load(path)?.mlp()?;
+            if start.sizes() != sizes.as_slice() {
+                bail!(
+                    "--init {path}: network {:?} does not match this run's {:?}",
+                    start.sizes(),
+                    sizes
+                );
+            }
+            mlp.set_flat(start.flat());
+        }
         let es = CmaEs::new(
             mlp.flat().to_vec(),
             opts.sigma0,

@@ -20,6 +20,7 @@ fn tiny() -> (Config, TrainOptions) {
         validate_every: 1,
         validate_episodes: 2,
         randomize: None,
+        init: None,
     };
     (c, o)
 }

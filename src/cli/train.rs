@@ -49,6 +49,9 @@ pub struct TrainArgs {
     /// `robots=2..10,box-size=0.1..0.4,box-mass=0.5..2` (drawn per episode).
     #[arg(long)]
     pub randomize: Option<crate::train::Randomize>,
+    /// Start from this policy's weights (fine-tuning) instead of a fresh network.
+    #[arg(long)]
+    pub init: Option<PathBuf>,
     /// Continue a killed run in --out from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
@@ -110,6 +113,7 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
         randomize: a.randomize.clone(),
+        init: a.init.as_ref().map(|p| p.display().to_string()),
     };
     let pb = progress(a.iterations as u64, "train");
     let t0 = std::time::Instant::now();

@@ -206,8 +206,10 @@ pub struct LogRow {
     pub wall_seconds: f64,
     /// Validation success rate of the policy kept as best after this iteration
     /// (NaN when no validation ran this iteration).
+    #[serde(deserialize_with = "null_as_nan")]
     pub val_success: f64,
     /// Its validation mean return (NaN when no validation ran).
+    #[serde(deserialize_with = "null_as_nan")]
     pub val_return: f64,
 }
 
@@ -230,12 +232,24 @@ impl LogRow {
     }
 }
 
+/// JSON has no NaN or infinities (serde_json writes them as `null`); read a
+/// `null` back as NaN ("no value").
+pub fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// Read a `null` back as −∞ (a best score before any score).
+fn null_as_neg_inf<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NEG_INFINITY))
+}
+
 /// What the checkpoint holds besides the optimiser state.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct Progress {
     iterations_done: usize,
     /// The optimiser state file (in the run folder) matching `iterations_done`.
     cma_file: String,
+    #[serde(deserialize_with = "null_as_neg_inf")]
     best_fitness: f64,
     best_params: Vec<f64>,
     best_iteration: usize,

@@ -17,7 +17,9 @@ fn tiny() -> (Config, TrainOptions) {
         sigma0: 0.1,
         episodes: 2,
         hidden: vec![5],
-        validate_every: 1,
+        // Every other iteration, so the checkpoint holds rows without a
+        // validation (NaN in JSON is null) and resume must read them back.
+        validate_every: 2,
         validate_episodes: 2,
         randomize: None,
         init: None,
@@ -33,11 +35,17 @@ fn run(dir: &Path, c: &Config, o: &TrainOptions, resume: bool, threads: usize) -
     pool.install(|| train(c, o, dir, resume, &mut |_, _| {}).unwrap())
 }
 
-fn strip_wall(log: &[LogRow]) -> Vec<LogRow> {
+/// Rows without the wall time, as text (NaN ≠ NaN, but "NaN" = "NaN").
+fn strip_wall(log: &[LogRow]) -> Vec<String> {
     log.iter()
-        .map(|r| LogRow {
-            wall_seconds: 0.0,
-            ..r.clone()
+        .map(|r| {
+            format!(
+                "{:?}",
+                LogRow {
+                    wall_seconds: 0.0,
+                    ..r.clone()
+                }
+            )
         })
         .collect()
 }

@@ -668,7 +668,6 @@ impl<E: Env + Send> Ppo<E> {
         let na = self.actor.n_params();
         let nc = self.critic.n_params();
         let mut grad = vec![0.0; na + ad + nc];
-        let (mut wa, mut wc) = (BatchWorkspace::new(), BatchWorkspace::new());
         let mut idx: Vec<usize> = (0..batch).collect();
         let mut stats = UpdateStats {
             global_step: self.global_step,
@@ -716,11 +715,10 @@ impl<E: Env + Send> Ppo<E> {
                     adv,
                     ret: chunk.iter().map(|&i| b_ret[i]).collect(),
                 };
-                let parts = loss_and_grad(
+                let parts = par_loss_and_grad(
                     &self.actor,
                     &self.log_std,
                     &self.critic,
-                    (&mut wa, &mut wc),
                     &batch_data,
                     &cfg,
                     &mut grad,
@@ -868,6 +866,82 @@ struct Minibatch<'a> {
     ret: Vec<f64>,
 }
 
+impl Minibatch<'_> {
+    /// Rows `r` as a minibatch of their own.
+    fn rows(&self, r: std::ops::Range<usize>) -> Minibatch<'_> {
+        let (od, ad) = (
+            self.obs.len() / self.adv.len(),
+            self.actions.len() / self.adv.len(),
+        );
+        Minibatch {
+            obs: &self.obs[r.start * od..r.end * od],
+            actions: self.actions[r.start * ad..r.end * ad].to_vec(),
+            old_logp: self.old_logp[r.clone()].to_vec(),
+            old_value: self.old_value[r.clone()].to_vec(),
+            adv: self.adv[r.clone()].to_vec(),
+            ret: self.ret[r].to_vec(),
+        }
+    }
+}
+
+/// Rows per parallel gradient job: fixed, so the summation order (and hence
+/// the result) does not depend on the number of threads.
+const GRAD_CHUNK: usize = 128;
+
+/// [`loss_and_grad`] with the minibatch split into chunks of [`GRAD_CHUNK`]
+/// rows computed in parallel and summed in chunk order.
+fn par_loss_and_grad(
+    actor: &Mlp,
+    log_std: &[f64],
+    critic: &Mlp,
+    b: &Minibatch,
+    cfg: &PpoConfig,
+    grad: &mut [f64],
+) -> LossParts {
+    let n = b.adv.len();
+    let scale = 1.0 / n as f64;
+    let starts: Vec<usize> = (0..n).step_by(GRAD_CHUNK).collect();
+    let len = grad.len();
+    let parts: Vec<(LossParts, Vec<f64>)> = starts
+        .par_iter()
+        .map(|&s| {
+            let mut ws = (BatchWorkspace::new(), BatchWorkspace::new());
+            let mut g = vec![0.0; len];
+            let part = b.rows(s..(s + GRAD_CHUNK).min(n));
+            let p = loss_and_grad_part(
+                actor,
+                log_std,
+                critic,
+                (&mut ws.0, &mut ws.1),
+                &part,
+                cfg,
+                &mut g,
+                (scale, s == 0),
+            );
+            (p, g)
+        })
+        .collect();
+    grad.fill(0.0);
+    let mut sum = LossParts {
+        total: 0.0,
+        pg_loss: 0.0,
+        v_loss: 0.0,
+        kl_sum: 0.0,
+        clipped: 0,
+    };
+    for (p, g) in parts {
+        sum.total += p.total;
+        sum.pg_loss += p.pg_loss;
+        sum.v_loss += p.v_loss;
+        sum.kl_sum += p.kl_sum;
+        sum.clipped += p.clipped;
+        for (a, x) in grad.iter_mut().zip(&g) {
+            *a += x;
+        }
+    }
+    sum
+}
+
 /// The minibatch loss and its pieces.
 struct LossParts {
     total: f64,
@@ -880,7 +954,25 @@ struct LossParts {
 /// PPO loss `pg − ent_coef·entropy + vf_coef·v` of a minibatch and its
 /// gradient w.r.t. (actor params, log_std, critic params), concatenated in
 /// that order into `grad` (overwritten).
+#[cfg(test)]
 fn loss_and_grad(
+    actor: &Mlp,
+    log_std: &[f64],
+    critic: &Mlp,
+    ws: (&mut BatchWorkspace, &mut BatchWorkspace),
+    b: &Minibatch,
+    cfg: &PpoConfig,
+    grad: &mut [f64],
+) -> LossParts {
+    let inv = 1.0 / b.adv.len() as f64;
+    loss_and_grad_part(actor, log_std, critic, ws, b, cfg, grad, (inv, true))
+}
+
+/// The rows of `b`'s share of the loss of a larger minibatch: per-row terms
+/// weighted by `scale` (1 / the whole minibatch's size), the entropy term
+/// only if `entropy` (in exactly one part).
+#[allow(clippy::too_many_arguments)]
+fn loss_and_grad_part(
     actor: &Mlp,
     log_std: &[f64],
     critic: &Mlp,
@@ -888,15 +980,16 @@ fn loss_and_grad(
     b: &Minibatch,
     cfg: &PpoConfig,
     grad: &mut [f64],
+    (inv, entropy_term): (f64, bool),
 ) -> LossParts {
     let (ad, mb) = (actor.output_dim(), b.adv.len());
     let (na, nc) = (actor.n_params(), critic.n_params());
     let mean = actor.forward_batch(wa, b.obs, mb).to_vec();
     let value = critic.forward_batch(wc, b.obs, mb).to_vec();
-    let inv = 1.0 / mb as f64;
+    let ent_coef = if entropy_term { cfg.ent_coef } else { 0.0 };
     let mut dmean = vec![0.0; mb * ad];
     // d(−ent_coef · Σ(log σ + ½ log 2πe))/d log σ = −ent_coef.
-    let mut dlog_std = vec![-cfg.ent_coef; ad];
+    let mut dlog_std = vec![-ent_coef; ad];
     let mut dvalue = vec![0.0; mb];
     let (mut pg_loss, mut v_loss, mut kl_sum, mut clipped) = (0.0, 0.0, 0.0, 0);
     for r in 0..mb {
@@ -936,7 +1029,7 @@ fn loss_and_grad(
     gl.copy_from_slice(&dlog_std);
     critic.backward(wc, &dvalue, gc, None);
     LossParts {
-        total: pg_loss - cfg.ent_coef * entropy + cfg.vf_coef * v_loss,
+        total: pg_loss - ent_coef * entropy + cfg.vf_coef * v_loss,
         pg_loss,
         v_loss,
         kl_sum,
@@ -1126,6 +1219,52 @@ mod tests {
         }
     }
 
+    #[test]
+    fn chunked_parallel_gradient_equals_the_whole_minibatch_gradient() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let mut actor = Mlp::new(&[3, 8, 2]);
+        actor.init(4);
+        let mut critic =
+            Mlp::with_activations(&[3, 8, 1], &[Activation::Tanh, Activation::Linear]).unwrap();
+        critic.init(5);
+        let log_std = vec![-0.4, 0.2];
+        // 300 rows: two full chunks and a partial one.
+        let mb = 2 * GRAD_CHUNK + 44;
+        let mut r = || rng.random_range(-1.0..1.0);
+        let obs: Vec<f64> = (0..mb * 3).map(|_| r()).collect();
+        let batch = Minibatch {
+            obs: &obs,
+            actions: (0..mb * 2).map(|_| r()).collect(),
+            old_logp: (0..mb).map(|_| -2.0 + 0.3 * r()).collect(),
+            old_value: (0..mb).map(|_| r()).collect(),
+            adv: (0..mb).map(|_| r()).collect(),
+            ret: (0..mb).map(|_| 2.0 * r()).collect(),
+        };
+        let cfg = PpoConfig {
+            ent_coef: 0.05,
+            ..Default::default()
+        };
+        let n = actor.n_params() + 2 + critic.n_params();
+        let (mut g1, mut g2) = (vec![0.0; n], vec![7.0; n]);
+        let mut ws = (BatchWorkspace::new(), BatchWorkspace::new());
+        let whole = loss_and_grad(
+            &actor,
+            &log_std,
+            &critic,
+            (&mut ws.0, &mut ws.1),
+            &batch,
+            &cfg,
+            &mut g1,
+        );
+        let par = par_loss_and_grad(&actor, &log_std, &critic, &batch, &cfg, &mut g2);
+        assert!((whole.total - par.total).abs() < 1e-12 * (1.0 + whole.total.abs()));
+        assert_eq!(whole.clipped, par.clipped);
+        for (a, b) in g1.iter().zip(&g2) {
+            assert!((a - b).abs() < 1e-12 * (1.0 + a.abs()), "{a} vs {b}");
+        }
+        assert!(g1.iter().any(|g| g.abs() > 1e-4));
+    }
+
     fn small_cfg(seed: u64) -> PpoConfig {
         PpoConfig {
             seed,
@@ -1181,7 +1320,12 @@ mod tests {
                 .build()
                 .unwrap();
             pool.install(|| {
-                let mut ppo = Ppo::new(small_cfg(5), |_| PointTarget::new(50)).unwrap();
+                // Minibatches of 256 rows: two parallel gradient chunks.
+                let cfg = PpoConfig {
+                    num_minibatches: 2,
+                    ..small_cfg(5)
+                };
+                let mut ppo = Ppo::new(cfg, |_| PointTarget::new(50)).unwrap();
                 let s = (0..3).map(|_| ppo.update()).last().unwrap();
                 (ppo.actor().flat().to_vec(), s.pg_loss.to_bits())
             })

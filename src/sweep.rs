@@ -289,22 +289,9 @@ pub struct SweepRow {
     pub param: Param,
     /// Its value (kg, m or robots).
     pub value: f64,
-    /// Episodes run.
-    pub episodes: usize,
-    /// Episodes in which the box reached the nest.
-    pub successes: usize,
-    /// successes / episodes (0–1).
-    pub success_rate: f64,
-    /// Failed episodes' final box–goal distance, mean (cm; 0 if none failed).
-    pub fail_distance_mean_cm: f64,
-    /// Its sample standard deviation (cm).
-    pub fail_distance_std_cm: f64,
-    /// std / mean × 100.
-    pub cv: f64,
-    /// Mean macro steps of the successful episodes.
-    pub mean_success_steps: f64,
-    /// Mean undiscounted return.
-    pub mean_return: f64,
+    /// Our figures for this value (serialized inline: the same keys as [`Summary`]).
+    #[serde(flatten)]
+    pub summary: Summary,
     /// The paper's row for this value, if any.
     pub paper: Option<PaperRow>,
     /// Run seed of the sweep.
@@ -348,18 +335,10 @@ where
             stats.extend(run_many(&env, driver, c));
             on_done(c.len() as u64);
         }
-        let s = Summary::of(&stats);
         rows.push(SweepRow {
             param,
             value,
-            episodes: s.episodes,
-            successes: s.successes,
-            success_rate: s.success_rate,
-            fail_distance_mean_cm: s.fail_distance_mean_cm,
-            fail_distance_std_cm: s.fail_distance_std_cm,
-            cv: s.cv,
-            mean_success_steps: s.mean_success_steps,
-            mean_return: s.mean_return,
+            summary: Summary::of(&stats),
             paper: param.paper_row(value),
             seed,
             seed_group: row as u64 + 1,
@@ -384,7 +363,7 @@ pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
     let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let p = r.paper;
-        let fails = r.episodes - r.successes;
+        let fails = r.summary.episodes - r.summary.successes;
         // With no failures there is no failure distance to report.
         let ours = |x: f64| {
             if fails == 0 {
@@ -397,21 +376,21 @@ pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
             s,
             "| {} | {} | {:.0} % | {} | {} | {} | {} | {} | {} | {} |",
             r.value,
-            r.episodes,
-            100.0 * r.success_rate,
+            r.summary.episodes,
+            100.0 * r.summary.success_rate,
             p.map_or("—".into(), |p| format!("{:.0} %", p.success_pct)),
-            ours(r.fail_distance_mean_cm),
+            ours(r.summary.fail_distance_mean_cm),
             opt(p.map(|p| p.fail_mean_cm), 2),
             if fails < 2 {
                 "—".into()
             } else {
-                format!("{:.2}", r.fail_distance_std_cm)
+                format!("{:.2}", r.summary.fail_distance_std_cm)
             },
             opt(p.map(|p| p.fail_std_cm), 2),
             if fails < 2 {
                 "—".into()
             } else {
-                format!("{:.2}", r.cv)
+                format!("{:.2}", r.summary.cv)
             },
             opt(p.and_then(|p| p.cv), 2),
         );
@@ -434,14 +413,14 @@ pub fn csv_text(rows: &[SweepRow]) -> String {
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.param.name(),
             r.value,
-            r.episodes,
-            r.successes,
-            100.0 * r.success_rate,
-            r.fail_distance_mean_cm,
-            r.fail_distance_std_cm,
-            r.cv,
-            r.mean_success_steps,
-            r.mean_return,
+            r.summary.episodes,
+            r.summary.successes,
+            100.0 * r.summary.success_rate,
+            r.summary.fail_distance_mean_cm,
+            r.summary.fail_distance_std_cm,
+            r.summary.cv,
+            r.summary.mean_success_steps,
+            r.summary.mean_return,
             o(r.paper.map(|p| p.success_pct)),
             o(r.paper.map(|p| p.fail_mean_cm)),
             o(r.paper.map(|p| p.fail_std_cm)),
@@ -470,7 +449,10 @@ pub fn save_chart(path: &Path, param: Param, rows: &[SweepRow], who: &str) -> an
         groups: vec![
             BarGroup {
                 name: format!("ours ({who})"),
-                values: rows.iter().map(|r| Some(100.0 * r.success_rate)).collect(),
+                values: rows
+                    .iter()
+                    .map(|r| Some(100.0 * r.summary.success_rate))
+                    .collect(),
             },
             BarGroup {
                 name: "paper".into(),

@@ -52,9 +52,9 @@ fn a_sweep_gives_one_row_per_value_with_counts_that_add_up() {
     let mut all_seeds = HashSet::new();
     for (k, (r, &v)) in rows.iter().zip(&values).enumerate() {
         assert_eq!(r.value, v);
-        assert_eq!(r.episodes, 3);
-        assert!(r.successes <= r.episodes);
-        assert!((r.success_rate - r.successes as f64 / 3.0).abs() < 1e-12);
+        assert_eq!(r.summary.episodes, 3);
+        assert!(r.summary.successes <= r.summary.episodes);
+        assert!((r.summary.success_rate - r.summary.successes as f64 / 3.0).abs() < 1e-12);
         assert_eq!(r.seeds, row_seeds(9, k, 3));
         assert_eq!(r.seed_group, k as u64 + 1);
         for s in &r.seeds {
@@ -66,11 +66,14 @@ fn a_sweep_gives_one_row_per_value_with_counts_that_add_up() {
         let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task).unwrap();
         let stats = run_many(&env, &driver, &r.seeds);
         let s = Summary::of(&stats);
-        assert_eq!(s.successes, r.successes);
-        assert_eq!(s.fail_distance_mean_cm, r.fail_distance_mean_cm);
-        assert_eq!(stats.iter().filter(|e| !e.success).count(), 3 - r.successes);
-        if r.successes < 3 {
-            assert!(r.fail_distance_mean_cm > 0.0);
+        assert_eq!(s.successes, r.summary.successes);
+        assert_eq!(s.fail_distance_mean_cm, r.summary.fail_distance_mean_cm);
+        assert_eq!(
+            stats.iter().filter(|e| !e.success).count(),
+            3 - r.summary.successes
+        );
+        if r.summary.successes < 3 {
+            assert!(r.summary.fail_distance_mean_cm > 0.0);
         }
     }
     // 0.5 and 2 kg are in Table 2, 1.25 kg is not.
@@ -148,14 +151,16 @@ fn the_paper_columns_are_the_papers_tables() {
     let row = forage::sweep::SweepRow {
         param: Param::Robots,
         value: 9.0,
-        episodes: 4,
-        successes: 1,
-        success_rate: 0.25,
-        fail_distance_mean_cm: 100.0,
-        fail_distance_std_cm: 10.0,
-        cv: 10.0,
-        mean_success_steps: 300.0,
-        mean_return: 0.0,
+        summary: Summary {
+            episodes: 4,
+            successes: 1,
+            success_rate: 0.25,
+            fail_distance_mean_cm: 100.0,
+            fail_distance_std_cm: 10.0,
+            cv: 10.0,
+            mean_success_steps: 300.0,
+            mean_return: 0.0,
+        },
         paper: Param::Robots.paper_row(9.0),
         seed: 1,
         seed_group: 1,
@@ -341,7 +346,9 @@ fn paper_report_draws_every_figure_and_links_only_existing_files() {
     assert_eq!(rep.sweeps.len(), 3);
     for (p, rows) in &rep.sweeps {
         assert_eq!(rows.len(), p.paper_values().len());
-        assert!(rows.iter().all(|r| r.episodes == 2 && r.paper.is_some()));
+        assert!(rows
+            .iter()
+            .all(|r| r.summary.episodes == 2 && r.paper.is_some()));
     }
     assert!(rep.notes.is_empty(), "{:?}", rep.notes);
     // Every figure of the paper is there and is a real picture.

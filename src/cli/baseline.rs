@@ -1,7 +1,7 @@
 //! `forage baseline`: the scripted formation driver (no learning) as a reference.
 use clap::Args;
 
-use super::common::{eval_seeds, run_episodes, SettingArgs};
+use super::common::{eval_seeds, run_episodes, RunArgs, SettingArgs};
 use super::eval::print_summary;
 use crate::driver::ScriptedDriver;
 use crate::eval::Summary;
@@ -12,15 +12,8 @@ use crate::task::Foraging;
 pub struct BaselineArgs {
     #[command(flatten)]
     pub setting: SettingArgs,
-    /// Episodes to run.
-    #[arg(long, default_value_t = 100)]
-    pub episodes: usize,
-    /// Evaluation seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Worker threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -30,10 +23,10 @@ pub struct BaselineArgs {
 pub fn run(a: BaselineArgs) -> anyhow::Result<()> {
     let cfg = a.setting.config()?;
     let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
-    let seeds = eval_seeds(a.seed, a.episodes);
+    let seeds = eval_seeds(a.run.seed, a.run.episodes);
     let t0 = std::time::Instant::now();
     let driver = ScriptedDriver::new();
-    let stats = run_episodes(&env, &driver, &seeds, a.threads, "baseline", a.json)?;
+    let stats = run_episodes(&env, &driver, &seeds, a.run.threads, "baseline", a.json)?;
     let s = Summary::of(&stats);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&s)?);

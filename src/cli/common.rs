@@ -59,6 +59,23 @@ impl SettingArgs {
     }
 }
 
+/// How many evaluation episodes to run, from which seed, on how many threads.
+///
+/// Commands whose options mean something more specific (e.g. per sweep row) reword
+/// the help with `#[command(mut_arg(..))]`; the defaults are the same everywhere.
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// Episodes to run.
+    #[arg(long, default_value_t = 100)]
+    pub episodes: usize,
+    /// Evaluation seed (episode seeds are derived from it; never used by training).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (0 = all cores); results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
 /// Run `f` on a rayon pool of `threads` threads (0 = all cores).
 pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> anyhow::Result<T> {
     let pool = rayon::ThreadPoolBuilder::new()

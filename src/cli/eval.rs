@@ -3,7 +3,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{eval_seeds, run_episodes, SettingArgs};
+use super::common::{eval_seeds, run_episodes, RunArgs, SettingArgs};
 use crate::driver::MlpDriver;
 use crate::eval::Summary;
 use crate::task::Foraging;
@@ -16,15 +16,8 @@ pub struct EvalArgs {
     pub policy: PathBuf,
     #[command(flatten)]
     pub setting: SettingArgs,
-    /// Episodes to run.
-    #[arg(long, default_value_t = 100)]
-    pub episodes: usize,
-    /// Evaluation seed (episode seeds are derived from it; never used by training).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Worker threads (0 = all cores); results do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -53,9 +46,9 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let cfg = a.setting.config()?;
     let driver = MlpDriver::load(&a.policy)?;
     let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
-    let seeds = eval_seeds(a.seed, a.episodes);
+    let seeds = eval_seeds(a.run.seed, a.run.episodes);
     let t0 = std::time::Instant::now();
-    let stats = run_episodes(&env, &driver, &seeds, a.threads, "eval", a.json)?;
+    let stats = run_episodes(&env, &driver, &seeds, a.run.threads, "eval", a.json)?;
     let s = Summary::of(&stats);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&s)?);

@@ -3,13 +3,15 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::with_threads;
+use super::common::{with_threads, RunArgs};
 use crate::config::Config;
 use crate::report::{run_paper, PaperOptions, PolicySource};
 use crate::train::TrainOptions;
 
 /// Arguments of `forage paper`.
 #[derive(Args, Debug)]
+#[command(mut_arg("episodes", |a| a.help("Episodes per sweep row (the paper: 100)")))]
+#[command(mut_arg("seed", |a| a.help("Evaluation seed (also the training seed with --train)")))]
 pub struct PaperArgs {
     /// Output folder (index.md, sweeps/, figures).
     #[arg(long, default_value = "report")]
@@ -29,15 +31,8 @@ pub struct PaperArgs {
     /// Override the episode length in macro steps (the paper: 700).
     #[arg(long)]
     pub steps: Option<usize>,
-    /// Episodes per sweep row (the paper: 100).
-    #[arg(long, default_value_t = 100)]
-    pub episodes: usize,
-    /// Evaluation seed (also the training seed with --train).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Worker threads (0 = all cores); results do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
 }
 
 /// Run `forage paper`.
@@ -57,7 +52,7 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
         PolicySource::Baseline
     } else if a.train {
         PolicySource::Train(TrainOptions {
-            seed: a.seed,
+            seed: a.run.seed,
             ..TrainOptions::default()
         })
     } else {
@@ -82,12 +77,12 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
         policy,
         config,
         config_source,
-        episodes: a.episodes,
-        seed: a.seed,
+        episodes: a.run.episodes,
+        seed: a.run.seed,
         quiet: false,
         command,
     };
-    let rep = with_threads(a.threads, || run_paper(&opts))??;
+    let rep = with_threads(a.run.threads, || run_paper(&opts))??;
     for (p, rows) in &rep.sweeps {
         println!("{}", p.table());
         print!("{}", crate::sweep::markdown_table(*p, rows));

@@ -4,11 +4,13 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{progress, with_threads, SettingArgs};
+use super::common::{progress, with_threads, RunArgs, SettingArgs};
 use crate::sweep::{markdown_table, parse_values, run_sweep, save_sweep, AnyDriver, Param};
 
 /// Arguments of `forage sweep`.
 #[derive(Args, Debug)]
+#[command(mut_arg("episodes", |a| a.help("Episodes per value (the paper: 100)")))]
+#[command(mut_arg("seed", |a| a.help("Evaluation seed; row k uses episode seeds (seed, group k + 1, i)")))]
 pub struct SweepArgs {
     /// Policy file (JSON) written by `forage train`.
     #[arg(
@@ -29,15 +31,8 @@ pub struct SweepArgs {
     /// The base setting; the swept value overrides the same field.
     #[command(flatten)]
     pub setting: SettingArgs,
-    /// Episodes per value (the paper: 100).
-    #[arg(long, default_value_t = 100)]
-    pub episodes: usize,
-    /// Evaluation seed; row k uses episode seeds (seed, group k + 1, i).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Worker threads (0 = all cores); results do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Print a JSON array of rows instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -62,17 +57,23 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
         None => (AnyDriver::baseline(), "scripted baseline".to_string()),
     };
     let pb = progress(
-        (values.len() * a.episodes) as u64,
+        (values.len() * a.run.episodes) as u64,
         &format!("sweep {}", a.param.name()),
     );
     if a.json {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let t0 = std::time::Instant::now();
-    let rows = with_threads(a.threads, || {
-        run_sweep(&base, a.param, &values, &driver, a.episodes, a.seed, &|n| {
-            pb.inc(n)
-        })
+    let rows = with_threads(a.run.threads, || {
+        run_sweep(
+            &base,
+            a.param,
+            &values,
+            &driver,
+            a.run.episodes,
+            a.run.seed,
+            &|n| pb.inc(n),
+        )
     })??;
     pb.finish_and_clear();
     // The chart names the policy by its file name only: a long path would not fit.
@@ -88,8 +89,8 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
         println!(
             "{} — {who}, {} episodes per value, seed {}",
             a.param.table(),
-            a.episodes,
-            a.seed
+            a.run.episodes,
+            a.run.seed
         );
         println!();
         print!("{}", markdown_table(a.param, &rows));

@@ -1,24 +1,13 @@
 //! Membership-function plots of a fuzzy engine (the paper's Figure 1): one picture per
 //! input variable with every term drawn over the range and labelled, and one stem picture
 //! per output variable with its Constant consequents.
+use super::charts::PALETTE;
 use super::io::{check_size, RgbImage};
 use anyhow::{anyhow, bail, Result};
 use forage_fuzzy::{Engine, TermKind};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
-
-/// Term colours (matplotlib's tab10 order).
-const PALETTE: [[u8; 3]; 8] = [
-    [31, 119, 180],
-    [255, 127, 14],
-    [44, 160, 44],
-    [214, 39, 40],
-    [148, 103, 189],
-    [140, 86, 75],
-    [227, 119, 194],
-    [127, 127, 127],
-];
 
 /// Samples per curve: enough for smooth Gaussians at 1000 px.
 const SAMPLES: usize = 800;
@@ -30,6 +19,43 @@ fn pe<E: std::fmt::Display>(e: E) -> anyhow::Error {
 fn colour(i: usize) -> RGBColor {
     let c = PALETTE[i % PALETTE.len()];
     RGBColor(c[0], c[1], c[2])
+}
+
+/// The plot area both kinds of picture share: caption, margins and a light grid with the
+/// variable's axis label, over `x` × `y`.
+fn axes<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    caption: String,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    x_desc: String,
+    y_desc: &str,
+    fs: f64,
+) -> Result<
+    ChartContext<
+        'a,
+        BitMapBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", fs))
+        .margin(fs * 0.8)
+        .x_label_area_size(fs * 2.6)
+        .y_label_area_size(fs * 3.2)
+        .build_cartesian_2d(x, y)
+        .map_err(pe)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", fs * 0.8))
+        .axis_desc_style(("sans-serif", fs * 0.9))
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(pe)?;
+    Ok(chart)
 }
 
 /// A finite x extent: the variable's range, or the finite term parameters padded when the
@@ -110,23 +136,15 @@ pub fn render_input(engine: &Engine, i: usize, width: u32, height: u32) -> Resul
     let fs = (height as f64 / 22.0).clamp(10.0, 30.0);
     {
         let root = BitMapBackend::with_buffer(&mut img.data, (width, height)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(format!("input {}", v.name()), ("sans-serif", fs))
-            .margin(fs * 0.8)
-            .x_label_area_size(fs * 2.6)
-            .y_label_area_size(fs * 3.2)
-            .build_cartesian_2d(x0..x1, 0.0..top * 1.18)
-            .map_err(pe)?;
-        chart
-            .configure_mesh()
-            .x_desc(axis_label(v.name(), v.description(), width, fs))
-            .y_desc("membership")
-            .label_style(("sans-serif", fs * 0.8))
-            .axis_desc_style(("sans-serif", fs * 0.9))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .draw()
-            .map_err(pe)?;
+        let mut chart = axes(
+            &root,
+            format!("input {}", v.name()),
+            x0..x1,
+            0.0..top * 1.18,
+            axis_label(v.name(), v.description(), width, fs),
+            "membership",
+            fs,
+        )?;
         let mut last_label: Option<(f64, usize)> = None;
         for (k, (t, pts)) in v.terms().iter().zip(&curves).enumerate() {
             let col = colour(k);
@@ -214,23 +232,15 @@ pub fn render_output(engine: &Engine, o: usize, width: u32, height: u32) -> Resu
         if !linear.is_empty() {
             title.push_str(&format!(" (Linear: {})", linear.join(", ")));
         }
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", fs))
-            .margin(fs * 0.8)
-            .x_label_area_size(fs * 2.6)
-            .y_label_area_size(fs * 3.2)
-            .build_cartesian_2d(x0..x1, 0.0..1.3)
-            .map_err(pe)?;
-        chart
-            .configure_mesh()
-            .x_desc(axis_label(v.name(), v.description(), width, fs))
-            .y_desc("degree")
-            .label_style(("sans-serif", fs * 0.8))
-            .axis_desc_style(("sans-serif", fs * 0.9))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .draw()
-            .map_err(pe)?;
+        let mut chart = axes(
+            &root,
+            title,
+            x0..x1,
+            0.0..1.3,
+            axis_label(v.name(), v.description(), width, fs),
+            "degree",
+            fs,
+        )?;
         let mut sorted = consts.clone();
         sorted.sort_by(|a, b| a.1.total_cmp(&b.1));
         let mut prev: Option<(f64, usize)> = None;

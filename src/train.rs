@@ -156,7 +156,7 @@ impl Randomize {
 impl Default for TrainOptions {
     fn default() -> Self {
         TrainOptions {
-            iterations: 200,
+            iterations: 600,
             seed: 1,
             cma: "full".into(),
             popsize: 8,

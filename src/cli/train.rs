@@ -14,8 +14,9 @@ pub struct TrainArgs {
     /// Run folder: config used, log.csv, checkpoints, best.json, mean.json, curve.png.
     #[arg(long, default_value = "runs/paper")]
     pub out: PathBuf,
-    /// Iterations (generations) in total, counting those of a resumed run.
-    #[arg(long, default_value_t = 200)]
+    /// Iterations in total, counting those of a resumed run: CMA-ES generations
+    /// (the shipped policies/paper.json comes from a 600-generation run) or PPO updates.
+    #[arg(long, default_value_t = 600)]
     pub iterations: usize,
     /// Run seed (network init, CMA-ES sampling, training episodes).
     #[arg(long, default_value_t = 1)]

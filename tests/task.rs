@@ -137,3 +137,27 @@ fn scripted_baseline_delivers_most_boxes() {
         assert!(s.steps < 700 && s.final_distance == 0.0 && s.ret > 0.0);
     }
 }
+
+#[test]
+fn reset_forgets_the_previous_episode() {
+    use forage::learn::Env;
+    // A reused environment must behave exactly like a fresh one after reset.
+    let mut used = env();
+    let mut obs = [0.0; 6];
+    used.reset(1, &mut obs);
+    for _ in 0..30 {
+        used.step(&[1.0, 0.7, 0.3], &mut obs);
+    }
+    let mut fresh = env();
+    let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
+    used.reset(2, &mut a);
+    fresh.reset(2, &mut b);
+    assert_eq!(a, b);
+    for _ in 0..20 {
+        let sa = used.step(&[0.5, -0.2, 0.0], &mut a);
+        let sb = fresh.step(&[0.5, -0.2, 0.0], &mut b);
+        assert_eq!(sa, sb);
+        assert_eq!(a, b);
+    }
+    assert_eq!(used.stats(), fresh.stats());
+}

@@ -391,6 +391,8 @@ impl Foraging {
         self.done = false;
         self.swarm.reset_clock();
         self.last_case = None;
+        self.last_rates = [0.0; 3];
+        self.best = (f64::INFINITY, f64::INFINITY);
     }
 
     /// The observation: (dist, angle) formation→box, (dist, angle) box→goal,

@@ -232,6 +232,30 @@ impl LogRow {
     }
 }
 
+/// Refuse to resume a run folder whose stored options (`same` = they match the
+/// requested ones, ignoring the run length) or `config.toml` differ.
+pub fn check_resumable(
+    out: &Path,
+    same: bool,
+    stored: &impl std::fmt::Debug,
+    cfg: &Config,
+) -> anyhow::Result<()> {
+    if !same {
+        bail!(
+            "{}: cannot resume: the run was started with different options ({:?})",
+            out.display(),
+            stored
+        );
+    }
+    if Config::load(&out.join("config.toml"))? != *cfg {
+        bail!(
+            "{}: cannot resume: config differs from the run's config.toml",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
 /// JSON has no NaN or infinities (serde_json writes them as `null`); read a
 /// `null` back as NaN ("no value").
 pub fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -394,20 +418,7 @@ pub fn train(
             iterations: opts.iterations,
             ..stored.clone()
         } == *opts;
-        if !same {
-            bail!(
-                "{}: cannot resume: the run was started with different options ({:?})",
-                out.display(),
-                stored
-            );
-        }
-        let stored_cfg = Config::load(&run.path("config.toml"))?;
-        if stored_cfg != *cfg {
-            bail!(
-                "{}: cannot resume: config differs from the run's config.toml",
-                out.display()
-            );
-        }
+        check_resumable(out, same, &stored, cfg)?;
         let prog: Progress = serde_json::from_str(&std::fs::read_to_string(&prog_path)?)
             .with_context(|| format!("{}: corrupt checkpoint", prog_path.display()))?;
         let ckpt = run.path(&prog.cma_file);

@@ -340,20 +340,7 @@ pub fn train_ppo(
             max_sim_steps: opts.max_sim_steps,
             ..stored.clone()
         } == *opts;
-        if !same {
-            bail!(
-                "{}: cannot resume: the run was started with different options ({:?})",
-                out.display(),
-                stored
-            );
-        }
-        let stored_cfg = Config::load(&out.join("config.toml"))?;
-        if stored_cfg != *cfg {
-            bail!(
-                "{}: cannot resume: config differs from the run's config.toml",
-                out.display()
-            );
-        }
+        crate::train::check_resumable(out, same, &stored, cfg)?;
         let ck: Checkpoint = serde_json::from_str(&std::fs::read_to_string(&ckpt_path)?)
             .with_context(|| format!("{}: corrupt PPO checkpoint", ckpt_path.display()))?;
         if ck.algorithm != "ppo" {

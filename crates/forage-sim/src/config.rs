@@ -66,7 +66,8 @@ pub struct RobotConfig {
     /// Largest total forward traction of the two wheels (N); each wheel gives at most
     /// half. ≈ motor/traction limit of a 0.65 kg robot (μ ≈ 0.47 on 6.4 N weight).
     /// With the default box friction one robot can push a 1 kg box (2.45 N of floor
-    /// friction) slowly but not a 2 kg one (4.9 N): heavy boxes need cooperation.
+    /// friction) at its commanded speed but not a 2 kg one (4.9 N): heavy boxes
+    /// need cooperation.
     pub max_drive_force: f64,
     /// Largest sideways force the wheels resist slip with (N) (μ ≈ 0.8 on 6.4 N):
     /// the non-holonomic constraint holds unless something pushes harder.
@@ -74,6 +75,11 @@ pub struct RobotConfig {
     /// Time constant of the wheel speed controller (s): the force drives the speed
     /// error to zero with this time constant (never faster than one physics step).
     pub drive_time_constant: f64,
+    /// Integral time of the wheel speed controller (s); 0 = proportional only.
+    /// The integral supplies the steady force a load needs, so one robot pushes a
+    /// 1 kg box (2.45 N of floor friction) at its commanded speed, as a real motor
+    /// controller would; 0.2 s = 4 × the time constant (critically damped).
+    pub drive_integral_time: f64,
 }
 
 impl Default for RobotConfig {
@@ -86,6 +92,7 @@ impl Default for RobotConfig {
             max_drive_force: 3.0,
             max_lateral_force: 5.0,
             drive_time_constant: 0.05,
+            drive_integral_time: 0.2,
         }
     }
 }
@@ -444,6 +451,13 @@ impl WorldConfig {
         positive("robot.max_drive_force", r.max_drive_force, "N")?;
         positive("robot.max_lateral_force", r.max_lateral_force, "N")?;
         positive("robot.drive_time_constant", r.drive_time_constant, "s")?;
+        if !(r.drive_integral_time.is_finite() && r.drive_integral_time >= 0.0) {
+            return Err(invalid(
+                "robot.drive_integral_time",
+                r.drive_integral_time.to_string(),
+                "must be a time ≥ 0 s (0 = no integral action)",
+            ));
+        }
 
         let l = &self.lidar;
         if l.angles_deg.len() != N_BEAMS {

@@ -49,14 +49,29 @@ pub fn robot_inertia(cfg: &RobotConfig) -> f64 {
     0.5 * cfg.mass * cfg.radius * cfg.radius
 }
 
+/// Integral state of the wheel speed controller: the accumulated forward force (N)
+/// and torque (N·m) that hold the speed under a steady load.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriveIntegral {
+    /// Forward force (N).
+    pub forward: f64,
+    /// Torque (N·m).
+    pub torque: f64,
+}
+
 /// Wheel forces that drive the body from its current velocity (forward `v_fwd`,
 /// sideways `v_lat` (m/s), spin `omega` (rad/s)) toward the twist of the wheel speeds
 /// `(vl, vr)`, within the traction limits.
 ///
-/// Forward speed and spin are driven with time constant `drive_time_constant`; each
-/// wheel pushes at most `max_drive_force / 2`, so full-speed turning and full
-/// forward force share one budget as on a real robot. Sideways slip is cancelled in
-/// one step, up to `max_lateral_force` (the non-holonomic constraint).
+/// Forward speed and spin follow a PI speed loop: the proportional part drives the
+/// error to zero with time constant `drive_time_constant`; the integral part
+/// (time `drive_integral_time`, 0 = none) adds the force a steady load (a box being
+/// pushed) needs, as a real motor controller does, so a loaded robot keeps its speed
+/// until its force limit. Each wheel pushes at most `max_drive_force / 2`, so
+/// full-speed turning and full forward force share one budget as on a real robot;
+/// while a wheel is at its limit the integral is frozen (no wind-up). Sideways slip
+/// is cancelled in one step, up to `max_lateral_force` (the non-holonomic constraint).
+#[allow(clippy::too_many_arguments)]
 pub fn wheel_forces(
     cfg: &RobotConfig,
     dt: f64,
@@ -65,17 +80,32 @@ pub fn wheel_forces(
     v_fwd: f64,
     v_lat: f64,
     omega: f64,
+    integral: &mut DriveIntegral,
 ) -> WheelForces {
     let (v_t, w_t) = wheels_to_twist(vl, vr, cfg.wheel_base);
     let tau = cfg.drive_time_constant.max(dt);
     let inertia = robot_inertia(cfg);
-    let f_want = cfg.mass * (v_t - v_fwd) / tau;
-    let t_want = inertia * (w_t - omega) / tau;
+    let f_p = cfg.mass * (v_t - v_fwd) / tau;
+    let t_p = inertia * (w_t - omega) / tau;
+    let (f_i, t_i) = if cfg.drive_integral_time > 0.0 {
+        let k = dt / cfg.drive_integral_time.max(dt);
+        (integral.forward + f_p * k, integral.torque + t_p * k)
+    } else {
+        (0.0, 0.0)
+    };
+    let f_want = f_p + f_i;
+    let t_want = t_p + t_i;
     // Split into the two wheels (torque = (F_r − F_l)·b/2), clip each, recombine.
     let half_b = cfg.wheel_base / 2.0;
     let f_max = cfg.max_drive_force / 2.0;
-    let f_r = (f_want / 2.0 + t_want / (2.0 * half_b)).clamp(-f_max, f_max);
-    let f_l = (f_want / 2.0 - t_want / (2.0 * half_b)).clamp(-f_max, f_max);
+    let r_want = f_want / 2.0 + t_want / (2.0 * half_b);
+    let l_want = f_want / 2.0 - t_want / (2.0 * half_b);
+    let f_r = r_want.clamp(-f_max, f_max);
+    let f_l = l_want.clamp(-f_max, f_max);
+    if f_r == r_want && f_l == l_want {
+        integral.forward = f_i;
+        integral.torque = t_i;
+    }
     let lateral = (-cfg.mass * v_lat / dt).clamp(-cfg.max_lateral_force, cfg.max_lateral_force);
     WheelForces {
         forward: f_l + f_r,

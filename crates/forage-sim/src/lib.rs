@@ -22,13 +22,15 @@
 //!   this crate adds before every step (rapier 0.36 keeps added forces, so they are
 //!   reset each step).
 //! - **Wheels.** The commanded wheel speeds give a target (v, ω) (equation (1)).
-//!   Forward force and torque drive the speed error to zero with time constant
-//!   `robot.drive_time_constant`, each wheel bounded by `max_drive_force / 2`;
-//!   sideways slip is cancelled up to `max_lateral_force`. The forces act in the
-//!   body frame at mid-step heading, which is the direction of equation (1)'s exact
-//!   chord, so a free robot follows equation (1) to a few mm over metres. Being a
-//!   proportional speed loop, a loaded robot slows down like a DC motor (pushing a
-//!   1 kg box alone: ~0.1 m/s) and a blocked one stalls at its force limit.
+//!   Forward force and torque follow a PI speed loop: the proportional part drives
+//!   the speed error to zero with time constant `robot.drive_time_constant`, the
+//!   integral part (`robot.drive_integral_time`) supplies the steady force a load
+//!   needs, each wheel bounded by `max_drive_force / 2`; sideways slip is cancelled
+//!   up to `max_lateral_force`. The forces act in the body frame at mid-step
+//!   heading, which is the direction of equation (1)'s exact chord, so a free robot
+//!   follows equation (1) to a few mm over metres. Like a robot with a motor speed
+//!   controller, a loaded robot keeps its commanded speed up to its force limit
+//!   (pushing a 1 kg box alone: 2.45 N of 3 N) and a blocked one stalls there.
 //! - **Box floor friction.** Coulomb: −μ·m·g·v̂, capped at m·|v|/dt so friction
 //!   alone stops a box but never reverses it, and a torque −μ·m·g·k·size against
 //!   spin, capped at I·|ω|/dt. Because the force is explicit (computed from the

@@ -45,6 +45,8 @@ struct Robot {
     wheels: (f64, f64),
     /// Per-episode wheel bias factors.
     bias: (f64, f64),
+    /// Integral state of the wheel speed controller.
+    integral: drive::DriveIntegral,
 }
 
 #[derive(Clone, Debug)]
@@ -220,6 +222,7 @@ impl World {
             collider,
             wheels: (0.0, 0.0),
             bias,
+            integral: drive::DriveIntegral::default(),
         });
         RobotId(self.robots.len() - 1)
     }
@@ -269,6 +272,7 @@ impl World {
     /// Teleport a robot, with zero velocity.
     pub fn set_robot_pose(&mut self, id: RobotId, pose: Pose) {
         let h = self.robots[id.0].body;
+        self.robots[id.0].integral = drive::DriveIntegral::default();
         self.teleport(h, pose);
     }
 
@@ -319,7 +323,7 @@ impl World {
         let g = self.cfg.physics.gravity;
         let rc = self.cfg.robot.clone();
         let an = &self.cfg.noise.actuator;
-        for r in &self.robots {
+        for r in &mut self.robots {
             let (vl, vr) = noise::noisy_wheels(an, r.wheels, r.bias, &mut self.rng);
             let Some(b) = self.bodies.get_mut(r.body) else {
                 continue;
@@ -338,7 +342,7 @@ impl World {
             let (s, c) = phi.sin_cos();
             let v_fwd = vx * c + vy * s;
             let v_lat = -vx * s + vy * c;
-            let f = drive::wheel_forces(&rc, dt, vl, vr, v_fwd, v_lat, omega);
+            let f = drive::wheel_forces(&rc, dt, vl, vr, v_fwd, v_lat, omega, &mut r.integral);
             let fx = f.forward * c - f.lateral * s;
             let fy = f.forward * s + f.lateral * c;
             // add_force accumulates across steps in rapier 0.36: reset first.

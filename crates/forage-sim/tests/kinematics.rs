@@ -1,8 +1,9 @@
 //! With noise off and nothing touching, a robot follows the paper's equation (1)
 //! once the wheel controller's short start-up transient is over.
 //!
-//! Method: drive from rest with constant wheel speeds for `T0` = 0.5 s (10 time
-//! constants of the wheel controller), take that pose as the start, predict the
+//! Method: drive from rest with constant wheel speeds for `T0` = 1.5 s (30 time
+//! constants of the wheel controller's proportional part, 7.5 of its integral
+//! part, whose small overshoot must have died out), take that pose as the start, predict the
 //! pose `T` = 5 s later with equation (1) from the commanded wheel speeds, and
 //! compare with the simulation. Tolerance: 5 mm in position, 0.005 rad in heading
 //! over 5 s, i.e. 0.5 % of a 1 m path (rapier runs in f32; observed errors are
@@ -10,7 +11,7 @@
 mod common;
 use forage_sim::{drive, Pose, World};
 
-const T0: f64 = 0.5;
+const T0: f64 = 1.5;
 const T: f64 = 5.0;
 const POS_TOL: f64 = 5e-3;
 const ANG_TOL: f64 = 5e-3;

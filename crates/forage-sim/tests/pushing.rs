@@ -5,7 +5,10 @@ use forage_sim::{Pose, World};
 /// A robot 0.2 m behind a box drives forward at `v` for `secs`; returns (world,
 /// box displacement along x).
 fn push(mass: f64, v: f64, secs: f64) -> (World, f64) {
-    let cfg = common::quiet();
+    push_with(common::quiet(), mass, v, secs)
+}
+
+fn push_with(cfg: forage_sim::WorldConfig, mass: f64, v: f64, secs: f64) -> (World, f64) {
     let mut w = World::new(&cfg);
     let r = w.add_robot(Pose::new(-1.0, 0.0, 0.0));
     let b = w.add_box(Pose::new(-0.6, 0.0, 0.0), 0.2, mass);
@@ -25,6 +28,27 @@ fn robot_driving_into_box_moves_it() {
     // what the robot would cover free (0.3 m/s × 3.3 s ≈ 1 m), and stay on course.
     assert!(d > 0.3, "box moved only {d} m");
     assert!(w.box_pose(forage_sim::BoxId(0)).y.abs() < 0.05);
+}
+
+#[test]
+fn lone_pusher_keeps_its_speed_within_its_force_limit() {
+    // 1 kg box: floor friction 2.45 N < 3 N of drive force. The PI wheel loop holds
+    // the commanded 0.15 m/s under that load; a proportional loop alone cannot even
+    // start the box (0.65 kg × 0.15 m/s / 0.05 s = 1.95 N < 2.45 N).
+    let secs = 6.0;
+    let (w, d) = push(1.0, 0.15, secs);
+    let (vx, _, _) = w.box_velocity(forage_sim::BoxId(0));
+    eprintln!("PI: box moved {d:.3} m, speed {vx:.3} m/s");
+    assert!(
+        vx > 0.135 && vx < 0.16,
+        "box speed {vx} m/s, commanded 0.15"
+    );
+    let mut p_only = common::quiet();
+    p_only.robot.drive_integral_time = 0.0;
+    let (w, d_p) = push_with(p_only, 1.0, 0.15, secs);
+    let (vx_p, _, _) = w.box_velocity(forage_sim::BoxId(0));
+    eprintln!("P only: box moved {d_p:.3} m, speed {vx_p:.3} m/s");
+    assert!(vx_p < 0.05 && d_p < 0.5 * d, "P-only {d_p} m vs PI {d} m");
 }
 
 #[test]

@@ -76,6 +76,25 @@ impl ScriptedDriver {
     }
 }
 
+/// Free distance (m) from box `id` to the arena wall along the direction pointing
+/// away from the goal (where the formation must stand to push).
+fn room_behind(env: &Foraging, id: crate::sim::BoxId) -> f64 {
+    let p = env.world.box_pose(id);
+    let g = env.goal();
+    let (dx, dy) = (p.x - g.0, p.y - g.1);
+    let n = dx.hypot(dy).max(1e-9);
+    let (ux, uy) = (dx / n, dy / n);
+    let a = &env.world.config().arena;
+    let ray = |pos: f64, dir: f64, half: f64| {
+        if dir.abs() < 1e-12 {
+            f64::INFINITY
+        } else {
+            ((half * dir.signum()) - pos) / dir
+        }
+    };
+    ray(p.x, ux, a.width / 2.0).min(ray(p.y, uy, a.height / 2.0))
+}
+
 /// Unicycle steering toward a point `p` in the formation frame: (v, w) in [−1, 1].
 fn steer_to(p: (f64, f64)) -> (f64, f64) {
     let e = p.1.atan2(p.0);
@@ -106,7 +125,15 @@ impl Driver for ScriptedDriver {
         let b = (d * a.cos(), d * a.sin());
         let g = obs[3] * pi;
         let u = (g.cos(), g.sin());
-        let orbit = s / 2.0 + r + c + 0.1;
+        // Circle the box far enough that no robot touches it (half-diagonal + robot
+        // + 0.3 m): a touched box is pushed away and chased. Near a wall, come in
+        // closer so the formation still fits behind it.
+        let room = env
+            .current_box()
+            .map_or(f64::INFINITY, |id| room_behind(env, id));
+        let orbit = (s * std::f64::consts::FRAC_1_SQRT_2 + r + c + 0.3)
+            .min(room - c - r - 0.05)
+            .max(s / 2.0 + r + 0.05);
         // The box is ahead of the back robot and between the side robots.
         let in_u = b.0 > -c && b.0 < orbit + 0.15 && b.1.abs() < c;
         if self.pushing && !(in_u && g.abs() < 1.2) {
@@ -140,6 +167,6 @@ impl Driver for ScriptedDriver {
         };
         action[0] = v;
         action[1] = wrap_angle(w).clamp(-1.0, 1.0);
-        action[2] = 0.0;
+        action[2] = -1.0;
     }
 }

@@ -196,6 +196,30 @@ impl Summary {
     }
 }
 
+/// The header of [`episodes_csv`].
+pub const EPISODES_CSV_HEADER: &str =
+    "episode,seed,success,delivered,steps,final_distance_cm,return";
+
+/// One CSV row per episode (in the given order), for looking at failures one by one.
+pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(s, "{EPISODES_CSV_HEADER}");
+    for (i, e) in stats.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{i},{},{},{},{},{},{}",
+            e.seed,
+            e.success,
+            e.delivered,
+            e.steps,
+            e.final_distance * 100.0,
+            e.ret
+        );
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -225,6 +249,15 @@ mod tests {
         assert!((s.fail_distance_std_cm - 50.0 * 2f64.sqrt()).abs() < 1e-9);
         assert!((s.cv - s.fail_distance_std_cm / 150.0 * 100.0).abs() < 1e-9);
         assert!((s.mean_success_steps - 200.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn episodes_csv_has_one_row_per_episode() {
+        let text = episodes_csv(&[ep(true, 0.0, 100), ep(false, 1.25, 700)]);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], EPISODES_CSV_HEADER);
+        assert_eq!(lines.len(), 3);
+        assert_eq!(lines[2], "1,0,false,0,700,125,0");
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! `forage baseline`: the scripted formation driver (no learning) as a reference.
 use clap::Args;
 
-use super::common::{eval_seeds, run_episodes, RunArgs, SettingArgs};
+use super::common::{eval_seeds, run_episodes, EpisodesCsvArg, RunArgs, SettingArgs};
 use super::eval::print_summary;
 use crate::driver::ScriptedDriver;
 use crate::eval::Summary;
@@ -14,6 +14,8 @@ pub struct BaselineArgs {
     pub setting: SettingArgs,
     #[command(flatten)]
     pub run: RunArgs,
+    #[command(flatten)]
+    pub csv: EpisodesCsvArg,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -28,6 +30,7 @@ pub fn run(a: BaselineArgs) -> anyhow::Result<()> {
     let driver = ScriptedDriver::new();
     let stats = run_episodes(&env, &driver, &seeds, a.run.threads, "baseline", a.json)?;
     let s = Summary::of(&stats);
+    a.csv.write(&stats)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&s)?);
     } else {

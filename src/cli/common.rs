@@ -76,6 +76,25 @@ pub struct RunArgs {
     pub threads: usize,
 }
 
+/// Where to write the per-episode results, if anywhere.
+#[derive(Args, Debug, Clone)]
+pub struct EpisodesCsvArg {
+    /// Also write one CSV row per episode (seed, success, steps, final distance, return) to this file.
+    #[arg(long = "episodes-csv")]
+    pub episodes_csv: Option<PathBuf>,
+}
+
+impl EpisodesCsvArg {
+    /// Write the CSV atomically if a path was given.
+    pub fn write(&self, stats: &[crate::task::EpisodeStats]) -> anyhow::Result<()> {
+        if let Some(p) = &self.episodes_csv {
+            crate::policy::write_atomic(p, crate::eval::episodes_csv(stats).as_bytes())
+                .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display()))?;
+        }
+        Ok(())
+    }
+}
+
 /// Run `f` on a rayon pool of `threads` threads (0 = all cores).
 pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> anyhow::Result<T> {
     let pool = rayon::ThreadPoolBuilder::new()

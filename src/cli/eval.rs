@@ -3,7 +3,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{eval_seeds, run_episodes, RunArgs, SettingArgs};
+use super::common::{eval_seeds, run_episodes, EpisodesCsvArg, RunArgs, SettingArgs};
 use crate::driver::MlpDriver;
 use crate::eval::Summary;
 use crate::task::Foraging;
@@ -18,6 +18,8 @@ pub struct EvalArgs {
     pub setting: SettingArgs,
     #[command(flatten)]
     pub run: RunArgs,
+    #[command(flatten)]
+    pub csv: EpisodesCsvArg,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -50,6 +52,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
     let stats = run_episodes(&env, &driver, &seeds, a.run.threads, "eval", a.json)?;
     let s = Summary::of(&stats);
+    a.csv.write(&stats)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&s)?);
     } else {

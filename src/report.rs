@@ -336,6 +336,7 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
         robot_radius: cfg.world.robot.radius,
         beta: cfg.task.beta,
         epsilon: cfg.task.epsilon,
+        attractor: cfg.task.attractor,
         ..PotentialFigure::default()
     };
     save_potential_png(&p5, &fig5, 360)?;

@@ -69,6 +69,8 @@ pub struct PotentialFigure {
     pub epsilon: f64,
     /// Half-width of the square view around the box (m).
     pub half_view: f64,
+    /// Where the attractive charge sits (the task's `attractor`).
+    pub attractor: potential::Attractor,
 }
 
 impl Default for PotentialFigure {
@@ -82,6 +84,7 @@ impl Default for PotentialFigure {
             beta: 60.0,
             epsilon: 0.2,
             half_view: 0.5,
+            attractor: potential::Attractor::Behind,
         }
     }
 }
@@ -179,7 +182,7 @@ pub fn render_potential(fig: &PotentialFigure, panel_px: u32) -> Result<RgbImage
     let mut img = RgbImage::new(w, h, [255, 255, 255]);
     let off = fig.offset();
     let (bx, by) = fig.box_xy;
-    let a = attractive_point(fig.box_xy, fig.goal, off);
+    let a = potential::attractor_at(fig.attractor, fig.box_xy, fig.goal, off);
     let hv = fig.half_view;
     let view = (bx - hv, bx + hv, by - hv, by + hv);
     let font = (panel_px as f64 / 22.0).max(9.0);
@@ -220,7 +223,7 @@ pub fn render_potential(fig: &PotentialFigure, panel_px: u32) -> Result<RgbImage
                     let y = view.3 - (py as f64 + 0.5) / ph as f64 * (2.0 * hv);
                     for px in 0..pw {
                         let x = view.0 + (px as f64 + 0.5) / pw as f64 * (2.0 * hv);
-                        let m = magnitude_beta(x, y, fig.box_xy, fig.goal, off, fig.beta);
+                        let m = potential::magnitude_beta_between((x, y), fig.box_xy, a, fig.beta);
                         let t = if k == 1 {
                             m
                         } else if m > fig.epsilon {

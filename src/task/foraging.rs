@@ -4,7 +4,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::potential;
+use super::potential::{self, Attractor};
 use crate::learn::{Env, Step};
 use crate::sim::{BoxId, Pose, World, WorldConfig};
 use crate::swarm::{range_bearing, wrap_angle, Controller, Formation, Swarm, SwarmConfig};
@@ -43,6 +43,9 @@ pub struct TaskConfig {
     /// observation invariant under rotating the whole scene), or `heading` = the
     /// formation heading in the world frame divided by π.
     pub rotation_obs: RotationObs,
+    /// Where equation (8)'s attractive charge sits: `behind` the box (the paper,
+    /// literally) or at the `goal` (the paper's stated purpose; see DESIGN-DECISIONS.md).
+    pub attractor: Attractor,
     /// Reward when a box reaches the nest.
     pub reward_goal: f64,
     /// Reward for approaching the box (not yet at it, potential below ε).
@@ -67,6 +70,7 @@ impl Default for TaskConfig {
             nest_margin: 0.6,
             progress: Progress::Best,
             rotation_obs: RotationObs::Rate,
+            attractor: Attractor::Behind,
             reward_goal: 100.0,
             reward_approach: 1.0,
             reward_push: 5.0,
@@ -489,11 +493,11 @@ impl Foraging {
         let (sb1, bg1) = self.distances(b);
         let p = self.world.box_pose(b);
         let offset = self.world.box_size(b) / 2.0 + self.world.config().robot.radius;
-        let pot = potential::magnitude_beta(
+        let att = potential::attractor_at(self.task.attractor, (p.x, p.y), self.goal(), offset);
+        let pot = potential::magnitude_beta_between(
             self.swarm.centroid(&self.world),
             (p.x, p.y),
-            self.goal(),
-            offset,
+            att,
             self.task.beta,
         );
         let inputs = RewardInputs {

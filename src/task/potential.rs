@@ -6,6 +6,34 @@
 //! the two charges, where the two unit vectors point opposite ways, i.e. right
 //! behind the box as seen from the goal.
 
+use serde::{Deserialize, Serialize};
+
+/// Where equation (8)'s attractive (+1) charge sits (see `TaskConfig::attractor`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Attractor {
+    /// On the box side opposite the goal (the paper's words, read literally).
+    #[default]
+    Behind,
+    /// At the goal itself: the lens of high |U| then spans the box–goal segment,
+    /// i.e. the straight approach from the nest, which is what the paper says U
+    /// is for ("to prevent the swarm from heading straight towards the box").
+    Goal,
+}
+
+/// The attractive charge's position for `which` (see [`attractor`] for `Behind`).
+pub fn attractor_at(
+    which: Attractor,
+    box_xy: (f64, f64),
+    goal: (f64, f64),
+    offset: f64,
+) -> (f64, f64) {
+    match which {
+        Attractor::Behind => attractor(box_xy, goal, offset),
+        Attractor::Goal => goal,
+    }
+}
+
 /// Where the attractive charge sits: on the far side of the box from the goal,
 /// `offset` metres from the box centre (we use half the box side + one robot radius,
 /// where a robot touching the box's far face would be).
@@ -21,7 +49,11 @@ pub fn attractor(box_xy: (f64, f64), goal: (f64, f64), offset: f64) -> (f64, f64
 /// The field U(x) of equation (8) (α = 1): −unit(x − box) + unit(x − attractor).
 /// A point exactly on a charge contributes nothing for that charge.
 pub fn field(x: (f64, f64), box_xy: (f64, f64), goal: (f64, f64), offset: f64) -> (f64, f64) {
-    let att = attractor(box_xy, goal, offset);
+    field_between(x, box_xy, attractor(box_xy, goal, offset))
+}
+
+/// The field U(x) for a repulsive charge at `box_xy` and the attractive one at `att`.
+pub fn field_between(x: (f64, f64), box_xy: (f64, f64), att: (f64, f64)) -> (f64, f64) {
     let unit = |c: (f64, f64)| {
         let (dx, dy) = (x.0 - c.0, x.1 - c.1);
         let d = (dx * dx + dy * dy).sqrt();
@@ -44,7 +76,17 @@ pub fn magnitude_beta(
     offset: f64,
     beta: f64,
 ) -> f64 {
-    let (ux, uy) = field(x, box_xy, goal, offset);
+    magnitude_beta_between(x, box_xy, attractor(box_xy, goal, offset), beta)
+}
+
+/// (|U|/2)^β for a repulsive charge at `box_xy` and the attractive one at `att`.
+pub fn magnitude_beta_between(
+    x: (f64, f64),
+    box_xy: (f64, f64),
+    att: (f64, f64),
+    beta: f64,
+) -> f64 {
+    let (ux, uy) = field_between(x, box_xy, att);
     ((ux * ux + uy * uy).sqrt() / 2.0)
         .clamp(0.0, 1.0)
         .powf(beta)
@@ -70,6 +112,25 @@ mod tests {
         // −r + a = (−0.2, 0)/√0.02 = (−√2, 0), so |U|/2 = √2/2 and ^2 = 0.5.
         let m = magnitude_beta((1.1, 0.1), b, g, 0.2, 2.0);
         assert!((m - 0.5).abs() < 1e-12, "{m}");
+    }
+
+    #[test]
+    fn goal_attractor_forbids_the_straight_approach_only() {
+        // Box at (1, 0), goal at the origin: the lens spans the segment between them.
+        let b = (1.0, 0.0);
+        let g = (0.0, 0.0);
+        let att = attractor_at(Attractor::Goal, b, g, 0.2);
+        assert_eq!(att, g);
+        let m = |p| magnitude_beta_between(p, b, att, 60.0);
+        // On the segment (the straight path from the nest): |U|/2 = 1.
+        assert!((m((0.5, 0.0)) - 1.0).abs() < 1e-12);
+        assert!(m((0.6, 0.05)) > 0.2);
+        // Behind the box, and well to the side: below ε, so approaching pays.
+        assert!(m((1.5, 0.0)) < 1e-12);
+        assert!(m((1.0, 0.6)) < 0.2);
+        // Behind: the literal reading is unchanged.
+        let behind = attractor_at(Attractor::Behind, b, g, 0.2);
+        assert_eq!(behind, attractor(b, g, 0.2));
     }
 
     #[test]

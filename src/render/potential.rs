@@ -246,7 +246,7 @@ pub fn render_potential(fig: &PotentialFigure, panel_px: u32) -> Result<RgbImage
                     for j in 0..n {
                         let x = view.0 + (i as f64 + 0.5) * cell;
                         let y = view.2 + (j as f64 + 0.5) * cell;
-                        let (ux, uy) = potential(x, y, fig.box_xy, fig.goal, off);
+                        let (ux, uy) = potential::field_between((x, y), fig.box_xy, a);
                         let m = ux.hypot(uy);
                         if m < 1e-9 {
                             continue;

@@ -259,6 +259,12 @@ pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
         }
         for m in c.markers.iter().filter(|m| m.x.is_finite()) {
             let grey = RGBColor(80, 80, 80);
+            // Label on the side with room, so a marker near the right edge stays readable.
+            let h = if m.x > x0 + 0.6 * (x1 - x0) {
+                plotters::style::text_anchor::HPos::Right
+            } else {
+                plotters::style::text_anchor::HPos::Left
+            };
             chart
                 .draw_series(DashedLineSeries::new(
                     vec![(m.x, y0), (m.x, y1)],
@@ -273,7 +279,7 @@ pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
                     (m.x, y1),
                     ("sans-serif", fs * 0.8).into_font().color(&grey).pos(
                         plotters::style::text_anchor::Pos::new(
-                            plotters::style::text_anchor::HPos::Left,
+                            h,
                             plotters::style::text_anchor::VPos::Top,
                         ),
                     ),

@@ -61,9 +61,11 @@ impl Driver for MlpDriver {
 }
 
 /// The scripted baseline: drive the formation like a unicycle to a waypoint
-/// behind the box (as seen from the goal), detouring around the box, turn to face
-/// the goal, then drive forward with the box in the U, steering so the box stays
-/// on the formation's axis and the axis points at the goal.
+/// behind the box (as seen from the goal), circling the box far enough that no
+/// robot touches it (closer when a wall leaves less room), turn to face the goal,
+/// then drive forward with the box in the U, steering so the box stays on the
+/// formation's axis and the axis points at the goal. The formation is kept at
+/// its smallest radius throughout.
 #[derive(Clone, Debug, Default)]
 pub struct ScriptedDriver {
     pushing: bool,

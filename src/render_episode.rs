@@ -38,6 +38,15 @@ pub fn save_episode(
     gif: bool,
 ) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
+    // Snapshots of an earlier, longer or shorter episode in the same folder would
+    // be mistaken for this one's.
+    for e in std::fs::read_dir(dir)?.flatten() {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with("snapshot_") && name.ends_with(".png") {
+            std::fs::remove_file(e.path())?;
+        }
+    }
     let last = trace.worlds.len().saturating_sub(1);
     let mut written = Vec::new();
     let label = |k: usize| {

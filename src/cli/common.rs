@@ -1,6 +1,7 @@
 //! Arguments shared by several commands.
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::Args;
 
 use crate::config::Config;
@@ -89,7 +90,7 @@ impl EpisodesCsvArg {
     pub fn write(&self, stats: &[crate::task::EpisodeStats]) -> anyhow::Result<()> {
         if let Some(p) = &self.episodes_csv {
             crate::policy::write_atomic(p, crate::eval::episodes_csv(stats).as_bytes())
-                .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display()))?;
+                .with_context(|| format!("writing {}", p.display()))?;
         }
         Ok(())
     }

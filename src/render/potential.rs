@@ -36,21 +36,6 @@ fn unit((x, y): Vec2) -> Vec2 {
     }
 }
 
-/// Where the attractive (+1) charge sits (the reward's own definition, `task::potential`).
-pub fn attractive_point(box_xy: Vec2, goal: Vec2, offset: f64) -> Vec2 {
-    potential::attractor(box_xy, goal, offset)
-}
-
-/// The field U at (x, y) (eq. 8), as the reward computes it.
-pub fn potential(x: f64, y: f64, box_xy: Vec2, goal: Vec2, offset: f64) -> Vec2 {
-    potential::field((x, y), box_xy, goal, offset)
-}
-
-/// (‖U‖/2)^β at (x, y), as the reward computes it.
-pub fn magnitude_beta(x: f64, y: f64, box_xy: Vec2, goal: Vec2, offset: f64, beta: f64) -> f64 {
-    potential::magnitude_beta((x, y), box_xy, goal, offset, beta)
-}
-
 #[derive(Clone, Debug, PartialEq)]
 pub struct PotentialFigure {
     /// Box centre (m).
@@ -356,6 +341,19 @@ pub fn save_potential_png(path: &Path, fig: &PotentialFigure, panel_px: u32) -> 
 mod tests {
     use super::*;
     use crate::render::scene::tests::{decode_png, distinct_colours, look};
+
+    // The paper-literal reading (attractor behind the box), as the reward computes it.
+    fn attractive_point(box_xy: Vec2, goal: Vec2, offset: f64) -> Vec2 {
+        potential::attractor(box_xy, goal, offset)
+    }
+
+    fn potential(x: f64, y: f64, box_xy: Vec2, goal: Vec2, offset: f64) -> Vec2 {
+        potential::field((x, y), box_xy, goal, offset)
+    }
+
+    fn magnitude_beta(x: f64, y: f64, box_xy: Vec2, goal: Vec2, offset: f64, beta: f64) -> f64 {
+        potential::magnitude_beta((x, y), box_xy, goal, offset, beta)
+    }
 
     const B: Vec2 = (1.0, 0.5);
     const G: Vec2 = (-2.0, -1.0);

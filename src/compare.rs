@@ -141,6 +141,8 @@ fn cma_options(seed: u64, budget: u64, max_steps: usize) -> TrainOptions {
     TrainOptions {
         iterations: (budget / per_iteration).max(1) as usize,
         seed,
+        // Equal budgets: no extra model-selection episodes (PPO has none).
+        finalists: 0,
         ..d
     }
 }

@@ -51,6 +51,15 @@ pub struct TrainOptions {
     /// Episodes of each validation (seeds of their own domain, never used for
     /// training updates or for `forage eval`).
     pub validate_episodes: usize,
+    /// The best this many validated policies are kept as finalists; at the end
+    /// they are re-scored on `final_episodes` fresh validation episodes and the
+    /// winner becomes `best.json` (0 = keep the best single validation). Picking
+    /// the best of ~100 noisy 24-episode validations flatters the winner.
+    #[serde(default = "default_finalists")]
+    pub finalists: usize,
+    /// Episodes of the finalists' re-validation.
+    #[serde(default = "default_final_episodes")]
+    pub final_episodes: usize,
     /// Train over a distribution of settings instead of the config's one
     /// (each episode draws its own from its seed); `None` = the paper's fixed setting.
     #[serde(default)]
@@ -59,6 +68,14 @@ pub struct TrainOptions {
     /// initialisation (fine-tuning, e.g. a robust policy from the paper's).
     #[serde(default)]
     pub init: Option<String>,
+}
+
+fn default_finalists() -> usize {
+    5
+}
+
+fn default_final_episodes() -> usize {
+    100
 }
 
 /// Ranges the setting is drawn from, uniformly and per episode
@@ -165,6 +182,8 @@ impl Default for TrainOptions {
             hidden: vec![64, 64],
             validate_every: 10,
             validate_episodes: 24,
+            finalists: default_finalists(),
+            final_episodes: default_final_episodes(),
             randomize: None,
             init: None,
         }
@@ -279,12 +298,81 @@ struct Progress {
     best_iteration: usize,
     /// (success rate, mean return) of `best_params` on the validation episodes.
     best_validation: Option<(f64, f64)>,
+    /// The best validated policies so far, best first (see `TrainOptions::finalists`).
+    #[serde(default)]
+    finalists: Vec<Finalist>,
+    /// The finalist that won the re-validation, once the run has finished.
+    #[serde(default)]
+    final_pick: Option<FinalScore>,
     log: Vec<LogRow>,
 }
 
+/// A validated policy kept for the final re-validation.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Finalist {
+    iteration: usize,
+    params: Vec<f64>,
+    /// (success rate, mean return) on the regular validation episodes.
+    validation: (f64, f64),
+}
+
+/// One finalist's re-validation result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FinalScore {
+    /// Iteration the finalist was validated at.
+    pub iteration: usize,
+    /// Its success rate on the regular validation episodes.
+    pub validation_success: f64,
+    /// Its success rate on the re-validation episodes.
+    pub success: f64,
+    /// Its mean return on the re-validation episodes.
+    pub mean_return: f64,
+}
+
+/// (success, return) ordering of validation results: higher success wins, then
+/// higher return.
+fn better_validation(a: (f64, f64), b: (f64, f64)) -> bool {
+    a.0 > b.0 || (a.0 == b.0 && a.1 > b.1)
+}
+
 impl Progress {
-    fn best_marker(&self) -> Option<(usize, f64)> {
-        self.best_validation.map(|(s, _)| (self.best_iteration, s))
+    /// Where `best.json` comes from, for the curve: (iteration, label).
+    fn best_marker(&self) -> Option<(usize, String)> {
+        match &self.final_pick {
+            Some(f) => Some((
+                f.iteration,
+                format!("best.json (re-validated {:.0} %)", 100.0 * f.success),
+            )),
+            None => self.best_validation.map(|(s, _)| {
+                (
+                    self.best_iteration,
+                    format!("best.json (validation {:.0} %)", 100.0 * s),
+                )
+            }),
+        }
+    }
+
+    /// Offer a validated policy to the finalists (kept sorted, at most `k`).
+    fn offer_finalist(&mut self, k: usize, iteration: usize, params: &[f64], v: (f64, f64)) {
+        if k == 0 {
+            return;
+        }
+        let pos = self
+            .finalists
+            .iter()
+            .position(|f| better_validation(v, f.validation))
+            .unwrap_or(self.finalists.len());
+        if pos < k {
+            self.finalists.insert(
+                pos,
+                Finalist {
+                    iteration,
+                    params: params.to_vec(),
+                    validation: v,
+                },
+            );
+            self.finalists.truncate(k);
+        }
     }
 }
 
@@ -465,6 +553,8 @@ pub fn train(
             best_params: mlp.flat().to_vec(),
             best_iteration: 0,
             best_validation: None,
+            finalists: Vec::new(),
+            final_pick: None,
             log: Vec::new(),
         };
         (es, prog)
@@ -515,9 +605,10 @@ pub fn train(
                     mean(st.iter().map(|s| s.success as u8 as f64)),
                     mean(st.iter().map(|s| s.ret)),
                 );
+                prog.offer_finalist(opts.finalists, it, params, v);
                 let better = match prog.best_validation {
                     None => true,
-                    Some(b) => v.0 > b.0 || (v.0 == b.0 && v.1 > b.1),
+                    Some(b) => better_validation(v, b),
                 };
                 if better {
                     prog.best_validation = Some(v);
@@ -544,6 +635,7 @@ pub fn train(
         };
         prog.log.push(row.clone());
         prog.iterations_done = it;
+        prog.final_pick = None;
         // Optimiser state under a new name first, then the progress that names
         // it, then drop the old state: a kill at any point leaves a consistent pair.
         let old = std::mem::replace(&mut prog.cma_file, format!("checkpoint-{it:05}.cma"));
@@ -559,8 +651,100 @@ pub fn train(
         }
         on_iter(&row, it);
     }
+    if prog.final_pick.is_none() && opts.final_episodes > 0 && !prog.finalists.is_empty() {
+        revalidate_finalists(&run, &envs, &sizes, cfg, opts, &mut prog)?;
+        write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
+    }
     draw_curve(&run, &prog.log, prog.best_marker())?;
     Ok(prog.log)
+}
+
+/// The finalist re-validation result of a finished run folder, if it has one.
+pub fn final_pick(out: &Path) -> anyhow::Result<Option<FinalScore>> {
+    let path = out.join("checkpoint.json");
+    let prog: Progress = serde_json::from_str(
+        &std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?,
+    )
+    .with_context(|| format!("{}: corrupt checkpoint", path.display()))?;
+    Ok(prog.final_pick)
+}
+
+/// Re-score the finalists on `final_episodes` validation episodes they were
+/// never selected on, write the winner to `best.json` and every score to
+/// `finalists.csv`.
+fn revalidate_finalists(
+    run: &RunDir,
+    envs: &EnvSource,
+    sizes: &[usize],
+    cfg: &Config,
+    opts: &TrainOptions,
+    prog: &mut Progress,
+) -> anyhow::Result<()> {
+    // Index 1 of the validation domain: disjoint from the regular validation
+    // episodes (index 0), from training and from `forage eval`.
+    let seeds: Vec<u64> = (0..opts.final_episodes as u64)
+        .map(|e| episode_seed(SeedDomain::Validation, opts.seed, 1, e))
+        .collect();
+    let params: Vec<Vec<f64>> = prog.finalists.iter().map(|f| f.params.clone()).collect();
+    let stats = score(envs, sizes, &params, &seeds);
+    let scores: Vec<FinalScore> = prog
+        .finalists
+        .iter()
+        .zip(&stats)
+        .map(|(f, st)| FinalScore {
+            iteration: f.iteration,
+            validation_success: f.validation.0,
+            success: mean(st.iter().map(|s| s.success as u8 as f64)),
+            mean_return: mean(st.iter().map(|s| s.ret)),
+        })
+        .collect();
+    let mut win = 0;
+    for (i, s) in scores.iter().enumerate() {
+        let w = &scores[win];
+        if better_validation((s.success, s.mean_return), (w.success, w.mean_return)) {
+            win = i;
+        }
+    }
+    let mut csv = Vec::new();
+    writeln!(
+        csv,
+        "rank,iteration,validation_success,final_success,final_mean_return,chosen"
+    )?;
+    for (i, s) in scores.iter().enumerate() {
+        writeln!(
+            csv,
+            "{},{},{},{},{},{}",
+            i + 1,
+            s.iteration,
+            s.validation_success,
+            s.success,
+            s.mean_return,
+            i == win
+        )?;
+    }
+    write_atomic(&run.path("finalists.csv"), &csv)?;
+    let w = scores[win].clone();
+    let mut file = policy_file(
+        sizes,
+        &prog.finalists[win].params,
+        cfg,
+        opts,
+        w.iteration,
+        w.mean_return,
+    );
+    file.metadata["revalidation"] = serde_json::json!({
+        "episodes": opts.final_episodes,
+        "success_rate": w.success,
+        "mean_return": w.mean_return,
+        "finalists": scores.len(),
+    });
+    file.save(run.path("best.json"))?;
+    prog.best_params = prog.finalists[win].params.clone();
+    prog.best_iteration = w.iteration;
+    prog.best_fitness = w.mean_return;
+    prog.final_pick = Some(w);
+    Ok(())
 }
 
 fn write_log(run: &RunDir, log: &[LogRow]) -> anyhow::Result<()> {
@@ -575,7 +759,7 @@ fn write_log(run: &RunDir, log: &[LogRow]) -> anyhow::Result<()> {
 
 /// `curve.png` (the paper's Figure 6): mean and max reward per iteration, with
 /// the iteration `best.json` comes from marked.
-fn draw_curve(run: &RunDir, log: &[LogRow], best: Option<(usize, f64)>) -> anyhow::Result<()> {
+fn draw_curve(run: &RunDir, log: &[LogRow], best: Option<(usize, String)>) -> anyhow::Result<()> {
     if log.is_empty() {
         return Ok(());
     }
@@ -583,9 +767,9 @@ fn draw_curve(run: &RunDir, log: &[LogRow], best: Option<(usize, f64)>) -> anyho
         .iter()
         .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
         .collect();
-    let marker = best.map(|(it, val)| Marker {
+    let marker = best.map(|(it, label)| Marker {
         x: it as f64,
-        label: format!("best.json (validation {:.0} %)", 100.0 * val),
+        label,
     });
     training_curve(
         &run.path("curve.png"),
@@ -593,4 +777,43 @@ fn draw_curve(run: &RunDir, log: &[LogRow], best: Option<(usize, f64)>) -> anyho
         marker,
         "CMA-ES: reward per iteration",
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn empty() -> Progress {
+        Progress {
+            iterations_done: 0,
+            cma_file: String::new(),
+            best_fitness: f64::NEG_INFINITY,
+            best_params: Vec::new(),
+            best_iteration: 0,
+            best_validation: None,
+            finalists: Vec::new(),
+            final_pick: None,
+            log: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn finalists_keep_the_best_k_validations_in_order() {
+        let mut p = empty();
+        for (it, v) in [
+            (1, (0.2, -500.0)),
+            (2, (0.5, -300.0)),
+            (3, (0.2, -400.0)),
+            (4, (0.1, 0.0)),
+            (5, (0.5, -350.0)),
+        ] {
+            p.offer_finalist(3, it, &[it as f64], v);
+        }
+        let its: Vec<usize> = p.finalists.iter().map(|f| f.iteration).collect();
+        // Success first, return breaks ties; iteration 1 and 4 fall out.
+        assert_eq!(its, vec![2, 5, 3]);
+        assert_eq!(p.finalists[1].params, vec![5.0]);
+        p.offer_finalist(0, 6, &[6.0], (1.0, 0.0));
+        assert_eq!(p.finalists.len(), 3, "k = 0 keeps nothing new");
+    }
 }

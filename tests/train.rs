@@ -21,6 +21,8 @@ fn tiny() -> (Config, TrainOptions) {
         // validation (NaN in JSON is null) and resume must read them back.
         validate_every: 2,
         validate_episodes: 2,
+        finalists: 2,
+        final_episodes: 3,
         randomize: None,
         init: None,
     };
@@ -119,9 +121,27 @@ fn resume_and_thread_count_give_the_same_run() {
         "best.json",
         "mean.json",
         "curve.png",
+        "finalists.csv",
     ] {
         assert!(a.join(f).exists(), "missing {f}");
     }
+    // The finalists (at most 2, from the one validation at iteration 2) were
+    // re-scored and best.json is the chosen one, with its re-validation recorded.
+    let fin = std::fs::read_to_string(a.join("finalists.csv")).unwrap();
+    assert_eq!(
+        fin,
+        std::fs::read_to_string(b.join("finalists.csv")).unwrap()
+    );
+    let rows: Vec<&str> = fin.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{fin}");
+    assert_eq!(rows.iter().filter(|r| r.ends_with(",true")).count(), 1);
+    let best: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("best.json")).unwrap()).unwrap();
+    assert_eq!(best["metadata"]["revalidation"]["episodes"], 3);
+    let pick = forage::train::final_pick(&a)
+        .unwrap()
+        .expect("a final pick");
+    assert_eq!(pick.iteration, 2);
     let log = std::fs::read_to_string(a.join("log.csv")).unwrap();
     assert!(log.starts_with("iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds"));
     assert_eq!(log.lines().count(), 4);

@@ -43,6 +43,14 @@ pub struct TrainArgs {
     /// Episodes per validation.
     #[arg(long, default_value_t = 24)]
     pub validate_episodes: usize,
+    /// Keep the best N validated policies; at the end, re-score them on
+    /// --final-episodes fresh validation episodes and ship the winner as
+    /// best.json (0 = the best single validation).
+    #[arg(long, default_value_t = 5)]
+    pub finalists: usize,
+    /// Episodes of the finalists' re-validation.
+    #[arg(long, default_value_t = 100)]
+    pub final_episodes: usize,
     /// Hidden layer widths, comma-separated (the paper: 64,64).
     #[arg(long, value_delimiter = ',', default_value = "64,64")]
     pub hidden: Vec<usize>,
@@ -113,6 +121,8 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         hidden: a.hidden.clone(),
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
+        finalists: a.finalists,
+        final_episodes: a.final_episodes,
         randomize: a.randomize.clone(),
         init: a.init.as_ref().map(|p| p.display().to_string()),
     };
@@ -139,6 +149,15 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
             r.mean_reward,
             r.max_reward,
             100.0 * r.success_rate
+        );
+    }
+    if let Some(f) = crate::train::final_pick(&a.out)? {
+        println!(
+            "best.json       iteration {}: {:.0} % on {} re-validation episodes ({:.0} % on its validation)",
+            f.iteration,
+            100.0 * f.success,
+            a.final_episodes,
+            100.0 * f.validation_success
         );
     }
     println!("this session    {:.1} s wall", t0.elapsed().as_secs_f64());

@@ -460,6 +460,43 @@ fn table(a: &CompareArgs, algos: &[Algo], results: &[RunResult]) -> String {
             pm(&col(&|x| x.wall_seconds), 1.0, 0),
         );
     }
+    // The paper's claim: PPO loses its policies "after the swarm located the box".
+    let _ = writeln!(
+        s,
+        "\nWhere the final policies fail (held-out episodes; reward cases as shares of all macro steps):\n"
+    );
+    let _ = writeln!(
+        s,
+        "| algorithm | reached the box | delivered, of those that reached it | approach (+1) | push (+5) | other (−1) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for algo in algos {
+        let r: Vec<&RunResult> = results.iter().filter(|r| r.algo == algo.label()).collect();
+        if r.is_empty() {
+            continue;
+        }
+        let col = |f: &dyn Fn(&Summary) -> f64| {
+            r.iter().map(|x| f(&x.final_policy)).collect::<Vec<f64>>()
+        };
+        let given = |x: &Summary| {
+            if x.reached_box_rate > 0.0 {
+                x.success_rate / x.reached_box_rate
+            } else {
+                f64::NAN
+            }
+        };
+        let given: Vec<f64> = col(&given).into_iter().filter(|v| v.is_finite()).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} % | {} % | {} % | {} % | {} % |",
+            algo.label(),
+            pm(&col(&|x| x.reached_box_rate), 100.0, 1),
+            pm(&given, 100.0, 1),
+            pm(&col(&|x| x.reward_cases.approach), 100.0, 1),
+            pm(&col(&|x| x.reward_cases.push), 100.0, 1),
+            pm(&col(&|x| x.reward_cases.other), 100.0, 1),
+        );
+    }
     let _ = writeln!(s, "\nPer run:\n");
     let _ = writeln!(
         s,

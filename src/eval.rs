@@ -148,6 +148,44 @@ pub struct Summary {
     pub mean_success_steps: f64,
     /// Mean undiscounted return.
     pub mean_return: f64,
+    /// Fraction of the episodes in which the swarm reached the (first) box.
+    #[serde(default)]
+    pub reached_box_rate: f64,
+    /// How the macro steps of all episodes fell into the cases of equation (7).
+    #[serde(default)]
+    pub reward_cases: CaseShares,
+}
+
+/// Fractions of macro steps per case of equation (7) (they sum to 1).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CaseShares {
+    /// +100: the box reached the goal.
+    pub goal: f64,
+    /// +1: approaching the box.
+    pub approach: f64,
+    /// +5: at the box, the box closer to the goal.
+    pub push: f64,
+    /// −1: anything else.
+    pub other: f64,
+}
+
+impl CaseShares {
+    /// Shares of the summed `case_steps` of these episodes (all 0 if none).
+    pub fn of(stats: &[EpisodeStats]) -> CaseShares {
+        let mut n = [0usize; 4];
+        for s in stats {
+            for (a, b) in n.iter_mut().zip(s.case_steps) {
+                *a += b;
+            }
+        }
+        let total = n.iter().sum::<usize>().max(1) as f64;
+        CaseShares {
+            goal: n[0] as f64 / total,
+            approach: n[1] as f64 / total,
+            push: n[2] as f64 / total,
+            other: n[3] as f64 / total,
+        }
+    }
 }
 
 impl Summary {
@@ -192,13 +230,18 @@ impl Summary {
             cv: if fm > 0.0 { fs / fm * 100.0 } else { 0.0 },
             mean_success_steps: mean(&steps),
             mean_return: mean(&rets),
+            reached_box_rate: if episodes > 0 {
+                stats.iter().filter(|s| s.reached_box.is_some()).count() as f64 / episodes as f64
+            } else {
+                0.0
+            },
+            reward_cases: CaseShares::of(stats),
         }
     }
 }
 
 /// The header of [`episodes_csv`].
-pub const EPISODES_CSV_HEADER: &str =
-    "episode,seed,success,delivered,steps,final_distance_cm,return";
+pub const EPISODES_CSV_HEADER: &str = "episode,seed,success,delivered,steps,final_distance_cm,return,reached_box_step,approach_steps,push_steps,other_steps";
 
 /// One CSV row per episode (in the given order), for looking at failures one by one.
 pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
@@ -208,13 +251,17 @@ pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
     for (i, e) in stats.iter().enumerate() {
         let _ = writeln!(
             s,
-            "{i},{},{},{},{},{},{}",
+            "{i},{},{},{},{},{},{},{},{},{},{}",
             e.seed,
             e.success,
             e.delivered,
             e.steps,
             e.final_distance * 100.0,
-            e.ret
+            e.ret,
+            e.reached_box.map_or(String::new(), |k| k.to_string()),
+            e.case_steps[1],
+            e.case_steps[2],
+            e.case_steps[3]
         );
     }
     s
@@ -252,12 +299,28 @@ mod tests {
     }
 
     #[test]
+    fn reached_box_rate_and_case_shares_count_steps() {
+        let mut a = ep(true, 0.0, 10);
+        a.case_steps = [1, 3, 4, 2];
+        a.reached_box = Some(3);
+        let mut b = ep(false, 1.0, 10);
+        b.case_steps = [0, 0, 0, 10];
+        let s = Summary::of(&[a, b]);
+        assert!((s.reached_box_rate - 0.5).abs() < 1e-12);
+        let c = &s.reward_cases;
+        assert_eq!(
+            (c.goal, c.approach, c.push, c.other),
+            (0.05, 0.15, 0.2, 0.6)
+        );
+    }
+
+    #[test]
     fn episodes_csv_has_one_row_per_episode() {
         let text = episodes_csv(&[ep(true, 0.0, 100), ep(false, 1.25, 700)]);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0], EPISODES_CSV_HEADER);
         assert_eq!(lines.len(), 3);
-        assert_eq!(lines[2], "1,0,false,0,700,125,0");
+        assert_eq!(lines[2], "1,0,false,0,700,125,0,,0,0,0");
     }
 
     #[test]

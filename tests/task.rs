@@ -135,6 +135,17 @@ fn scripted_baseline_delivers_most_boxes() {
     assert!(wins >= 5, "baseline delivered {wins}/10");
     for s in stats.iter().filter(|s| s.success) {
         assert!(s.steps < 700 && s.final_distance == 0.0 && s.ret > 0.0);
+        // A delivered box was reached first, and ended on the goal case.
+        assert!(s.reached_box.is_some_and(|k| k < s.steps), "{s:?}");
+        assert_eq!(s.case_steps[0], 1);
+    }
+    for s in &stats {
+        // Every macro step fell in exactly one case of equation (7), and the
+        // cases' rewards add up to the return.
+        assert_eq!(s.case_steps.iter().sum::<usize>(), s.steps);
+        let c = s.case_steps;
+        let r = 100.0 * c[0] as f64 + c[1] as f64 + 5.0 * c[2] as f64 - c[3] as f64;
+        assert_eq!(r, s.ret, "{s:?}");
     }
 }
 

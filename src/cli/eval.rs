@@ -40,6 +40,17 @@ pub fn print_summary(s: &Summary, wall: f64) {
     );
     println!("mean steps (wins)  {:.1}", s.mean_success_steps);
     println!("mean return        {:.1}", s.mean_return);
+    println!(
+        "reached the box    {:.1} % of episodes",
+        100.0 * s.reached_box_rate
+    );
+    let c = &s.reward_cases;
+    println!(
+        "reward cases       approach {:.1} %, push {:.1} %, other {:.1} % of steps",
+        100.0 * c.approach,
+        100.0 * c.push,
+        100.0 * c.other
+    );
     println!("wall time          {wall:.1} s");
 }
 

@@ -158,6 +158,14 @@ pub struct EpisodeStats {
     pub final_distance: f64,
     /// Undiscounted sum of rewards.
     pub ret: f64,
+    /// Macro steps per case of equation (7), in `RewardCase::ALL` order
+    /// (goal, approach, push, other).
+    #[serde(default)]
+    pub case_steps: [usize; 4],
+    /// The first macro step (1-based) that ended with the swarm at the first box;
+    /// `None` if it never got there.
+    #[serde(default)]
+    pub reached_box: Option<usize>,
 }
 
 /// Which case of equation (7) a step fell into (for tests and logs).
@@ -171,6 +179,21 @@ pub enum RewardCase {
     Push,
     /// Anything else: −1.
     Other,
+}
+
+impl RewardCase {
+    /// Every case, in the order of `EpisodeStats::case_steps`.
+    pub const ALL: [RewardCase; 4] = [
+        RewardCase::Goal,
+        RewardCase::Approach,
+        RewardCase::Push,
+        RewardCase::Other,
+    ];
+
+    /// Index into `EpisodeStats::case_steps`.
+    pub fn index(self) -> usize {
+        self as usize
+    }
 }
 
 /// The geometric facts the reward looks at, before and after one macro step.
@@ -227,6 +250,8 @@ pub struct Foraging {
     physics_per_macro: usize,
     done: bool,
     last_case: Option<RewardCase>,
+    case_steps: [usize; 4],
+    reached_box: Option<usize>,
     last_rates: [f64; 3],
     /// Best (swarm–box, box–goal) distances so far for the current box.
     best: (f64, f64),
@@ -289,6 +314,8 @@ impl Foraging {
             physics_per_macro,
             done: false,
             last_case: None,
+            case_steps: [0; 4],
+            reached_box: None,
             last_rates: [0.0; 3],
             best: (f64::INFINITY, f64::INFINITY),
         }
@@ -395,6 +422,8 @@ impl Foraging {
         self.done = false;
         self.swarm.reset_clock();
         self.last_case = None;
+        self.case_steps = [0; 4];
+        self.reached_box = None;
         self.last_rates = [0.0; 3];
         self.best = (f64::INFINITY, f64::INFINITY);
     }
@@ -509,6 +538,10 @@ impl Foraging {
         };
         let (case, r) = self.task.reward(&inputs);
         self.last_case = Some(case);
+        self.case_steps[case.index()] += 1;
+        if self.reached_box.is_none() && self.current == 0 && (inputs.at_box || in_goal) {
+            self.reached_box = Some(self.steps);
+        }
         self.ret += r;
         if in_goal {
             self.world.remove_box(b);
@@ -534,6 +567,8 @@ impl Foraging {
             steps: self.steps,
             final_distance,
             ret: self.ret,
+            case_steps: self.case_steps,
+            reached_box: self.reached_box,
         }
     }
 }

@@ -160,6 +160,7 @@ fn the_paper_columns_are_the_papers_tables() {
             cv: 10.0,
             mean_success_steps: 300.0,
             mean_return: 0.0,
+            ..Summary::default()
         },
         paper: Param::Robots.paper_row(9.0),
         seed: 1,

@@ -260,11 +260,15 @@ pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
         for m in c.markers.iter().filter(|m| m.x.is_finite()) {
             let grey = RGBColor(80, 80, 80);
             // Label on the side with room, so a marker near the right edge stays readable.
-            let h = if m.x > x0 + 0.6 * (x1 - x0) {
+            let right = m.x > x0 + 0.6 * (x1 - x0);
+            let h = if right {
                 plotters::style::text_anchor::HPos::Right
             } else {
                 plotters::style::text_anchor::HPos::Left
             };
+            // A little clear of the dashed line, so it does not cut the text.
+            let gap = 0.008 * (x1 - x0);
+            let tx = if right { m.x - gap } else { m.x + gap };
             chart
                 .draw_series(DashedLineSeries::new(
                     vec![(m.x, y0), (m.x, y1)],
@@ -276,7 +280,7 @@ pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
             chart
                 .draw_series(std::iter::once(Text::new(
                     m.label.clone(),
-                    (m.x, y1),
+                    (tx, y1),
                     ("sans-serif", fs * 0.8).into_font().color(&grey).pos(
                         plotters::style::text_anchor::Pos::new(
                             h,

@@ -434,6 +434,12 @@ pub fn score(
     results.chunks(seeds.len()).map(|c| c.to_vec()).collect()
 }
 
+/// (success rate, mean return) of some episodes: what a validation scores.
+pub fn success_and_return(st: &[EpisodeStats]) -> (f64, f64) {
+    let s = crate::eval::Summary::of(st);
+    (s.success_rate, s.mean_return)
+}
+
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     if n == 0 {
@@ -601,10 +607,7 @@ pub fn train(
             let pair = [es.mean().to_vec(), cands[bi].clone()];
             let vstats = score(&envs, &sizes, &pair, &vseeds);
             for (params, st) in pair.iter().zip(&vstats) {
-                let v = (
-                    mean(st.iter().map(|s| s.success as u8 as f64)),
-                    mean(st.iter().map(|s| s.ret)),
-                );
+                let v = success_and_return(st);
                 prog.offer_finalist(opts.finalists, it, params, v);
                 let better = match prog.best_validation {
                     None => true,
@@ -692,11 +695,14 @@ fn revalidate_finalists(
         .finalists
         .iter()
         .zip(&stats)
-        .map(|(f, st)| FinalScore {
-            iteration: f.iteration,
-            validation_success: f.validation.0,
-            success: mean(st.iter().map(|s| s.success as u8 as f64)),
-            mean_return: mean(st.iter().map(|s| s.ret)),
+        .map(|(f, st)| {
+            let (success, mean_return) = success_and_return(st);
+            FinalScore {
+                iteration: f.iteration,
+                validation_success: f.validation.0,
+                success,
+                mean_return,
+            }
         })
         .collect();
     let mut win = 0;

@@ -289,11 +289,7 @@ fn validate(ppo: &Ppo<FreshForaging>, template: &Foraging, opts: &PpoTrainOption
         .map(|e| episode_seed(SeedDomain::Validation, opts.ppo.seed, 0, e))
         .collect();
     let driver = MlpDriver::new(ppo.actor().clone(), ppo.obs_norm()).expect("sizes match the task");
-    let st = run_many(template, &driver, &seeds);
-    (
-        mean(st.iter().map(|s| s.success as u8 as f64)),
-        mean(st.iter().map(|s| s.ret)),
-    )
+    crate::train::success_and_return(&run_many(template, &driver, &seeds))
 }
 
 /// The log row of one update's statistics.

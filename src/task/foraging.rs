@@ -158,7 +158,7 @@ pub struct EpisodeStats {
     pub final_distance: f64,
     /// Undiscounted sum of rewards.
     pub ret: f64,
-    /// Macro steps per case of equation (7), in `RewardCase::ALL` order
+    /// Macro steps per case of equation (7), indexed by `RewardCase::index`
     /// (goal, approach, push, other).
     #[serde(default)]
     pub case_steps: [usize; 4],
@@ -182,15 +182,7 @@ pub enum RewardCase {
 }
 
 impl RewardCase {
-    /// Every case, in the order of `EpisodeStats::case_steps`.
-    pub const ALL: [RewardCase; 4] = [
-        RewardCase::Goal,
-        RewardCase::Approach,
-        RewardCase::Push,
-        RewardCase::Other,
-    ];
-
-    /// Index into `EpisodeStats::case_steps`.
+    /// Index into `EpisodeStats::case_steps` (the declaration order).
     pub fn index(self) -> usize {
         self as usize
     }

@@ -186,6 +186,9 @@ pub struct PhysicsConfig {
     /// 15 Hz control is every 4 steps; bodies move ≤ 5 mm per step.
     pub dt: f64,
     /// Contact (body–body and body–wall) friction coefficient (dimensionless).
+    /// 0.1: smooth robot shells slide on the box (the paper: "the rounded shape of
+    /// the robots did not facilitate the box pushing"); at 0.3 a robot pushing a
+    /// box could not turn away from it (docs/DESIGN-DECISIONS.md).
     pub contact_friction: f64,
     /// Contact restitution (dimensionless, 0 = no bounce).
     pub restitution: f64,
@@ -200,7 +203,7 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
             dt: 1.0 / 60.0,
-            contact_friction: 0.3,
+            contact_friction: 0.1,
             restitution: 0.0,
             gravity: 9.81,
             solver_iterations: 4,

@@ -49,28 +49,36 @@ pub fn robot_inertia(cfg: &RobotConfig) -> f64 {
     0.5 * cfg.mass * cfg.radius * cfg.radius
 }
 
-/// Integral state of the wheel speed controller: the accumulated forward force (N)
-/// and torque (N·m) that hold the speed under a steady load.
+/// Integral state of the two wheel speed controllers: the accumulated force (N)
+/// of each wheel that holds its speed under a steady load.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DriveIntegral {
-    /// Forward force (N).
-    pub forward: f64,
-    /// Torque (N·m).
-    pub torque: f64,
+    /// Left wheel (N).
+    pub left: f64,
+    /// Right wheel (N).
+    pub right: f64,
 }
 
 /// Wheel forces that drive the body from its current velocity (forward `v_fwd`,
-/// sideways `v_lat` (m/s), spin `omega` (rad/s)) toward the twist of the wheel speeds
+/// sideways `v_lat` (m/s), spin `omega` (rad/s)) toward the wheel speeds
 /// `(vl, vr)`, within the traction limits.
 ///
-/// Forward speed and spin follow a PI speed loop: the proportional part drives the
-/// error to zero with time constant `drive_time_constant`; the integral part
-/// (time `drive_integral_time`, 0 = none) adds the force a steady load (a box being
-/// pushed) needs, as a real motor controller does, so a loaded robot keeps its speed
-/// until its force limit. Each wheel pushes at most `max_drive_force / 2`, so
-/// full-speed turning and full forward force share one budget as on a real robot;
-/// while a wheel is at its limit the integral is frozen (no wind-up). Sideways slip
-/// is cancelled in one step, up to `max_lateral_force` (the non-holonomic constraint).
+/// Each wheel has its own PI speed loop, as on a real robot's motor controller:
+/// the wheel's ground speed (v ∓ ω·b/2) is driven to its command with time
+/// constant `drive_time_constant` (proportional part, half the robot's mass per
+/// wheel), and the integral part (time `drive_integral_time`, 0 = none) adds the
+/// force a steady load (a box being pushed) needs. Each wheel pushes at most
+/// `max_drive_force / 2`; while a wheel is at its limit its integral is frozen
+/// (no wind-up). Sideways slip is cancelled in one step, up to
+/// `max_lateral_force` (the non-holonomic constraint).
+///
+/// *Why per wheel:* the first model ran one PI loop on forward speed and one on
+/// spin, sharing the force budget. A robot pushing a box then had its forward
+/// integral at the limit, the spin loop got what was left (about 0.04 N·m
+/// against 0.07 N·m of contact friction at the box) and it could not turn away:
+/// it drove the box straight into a wall while its target lay behind it. With a
+/// loop per wheel the wheel commanded slow stops pushing, as on a real robot, and
+/// the robot turns (docs/DESIGN-DECISIONS.md).
 #[allow(clippy::too_many_arguments)]
 pub fn wheel_forces(
     cfg: &RobotConfig,
@@ -82,30 +90,26 @@ pub fn wheel_forces(
     omega: f64,
     integral: &mut DriveIntegral,
 ) -> WheelForces {
-    let (v_t, w_t) = wheels_to_twist(vl, vr, cfg.wheel_base);
     let tau = cfg.drive_time_constant.max(dt);
-    let inertia = robot_inertia(cfg);
-    let f_p = cfg.mass * (v_t - v_fwd) / tau;
-    let t_p = inertia * (w_t - omega) / tau;
-    let (f_i, t_i) = if cfg.drive_integral_time > 0.0 {
-        let k = dt / cfg.drive_integral_time.max(dt);
-        (integral.forward + f_p * k, integral.torque + t_p * k)
-    } else {
-        (0.0, 0.0)
-    };
-    let f_want = f_p + f_i;
-    let t_want = t_p + t_i;
-    // Split into the two wheels (torque = (F_r − F_l)·b/2), clip each, recombine.
     let half_b = cfg.wheel_base / 2.0;
     let f_max = cfg.max_drive_force / 2.0;
-    let r_want = f_want / 2.0 + t_want / (2.0 * half_b);
-    let l_want = f_want / 2.0 - t_want / (2.0 * half_b);
-    let f_r = r_want.clamp(-f_max, f_max);
-    let f_l = l_want.clamp(-f_max, f_max);
-    if f_r == r_want && f_l == l_want {
-        integral.forward = f_i;
-        integral.torque = t_i;
-    }
+    let k = if cfg.drive_integral_time > 0.0 {
+        dt / cfg.drive_integral_time.max(dt)
+    } else {
+        0.0
+    };
+    let wheel = |target: f64, actual: f64, acc: &mut f64| {
+        let p = 0.5 * cfg.mass * (target - actual) / tau;
+        let i = *acc + p * k;
+        let want = p + i;
+        let f = want.clamp(-f_max, f_max);
+        if f == want {
+            *acc = i;
+        }
+        f
+    };
+    let f_l = wheel(vl, v_fwd - omega * half_b, &mut integral.left);
+    let f_r = wheel(vr, v_fwd + omega * half_b, &mut integral.right);
     let lateral = (-cfg.mass * v_lat / dt).clamp(-cfg.max_lateral_force, cfg.max_lateral_force);
     WheelForces {
         forward: f_l + f_r,

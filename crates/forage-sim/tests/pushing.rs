@@ -119,3 +119,34 @@ fn spinning_box_stops() {
     );
     assert!(om.abs() < 1e-6, "spin {om}");
 }
+
+/// A robot pushing a 1 kg box at walking pace, commanded to turn hard (its
+/// target behind it), heading change after `secs`.
+fn turn_while_pushing(cfg: forage_sim::WorldConfig, secs: f64) -> f64 {
+    let mut w = World::new(&cfg);
+    let r = w.add_robot(Pose::new(-1.0, 0.0, 0.0));
+    w.add_box(Pose::new(-0.8, 0.0, 0.0), 0.2, 1.0);
+    for _ in 0..(secs / w.dt()).round() as usize {
+        // What Table 1 commands with the box ahead and the target behind:
+        // "front is emer → vtrans medium", "dist far → high", "ang farl → hright".
+        w.set_command(r, 0.17, -1.2);
+        w.step();
+    }
+    let t = w.robot_pose(r).theta;
+    t.sin().atan2(t.cos()).abs()
+}
+
+#[test]
+fn robot_pushing_a_box_can_still_turn_away() {
+    // The bug this guards against: with robot–box friction 0.3 a robot in this
+    // state stayed locked on the box face (heading within 0.15 rad for 6 s) and
+    // drove the box into the wall while its target lay behind it.
+    let turned = turn_while_pushing(common::quiet(), 2.0);
+    eprintln!("turned {turned:.2} rad in 2 s");
+    assert!(turned > 1.0, "robot turned only {turned} rad while pushing");
+    let mut sticky = common::quiet();
+    sticky.physics.contact_friction = 0.3;
+    let locked = turn_while_pushing(sticky, 2.0);
+    eprintln!("with friction 0.3: turned {locked:.2} rad in 2 s");
+    assert!(locked < 0.3, "friction 0.3 should lock the turn: {locked}");
+}

@@ -134,7 +134,8 @@ fn scripted_baseline_delivers_most_boxes() {
     let wins = stats.iter().filter(|s| s.success).count();
     assert!(wins >= 5, "baseline delivered {wins}/10");
     for s in stats.iter().filter(|s| s.success) {
-        assert!(s.steps < 700 && s.final_distance == 0.0 && s.ret > 0.0);
+        // (The return may be negative: a slow delivery pays −1 for many steps.)
+        assert!(s.steps < 700 && s.final_distance == 0.0);
         // A delivered box was reached first, and ended on the goal case.
         assert!(s.reached_box.is_some_and(|k| k < s.steps), "{s:?}");
         assert_eq!(s.case_steps[0], 1);

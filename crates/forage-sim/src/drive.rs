@@ -44,11 +44,6 @@ pub struct WheelForces {
     pub torque: f64,
 }
 
-/// Moment of inertia of the robot disc (kg·m²), uniform density.
-pub fn robot_inertia(cfg: &RobotConfig) -> f64 {
-    0.5 * cfg.mass * cfg.radius * cfg.radius
-}
-
 /// Integral state of the two wheel speed controllers: the accumulated force (N)
 /// of each wheel that holds its speed under a steady load.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -118,6 +118,29 @@ mod tests {
     use super::*;
 
     #[test]
+    fn each_wheel_pushes_only_toward_its_own_command() {
+        let cfg = RobotConfig::default();
+        let dt = 1.0 / 60.0;
+        let b2 = cfg.wheel_base / 2.0;
+        // At rest, left wheel commanded 0 and right 0.2 m/s: only the right pushes.
+        let mut acc = DriveIntegral::default();
+        let f = wheel_forces(&cfg, dt, 0.0, 0.2, 0.0, 0.0, 0.0, &mut acc);
+        assert!(acc.left == 0.0 && acc.right > 0.0, "{acc:?}");
+        assert!((f.torque - f.forward * b2).abs() < 1e-12, "{f:?}");
+        // Moving straight at 0.1 m/s, commanded (0.1, 0.3): the left wheel is at
+        // its speed, so all the force (and turning torque) comes from the right.
+        let mut acc = DriveIntegral::default();
+        let f = wheel_forces(&cfg, dt, 0.1, 0.3, 0.1, 0.0, 0.0, &mut acc);
+        assert!(f.forward > 0.0 && (f.torque - f.forward * b2).abs() < 1e-12);
+        // Each wheel is limited to half the drive force; the integral does not wind up.
+        let mut acc = DriveIntegral::default();
+        let f = wheel_forces(&cfg, dt, -0.3, 0.3, 0.0, 0.0, 0.0, &mut acc);
+        let lim = cfg.max_drive_force / 2.0;
+        assert!(f.forward.abs() < 1e-12 && (f.torque - 2.0 * lim * b2).abs() < 1e-12);
+        assert_eq!(acc, DriveIntegral::default());
+    }
+
+    #[test]
     fn clipping_keeps_turn_and_limits() {
         let (vl, vr) = command_to_wheels(1.0, 0.0, 0.16, 0.3);
         assert_eq!((vl, vr), (0.3, 0.3));

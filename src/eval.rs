@@ -18,6 +18,8 @@ pub enum SeedDomain {
     Eval = 2,
     /// Held-out episodes training uses to choose its best policy.
     Validation = 3,
+    /// Seeds of the second and later independent training sessions.
+    Session = 4,
 }
 
 /// A 64-bit seed for episode `index` of `group` (e.g. an iteration) of a run

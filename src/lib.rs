@@ -18,6 +18,7 @@ pub mod eval;
 pub mod render;
 pub mod render_episode;
 pub mod report;
+pub mod sessions;
 pub mod swarm;
 pub mod sweep;
 pub mod task;

@@ -14,17 +14,19 @@ use crate::render::charts::{training_curve, Marker};
 use crate::render::formation::{save_formation_png, u_slots, FormationDiagram};
 use crate::render::potential::{save_potential_png, PotentialFigure};
 use crate::render_episode::save_episode;
+use crate::sessions::train_sessions;
 use crate::sweep::{markdown_table, run_sweep, save_sweep, AnyDriver, Param, SweepRow};
 use crate::task::foraging::Foraging;
-use crate::train::{train, TrainOptions};
+use crate::train::TrainOptions;
 
 /// Where the policy comes from.
 #[derive(Clone, Debug)]
 pub enum PolicySource {
     /// A policy file (JSON).
     File(PathBuf),
-    /// Train one first into `<out>/train/` with these options, then use its `best.json`.
-    Train(TrainOptions),
+    /// Train first into `<out>/train/` with these options and this many
+    /// sessions, then use its `best.json`.
+    Train(TrainOptions, usize),
     /// No policy: the scripted baseline drives (a reference, and fast tests).
     Baseline,
 }
@@ -226,12 +228,12 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
             Some(p.clone()),
         ),
         PolicySource::Baseline => (AnyDriver::baseline(), "scripted baseline".to_string(), None),
-        PolicySource::Train(opts) => {
+        PolicySource::Train(opts, sessions) => {
             let dir = out.join("train");
-            let pb = bar(opts.iterations as u64, "train", o.quiet);
+            let pb = bar((opts.iterations * sessions) as u64, "train", o.quiet);
             // resume = true: a killed `forage paper --train` continues its training.
-            train(cfg, opts, &dir, true, &mut |row, it| {
-                pb.set_position(it as u64);
+            train_sessions(cfg, opts, *sessions, &dir, true, &mut |k, row, it| {
+                pb.set_position(((k - 1) * opts.iterations + it) as u64);
                 pb.set_message(format!("success {:.0} %", 100.0 * row.success_rate));
             })?;
             pb.finish_and_clear();

@@ -331,7 +331,7 @@ pub struct FinalScore {
 
 /// (success, return) ordering of validation results: higher success wins, then
 /// higher return.
-fn better_validation(a: (f64, f64), b: (f64, f64)) -> bool {
+pub(crate) fn better_validation(a: (f64, f64), b: (f64, f64)) -> bool {
     a.0 > b.0 || (a.0 == b.0 && a.1 > b.1)
 }
 
@@ -397,6 +397,17 @@ pub enum EnvSource {
 }
 
 impl EnvSource {
+    /// The environments of `cfg`, or of a distribution around it.
+    pub fn new(cfg: &Config, randomize: Option<&Randomize>) -> anyhow::Result<EnvSource> {
+        Ok(match randomize {
+            None => EnvSource::Fixed(Box::new(Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?)),
+            Some(r) => {
+                r.validate(cfg)?;
+                EnvSource::Randomized(Box::new(cfg.clone()), r.clone())
+            }
+        })
+    }
+
     /// The environment for the episode with this seed.
     pub fn env(&self, seed: u64) -> Foraging {
         match self {
@@ -565,14 +576,7 @@ pub fn train(
         };
         (es, prog)
     };
-    let template = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
-    let envs = match &opts.randomize {
-        None => EnvSource::Fixed(Box::new(template)),
-        Some(r) => {
-            r.validate(cfg)?;
-            EnvSource::Randomized(Box::new(cfg.clone()), r.clone())
-        }
-    };
+    let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
     write_log(&run, &prog.log)?;
     while prog.iterations_done < opts.iterations {
         let t0 = Instant::now();

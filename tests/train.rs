@@ -170,3 +170,71 @@ fn resume_and_thread_count_give_the_same_run() {
     assert!(e.to_string().contains("config differs"), "{e}");
     let _ = std::fs::remove_dir_all(&tmp);
 }
+
+#[test]
+fn sessions_ship_the_best_and_resume_session_by_session() {
+    use forage::sessions::{session_dir, session_seed, train_sessions};
+    let tmp = std::env::temp_dir().join(format!("forage-sessions-test-{}", std::process::id()));
+    let (a, b, plain) = (tmp.join("a"), tmp.join("b"), tmp.join("plain"));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let (c, o) = tiny();
+    let go = |dir: &Path, k: usize, resume: bool, threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| train_sessions(&c, &o, k, dir, resume, &mut |_, _, _| {}).unwrap())
+    };
+    let out = go(&a, 3, false, 1);
+    assert_eq!(out.scores.len(), 3);
+    // Session 1 is the plain run with the run seed; the others have seeds of their own.
+    run(&plain, &c, &o, false, 1);
+    assert_eq!(
+        params(&session_dir(&a, 1).join("best.json")),
+        params(&plain.join("best.json"))
+    );
+    let seeds: Vec<u64> = (1..=3).map(|k| session_seed(o.seed, k)).collect();
+    assert_eq!(seeds[0], o.seed);
+    assert!(seeds[1] != seeds[0] && seeds[2] != seeds[1] && seeds[2] != seeds[0]);
+    assert_ne!(
+        params(&session_dir(&a, 1).join("best.json")),
+        params(&session_dir(&a, 2).join("best.json"))
+    );
+    // The shipped policy is the winner's, and no session scored better.
+    let w = &out.scores[out.winner];
+    assert_eq!(
+        params(&a.join("best.json")),
+        params(&session_dir(&a, w.session).join("best.json"))
+    );
+    for s in &out.scores {
+        assert!(
+            (w.success, w.mean_return) >= (s.success, s.mean_return),
+            "{:?} beat the winner {w:?}",
+            s
+        );
+    }
+    let csv = std::fs::read_to_string(a.join("sessions.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4, "{csv}");
+    assert_eq!(csv.lines().filter(|l| l.ends_with(",true")).count(), 1);
+    for f in ["config.toml", "log.csv", "curve.png"] {
+        assert!(a.join(f).exists(), "missing {f}");
+    }
+    // Killed after session 1, resumed on two threads: the same outcome.
+    go(&b, 3, false, 2);
+    for f in ["best.json", "sessions.csv", "log.csv"] {
+        std::fs::remove_file(b.join(f)).unwrap();
+    }
+    std::fs::remove_dir_all(session_dir(&b, 2)).unwrap();
+    std::fs::remove_dir_all(session_dir(&b, 3)).unwrap();
+    let again = go(&b, 3, true, 2);
+    assert_eq!(again, out);
+    assert_eq!(params(&a.join("best.json")), params(&b.join("best.json")));
+    assert_eq!(
+        std::fs::read_to_string(b.join("sessions.csv")).unwrap(),
+        csv
+    );
+    // Zero sessions is a clear error.
+    let e = train_sessions(&c, &o, 0, &tmp.join("z"), false, &mut |_, _, _| {}).unwrap_err();
+    assert!(e.to_string().contains("at least one"), "{e}");
+    let _ = std::fs::remove_dir_all(&tmp);
+}

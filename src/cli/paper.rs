@@ -51,10 +51,13 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     let policy = if a.baseline {
         PolicySource::Baseline
     } else if a.train {
-        PolicySource::Train(TrainOptions {
-            seed: a.run.seed,
-            ..TrainOptions::default()
-        })
+        PolicySource::Train(
+            TrainOptions {
+                seed: a.run.seed,
+                ..TrainOptions::default()
+            },
+            crate::sessions::DEFAULT_SESSIONS,
+        )
     } else {
         let p = a
             .policy

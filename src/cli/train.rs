@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::common::{progress, with_threads, SettingArgs};
-use crate::train::{train, TrainOptions};
+use crate::sessions::{session_dir, train_sessions, DEFAULT_SESSIONS};
+use crate::train::TrainOptions;
 
 /// Arguments of `forage train`.
 #[derive(Args, Debug)]
@@ -61,6 +62,12 @@ pub struct TrainArgs {
     /// Start from this policy's weights (fine-tuning) instead of a fresh network.
     #[arg(long)]
     pub init: Option<PathBuf>,
+    /// Independent CMA-ES sessions (seeds derived from --seed; the first is
+    /// --seed itself); best.json is the session winner that scores best on
+    /// --final-episodes selection episodes none of them saw. The paper, too,
+    /// reports its best training session. Default 3 (CMA-ES), 1 (PPO).
+    #[arg(long)]
+    pub sessions: Option<usize>,
     /// Continue a killed run in --out from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
@@ -126,38 +133,62 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         randomize: a.randomize.clone(),
         init: a.init.as_ref().map(|p| p.display().to_string()),
     };
-    let pb = progress(a.iterations as u64, "train");
+    let sessions = a.sessions.unwrap_or(DEFAULT_SESSIONS);
+    let total = (sessions * a.iterations) as u64;
+    let pb = progress(total, "train");
     let t0 = std::time::Instant::now();
-    let log = with_threads(a.threads, || {
-        train(&cfg, &opts, &a.out, a.resume, &mut |row, it| {
-            pb.set_position(it as u64);
-            pb.set_message(format!(
-                "reward mean {:.0} max {:.0} success {:.0} %",
-                row.mean_reward,
-                row.max_reward,
-                100.0 * row.success_rate
-            ));
-        })
+    let outcome = with_threads(a.threads, || {
+        train_sessions(
+            &cfg,
+            &opts,
+            sessions,
+            &a.out,
+            a.resume,
+            &mut |k, row, it| {
+                pb.set_position(((k - 1) * a.iterations + it) as u64);
+                pb.set_message(format!(
+                    "session {k}/{sessions}: reward mean {:.0} max {:.0} success {:.0} %",
+                    row.mean_reward,
+                    row.max_reward,
+                    100.0 * row.success_rate
+                ));
+            },
+        )
     })??;
     pb.finish_and_clear();
-    let last = log.last();
     println!("run folder      {}", a.out.display());
-    println!("iterations      {}", log.len());
-    if let Some(r) = last {
+    println!("iterations      {} per session", a.iterations);
+    if outcome.scores.is_empty() {
+        if let Some(f) = crate::train::final_pick(&a.out)? {
+            println!(
+                "best.json       iteration {}: {:.0} % on {} re-validation episodes ({:.0} % on its validation)",
+                f.iteration,
+                100.0 * f.success,
+                a.final_episodes,
+                100.0 * f.validation_success
+            );
+        }
+    } else {
+        for (i, s) in outcome.scores.iter().enumerate() {
+            let reval = s.revalidation_success.map_or_else(String::new, |r| {
+                format!(", {:.0} % re-validation", 100.0 * r)
+            });
+            println!(
+                "session {:<7} seed {}, iteration {}{reval}: {:.0} % on {} selection episodes (mean return {:.1}){}",
+                s.session,
+                s.seed,
+                s.iteration,
+                100.0 * s.success,
+                a.final_episodes,
+                s.mean_return,
+                if i == outcome.winner { "  <- best.json" } else { "" }
+            );
+        }
+        let w = &outcome.scores[outcome.winner];
         println!(
-            "last iteration  mean reward {:.1}, max {:.1}, success {:.0} %",
-            r.mean_reward,
-            r.max_reward,
-            100.0 * r.success_rate
-        );
-    }
-    if let Some(f) = crate::train::final_pick(&a.out)? {
-        println!(
-            "best.json       iteration {}: {:.0} % on {} re-validation episodes ({:.0} % on its validation)",
-            f.iteration,
-            100.0 * f.success,
-            a.final_episodes,
-            100.0 * f.validation_success
+            "best.json       session {} ({}), copied with its log.csv and curve.png",
+            w.session,
+            session_dir(&a.out, w.session).display()
         );
     }
     println!("this session    {:.1} s wall", t0.elapsed().as_secs_f64());
@@ -171,6 +202,9 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
 /// `forage train --algo ppo`: the same run folder and progress bar as CMA-ES.
 fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
     use crate::train_ppo::{train_ppo, PpoTrainOptions};
+    if a.sessions.is_some_and(|n| n != 1) {
+        anyhow::bail!("--sessions is CMA-ES only: PPO trains one session");
+    }
     if a.randomize.is_some() {
         anyhow::bail!("--randomize is CMA-ES only: PPO trains on the one setting of --config");
     }

@@ -1,0 +1,200 @@
+//! Independent training sessions, and shipping the best of them.
+//!
+//! The paper presents "the best training result" of several CMA-ES sessions
+//! (its Figures 4 and 6), and one session's outcome here depends strongly on its
+//! seed. `forage train` therefore runs `sessions` independent runs, each a
+//! complete run folder of its own (`session-K/`), and ships as `best.json` the
+//! session winner that scores best on selection episodes no session trained or
+//! validated on, and that `forage eval` never uses.
+//!
+//! Session 1 uses the run seed itself (so one session is exactly the plain run);
+//! later sessions' seeds are hashed from (run seed, session), so adding sessions
+//! never changes earlier ones, and a killed run resumes session by session.
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+use crate::eval::{episode_seed, SeedDomain};
+use crate::policy::{write_atomic, PolicyFile};
+use crate::train::{better_validation, score, success_and_return, train, LogRow, TrainOptions};
+use crate::train::{final_pick, EnvSource};
+
+/// Sessions of a default `forage train` (fixed before the shipped run's fresh
+/// sessions had any result; see docs/DESIGN-DECISIONS.md).
+pub const DEFAULT_SESSIONS: usize = 3;
+
+/// Group index of the selection episodes in the validation seed domain
+/// (0 and 1 are a session's own validation and finalist re-validation).
+const SELECTION_GROUP: u64 = 2;
+
+/// The seed of session `k` (1-based) of a run with seed `seed`.
+pub fn session_seed(seed: u64, k: usize) -> u64 {
+    if k <= 1 {
+        seed
+    } else {
+        episode_seed(SeedDomain::Session, seed, k as u64, 0)
+    }
+}
+
+/// The run folder of session `k` inside `out`.
+pub fn session_dir(out: &Path, k: usize) -> PathBuf {
+    out.join(format!("session-{k}"))
+}
+
+/// One session's winner, scored on the common selection episodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SessionScore {
+    /// Session (1-based).
+    pub session: usize,
+    /// Its run seed.
+    pub seed: u64,
+    /// Iteration its `best.json` comes from.
+    pub iteration: usize,
+    /// Its own finalist re-validation success, if it ran one.
+    pub revalidation_success: Option<f64>,
+    /// Success rate on the selection episodes.
+    pub success: f64,
+    /// Mean return on the selection episodes.
+    pub mean_return: f64,
+}
+
+/// What a multi-session run ended with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionsOutcome {
+    /// Every session's score, in session order (empty for a single session).
+    pub scores: Vec<SessionScore>,
+    /// Index into `scores` of the shipped session.
+    pub winner: usize,
+}
+
+/// Called after every iteration: (session, log row, iteration within the session).
+pub type OnSessionIteration<'a> = &'a mut dyn FnMut(usize, &LogRow, usize);
+
+/// Train `sessions` independent sessions into `out` (or resume them) and ship
+/// the best. With one session, `out` is the plain run folder.
+pub fn train_sessions(
+    cfg: &Config,
+    opts: &TrainOptions,
+    sessions: usize,
+    out: &Path,
+    resume: bool,
+    on_iter: OnSessionIteration,
+) -> anyhow::Result<SessionsOutcome> {
+    if sessions == 0 {
+        bail!("--sessions 0: expected at least one training session");
+    }
+    if sessions == 1 {
+        train(cfg, opts, out, resume, &mut |row, it| on_iter(1, row, it))?;
+        return Ok(SessionsOutcome {
+            scores: Vec::new(),
+            winner: 0,
+        });
+    }
+    if opts.final_episodes == 0 {
+        bail!("--sessions {sessions} needs --final-episodes > 0 to choose between the sessions");
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
+    write_atomic(&out.join("config.toml"), cfg.to_toml().as_bytes())?;
+    for k in 1..=sessions {
+        let dir = session_dir(out, k);
+        let o = TrainOptions {
+            seed: session_seed(opts.seed, k),
+            ..opts.clone()
+        };
+        // A session not started yet starts fresh without a "no checkpoint" note.
+        let resume_k = resume && dir.join("checkpoint.json").exists();
+        train(cfg, &o, &dir, resume_k, &mut |row, it| on_iter(k, row, it))?;
+    }
+    let outcome = select(cfg, opts, sessions, out)?;
+    write_outcome(out, &outcome, opts.final_episodes)?;
+    Ok(outcome)
+}
+
+/// Score every session's `best.json` on the common selection episodes.
+fn select(
+    cfg: &Config,
+    opts: &TrainOptions,
+    sessions: usize,
+    out: &Path,
+) -> anyhow::Result<SessionsOutcome> {
+    let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
+    let sizes = opts.sizes();
+    let files: Vec<PolicyFile> = (1..=sessions)
+        .map(|k| PolicyFile::load(session_dir(out, k).join("best.json")))
+        .collect::<Result<_, _>>()?;
+    let params: Vec<Vec<f64>> = files.iter().map(|f| f.params.clone()).collect();
+    let seeds: Vec<u64> = (0..opts.final_episodes as u64)
+        .map(|e| episode_seed(SeedDomain::Validation, opts.seed, SELECTION_GROUP, e))
+        .collect();
+    let stats = score(&envs, &sizes, &params, &seeds);
+    let mut scores = Vec::with_capacity(sessions);
+    for (i, (file, st)) in files.iter().zip(&stats).enumerate() {
+        let k = i + 1;
+        let (success, mean_return) = success_and_return(st);
+        scores.push(SessionScore {
+            session: k,
+            seed: session_seed(opts.seed, k),
+            iteration: file.metadata["iteration"].as_u64().unwrap_or(0) as usize,
+            revalidation_success: final_pick(&session_dir(out, k))?.map(|f| f.success),
+            success,
+            mean_return,
+        });
+    }
+    let mut winner = 0;
+    for (i, s) in scores.iter().enumerate() {
+        let w = &scores[winner];
+        if better_validation((s.success, s.mean_return), (w.success, w.mean_return)) {
+            winner = i;
+        }
+    }
+    Ok(SessionsOutcome { scores, winner })
+}
+
+/// `sessions.csv`, and the winner's `best.json`, `log.csv` and `curve.png` at
+/// the top of the run folder.
+fn write_outcome(out: &Path, o: &SessionsOutcome, episodes: usize) -> anyhow::Result<()> {
+    let mut csv = Vec::new();
+    writeln!(
+        csv,
+        "session,seed,iteration,revalidation_success,selection_success,selection_mean_return,chosen"
+    )?;
+    for (i, s) in o.scores.iter().enumerate() {
+        let reval = s
+            .revalidation_success
+            .map_or_else(String::new, |r| r.to_string());
+        writeln!(
+            csv,
+            "{},{},{},{},{},{},{}",
+            s.session,
+            s.seed,
+            s.iteration,
+            reval,
+            s.success,
+            s.mean_return,
+            i == o.winner
+        )?;
+    }
+    write_atomic(&out.join("sessions.csv"), &csv)?;
+    let w = &o.scores[o.winner];
+    let dir = session_dir(out, w.session);
+    let mut best = PolicyFile::load(dir.join("best.json"))?;
+    best.metadata["selection"] = serde_json::json!({
+        "session": w.session,
+        "sessions": o.scores.len(),
+        "episodes": episodes,
+        "success_rate": w.success,
+        "mean_return": w.mean_return,
+        "scores": o.scores,
+    });
+    best.save(out.join("best.json"))?;
+    for name in ["log.csv", "curve.png"] {
+        let from = dir.join(name);
+        let bytes =
+            std::fs::read(&from).with_context(|| format!("cannot read {}", from.display()))?;
+        write_atomic(&out.join(name), &bytes)?;
+    }
+    Ok(())
+}

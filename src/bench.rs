@@ -8,7 +8,7 @@ use crate::driver::{Driver, MlpDriver};
 use crate::eval::{episode_seed, run_episode, run_many, SeedDomain};
 use crate::swarm::{range_bearing, Controller};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
-use forage_learn::{bench_generation, CmaMode};
+use forage_learn::{bench_checkpoint, bench_generation, CmaMode};
 use forage_policy::{BatchWorkspace, Mlp, Scratch};
 use forage_sim::{zones, Pose, RobotId, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
@@ -452,6 +452,38 @@ fn bench_cmaes(opts: &BenchOptions) -> CmaFigures {
             1e3 * per,
         ));
         eig_per_gen_s = Some(per);
+        // Checkpoint writes (synced to disk), 3 samples of each kind.
+        let dir = std::env::temp_dir().join(format!("forage-bench-ckpt-{}", std::process::id()));
+        let runs: Vec<_> = (0..3)
+            .filter_map(|_| bench_checkpoint(n, &dir).ok())
+            .collect();
+        let _ = std::fs::remove_dir_all(&dir);
+        if let Some(b) = runs.first() {
+            let mb = |x: u64| x as f64 / 1e6;
+            setup.push_str(&format!(
+                "; checkpoint {:.0} MB with the eigenbasis inline, {:.0} MB with it in a file of its own",
+                mb(b.inline_bytes),
+                mb(b.shared_bytes)
+            ));
+            let col = |f: fn(&forage_learn::CheckpointBench) -> f64| -> Vec<f64> {
+                runs.iter().map(|b| 1e3 * f(b)).collect()
+            };
+            figures.push(figure(
+                "checkpoint write, eigenbasis inline",
+                "ms",
+                col(|b| b.inline_s),
+            ));
+            figures.push(figure(
+                "checkpoint write, new eigenbasis file (after an eigendecomposition)",
+                "ms",
+                col(|b| b.new_basis_s),
+            ));
+            figures.push(figure(
+                "checkpoint write, eigenbasis file current (ordinary generation)",
+                "ms",
+                col(|b| b.shared_basis_s),
+            ));
+        }
     }
     let (fa, _, _) = stats(full_all);
     CmaFigures {

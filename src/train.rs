@@ -645,12 +645,16 @@ pub fn train(
         prog.final_pick = None;
         // Optimiser state under a new name first, then the progress that names
         // it, then drop the old state: a kill at any point leaves a consistent pair.
+        // The eigenbasis has a file of its own, rewritten only when it changes
+        // (every 121 generations at n = 4,803): 92 MB a generation, not 369.
         let old = std::mem::replace(&mut prog.cma_file, format!("checkpoint-{it:05}.cma"));
-        es.save(run.path(&prog.cma_file))?;
+        let basis = format!("eigenbasis-{:05}.cma", es.eigen_count());
+        es.save_with_basis(run.path(&prog.cma_file), Some(run.path(&basis)))?;
         write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
         if !old.is_empty() {
             let _ = std::fs::remove_file(run.path(&old));
         }
+        remove_stale_bases(&run.dir, &basis);
         policy_file(&sizes, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
         write_log(&run, &prog.log)?;
         if it % 10 == 0 {
@@ -664,6 +668,20 @@ pub fn train(
     }
     draw_curve(&run, &prog.log, prog.best_marker())?;
     Ok(prog.log)
+}
+
+/// Delete the eigenbasis files of a run folder other than `keep` (once the
+/// checkpoint naming `keep` is in place, nothing names the others).
+fn remove_stale_bases(dir: &Path, keep: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with("eigenbasis-") && name.ends_with(".cma") && name != keep {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 /// The finalist re-validation result of a finished run folder, if it has one.

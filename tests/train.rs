@@ -145,18 +145,16 @@ fn resume_and_thread_count_give_the_same_run() {
     let log = std::fs::read_to_string(a.join("log.csv")).unwrap();
     assert!(log.starts_with("iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds"));
     assert_eq!(log.lines().count(), 4);
-    // Exactly one optimiser checkpoint is kept.
-    let cma: Vec<_> = std::fs::read_dir(&a)
+    // Exactly one optimiser checkpoint is kept, with the one eigenbasis file
+    // it names (n = 53 here: an eigendecomposition every generation).
+    let mut cma: Vec<String> = std::fs::read_dir(&a)
         .unwrap()
-        .filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .file_name()
-                .to_string_lossy()
-                .ends_with(".cma")
-        })
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".cma"))
         .collect();
-    assert_eq!(cma.len(), 1);
+    cma.sort();
+    assert_eq!(cma.len(), 2, "{cma:?}");
+    assert!(cma[0].starts_with("checkpoint-") && cma[1].starts_with("eigenbasis-"));
     // Resuming with a different config is refused.
     let mut other = c.clone();
     other.task.max_steps = 13;

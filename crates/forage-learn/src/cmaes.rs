@@ -635,7 +635,12 @@ fn symmetric_eigen(c: &[f64], n: usize, eig: &mut [f64], u: &mut [f64]) {
 // ---------------------------------------------------------------------------
 
 const CHECKPOINT_FORMAT: &str = "forage-cmaes-checkpoint";
-const CHECKPOINT_VERSION: u32 = 1;
+/// 1: C and B in full, inline. 2: only C's lower triangle (the part that is
+/// maintained; the upper one stays zero), and B optionally in a basis file of
+/// its own, which checkpoints share until the next eigendecomposition. At
+/// n = 4,803 a checkpoint is then 92 MB instead of 369 MB.
+const CHECKPOINT_VERSION: u32 = 2;
+const BASIS_FORMAT: &str = "forage-cmaes-basis";
 
 /// The checkpoint's first line.
 #[derive(Serialize, Deserialize, Debug, PartialEq)]
@@ -659,25 +664,205 @@ struct Header {
     rng_word_pos: String,
     /// Names and lengths of the f64 arrays that follow, in order.
     arrays: Vec<(String, usize)>,
+    /// Where B is, when not among the arrays: a file in the same folder.
+    #[serde(default)]
+    basis: Option<BasisRef>,
+}
+
+/// A checkpoint's reference to its basis file.
+#[derive(Serialize, Deserialize, Debug, PartialEq, Clone)]
+struct BasisRef {
+    /// File name, in the checkpoint's folder.
+    file: String,
+    /// [`checksum`] of B, so a stale or foreign basis file is detected.
+    checksum: String,
+}
+
+/// A basis file's first line.
+#[derive(Serialize, Deserialize, Debug, PartialEq)]
+struct BasisHeader {
+    format: String,
+    n: usize,
+    checksum: String,
+}
+
+/// FNV-1a over the values' bits: cheap next to writing them.
+fn checksum(v: &[f64]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for x in v {
+        h ^= x.to_bits();
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// An array as stored: whole, or the lower triangle (i ≥ j) of a column-major
+/// n×n matrix, column by column.
+enum Stored<'a> {
+    Whole(&'a [f64]),
+    Lower(&'a [f64], usize),
+}
+
+impl Stored<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Stored::Whole(v) => v.len(),
+            Stored::Lower(_, n) => n * (n + 1) / 2,
+        }
+    }
+
+    fn for_each_chunk(
+        &self,
+        f: &mut dyn FnMut(&[f64]) -> std::io::Result<()>,
+    ) -> std::io::Result<()> {
+        match self {
+            Stored::Whole(v) => v.chunks(8192).try_for_each(f),
+            Stored::Lower(c, n) => (0..*n).try_for_each(|j| f(&c[j * n + j..(j + 1) * n])),
+        }
+    }
+}
+
+/// Write a header line and arrays to `path` atomically (a temp file in the
+/// same folder, synced, then renamed).
+fn write_arrays_atomic(path: &Path, header: &str, arrays: &[Stored]) -> Result<(), CmaError> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let write = || -> std::io::Result<()> {
+        let f = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+        w.write_all(header.as_bytes())?;
+        w.write_all(b"\n")?;
+        let mut buf = Vec::with_capacity(1 << 16);
+        for a in arrays {
+            a.for_each_chunk(&mut |chunk| {
+                buf.clear();
+                for x in chunk {
+                    buf.extend_from_slice(&x.to_le_bytes());
+                }
+                w.write_all(&buf)
+            })?;
+        }
+        let f = w.into_inner().map_err(|e| e.into_error())?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    };
+    write().map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        CmaError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}
+
+/// A checkpoint or basis file being read: its header line, then f64 arrays.
+struct Reader {
+    path: PathBuf,
+    r: std::io::BufReader<std::fs::File>,
+}
+
+impl Reader {
+    fn open(path: &Path) -> Result<(Reader, Vec<u8>), CmaError> {
+        let f = std::fs::File::open(path).map_err(|source| CmaError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut rd = Reader {
+            path: path.to_path_buf(),
+            r: std::io::BufReader::with_capacity(1 << 20, f),
+        };
+        let mut line = Vec::new();
+        loop {
+            let mut byte = [0u8; 1];
+            match rd.r.read(&mut byte) {
+                Ok(0) => return Err(rd.bad("no header line".into())),
+                Ok(_) if byte[0] == b'\n' => break,
+                Ok(_) => line.push(byte[0]),
+                Err(source) => {
+                    return Err(CmaError::Io {
+                        path: path.to_path_buf(),
+                        source,
+                    })
+                }
+            }
+            if line.len() > 1 << 20 {
+                return Err(rd.bad("header line longer than 1 MiB".into()));
+            }
+        }
+        Ok((rd, line))
+    }
+
+    fn bad(&self, message: String) -> CmaError {
+        CmaError::Checkpoint {
+            path: self.path.clone(),
+            message,
+        }
+    }
+
+    /// Fill `dst` from the file; NaN is refused.
+    fn read_into(&mut self, name: &str, dst: &mut [f64]) -> Result<(), CmaError> {
+        let mut buf = vec![0u8; 8 * 8192];
+        for chunk in dst.chunks_mut(8192) {
+            let bytes = &mut buf[..8 * chunk.len()];
+            self.r
+                .read_exact(bytes)
+                .map_err(|e| self.bad(format!("array {name}: {e} (file truncated?)")))?;
+            for (x, b) in chunk.iter_mut().zip(bytes.chunks_exact(8)) {
+                *x = f64::from_le_bytes(b.try_into().expect("8 bytes"));
+            }
+        }
+        if let Some(i) = dst.iter().position(|x| x.is_nan()) {
+            return Err(self.bad(format!("array {name}[{i}] is NaN")));
+        }
+        Ok(())
+    }
+
+    fn expect_end(&mut self) -> Result<(), CmaError> {
+        let mut rest = [0u8; 1];
+        if self
+            .r
+            .read(&mut rest)
+            .map_err(|e| self.bad(e.to_string()))?
+            != 0
+        {
+            return Err(self.bad("trailing bytes after the arrays".into()));
+        }
+        Ok(())
+    }
 }
 
 impl CmaEs {
-    fn arrays(&self) -> Vec<(&'static str, &[f64])> {
-        let mut a: Vec<(&'static str, &[f64])> = vec![
-            ("mean", &self.mean),
-            ("ps", &self.ps),
-            ("pc", &self.pc),
-            ("best_x", &self.best_x),
+    /// The arrays of a checkpoint of `version`, B among them if `inline_basis`.
+    fn stored(&self, version: u32, inline_basis: bool) -> Vec<(&'static str, Stored<'_>)> {
+        let mut a = vec![
+            ("mean", Stored::Whole(&self.mean)),
+            ("ps", Stored::Whole(&self.ps)),
+            ("pc", Stored::Whole(&self.pc)),
+            ("best_x", Stored::Whole(&self.best_x)),
         ];
         match &self.cov {
             Cov::Full { c, b, d } => {
-                a.push(("C", c));
-                a.push(("B", b));
-                a.push(("D", d));
+                if version == 1 {
+                    a.push(("C", Stored::Whole(c)));
+                } else {
+                    a.push(("C_lower", Stored::Lower(c, self.params.n)));
+                }
+                if inline_basis {
+                    a.push(("B", Stored::Whole(b)));
+                }
+                a.push(("D", Stored::Whole(d)));
             }
             Cov::Sep { c, d } => {
-                a.push(("C_diag", c));
-                a.push(("D", d));
+                a.push(("C_diag", Stored::Whole(c)));
+                a.push(("D", Stored::Whole(d)));
             }
         }
         a
@@ -686,13 +871,30 @@ impl CmaEs {
     /// Writes the full state atomically (temp file in the same directory,
     /// then rename). Only between generations: after `tell`, before `ask`.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), CmaError> {
+        self.save_with_basis(path, None::<&Path>)
+    }
+
+    /// Like [`CmaEs::save`], but with full covariance the eigenbasis B goes to
+    /// `basis` (a file in the same folder), which is only rewritten when B has
+    /// changed since it was written: B changes only at an eigendecomposition,
+    /// so consecutive checkpoints share one basis file. Delete a basis file
+    /// only once no kept checkpoint names it.
+    pub fn save_with_basis(
+        &self,
+        path: impl AsRef<Path>,
+        basis: Option<impl AsRef<Path>>,
+    ) -> Result<(), CmaError> {
         let path = path.as_ref();
         if self.pending.is_some() {
             return Err(CmaError::Invalid(
                 "save between ask and tell: checkpoint after tell".into(),
             ));
         }
-        let arrays = self.arrays();
+        let basis_ref = match (&self.cov, basis) {
+            (Cov::Full { b, .. }, Some(bp)) => Some(self.write_basis(path, bp.as_ref(), b)?),
+            _ => None,
+        };
+        let arrays = self.stored(CHECKPOINT_VERSION, basis_ref.is_none());
         let header = Header {
             format: CHECKPOINT_FORMAT.into(),
             version: CHECKPOINT_VERSION,
@@ -718,94 +920,73 @@ impl CmaEs {
                 .iter()
                 .map(|(k, v)| (k.to_string(), v.len()))
                 .collect(),
+            basis: basis_ref,
         };
-        let io = |source| CmaError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let name = path
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-        let write = || -> std::io::Result<()> {
-            let f = std::fs::File::create(&tmp)?;
-            let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-            let h = serde_json::to_string(&header).map_err(std::io::Error::other)?;
-            w.write_all(h.as_bytes())?;
-            w.write_all(b"\n")?;
-            let mut buf = Vec::with_capacity(1 << 16);
-            for (_, v) in &arrays {
-                for chunk in v.chunks(8192) {
-                    buf.clear();
-                    for x in chunk {
-                        buf.extend_from_slice(&x.to_le_bytes());
-                    }
-                    w.write_all(&buf)?;
-                }
+        let h = serde_json::to_string(&header).map_err(|e| CmaError::Invalid(e.to_string()))?;
+        let data: Vec<Stored> = arrays.into_iter().map(|(_, v)| v).collect();
+        write_arrays_atomic(path, &h, &data)
+    }
+
+    /// Make `bp` hold B (unless it already does) and return the reference to it.
+    fn write_basis(&self, path: &Path, bp: &Path, b: &[f64]) -> Result<BasisRef, CmaError> {
+        let folder = |p: &Path| p.parent().map(Path::to_path_buf).unwrap_or_default();
+        let file = bp.file_name().map(|s| s.to_string_lossy().into_owned());
+        let file = match file {
+            Some(f) if folder(bp) == folder(path) => f,
+            _ => {
+                return Err(CmaError::Invalid(format!(
+                    "basis file {} must be in the checkpoint's folder",
+                    bp.display()
+                )))
             }
-            let f = w.into_inner().map_err(|e| e.into_error())?;
-            f.sync_all()?;
-            drop(f);
-            std::fs::rename(&tmp, path)
         };
-        write().map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            io(e)
+        let sum = checksum(b);
+        let header = serde_json::to_string(&BasisHeader {
+            format: BASIS_FORMAT.into(),
+            n: self.params.n,
+            checksum: sum.clone(),
+        })
+        .map_err(|e| CmaError::Invalid(e.to_string()))?;
+        // Already there if its header line is ours and its length is right
+        // (loading checks the data against the checksum).
+        let expected_len = (header.len() + 1 + 8 * b.len()) as u64;
+        let current = Reader::open(bp).is_ok_and(|(_, line)| line == header.as_bytes())
+            && std::fs::metadata(bp).is_ok_and(|m| m.len() == expected_len);
+        if !current {
+            write_arrays_atomic(bp, &header, &[Stored::Whole(b)])?;
+        }
+        Ok(BasisRef {
+            file,
+            checksum: sum,
         })
     }
 
-    /// Reads a checkpoint written by [`CmaEs::save`]; continuing from it gives
+    /// Reads a checkpoint written by [`CmaEs::save`] or
+    /// [`CmaEs::save_with_basis`] (version 1 or 2); continuing from it gives
     /// bit-identical results to a run that never stopped.
     pub fn load(path: impl AsRef<Path>) -> Result<CmaEs, CmaError> {
         let path = path.as_ref();
-        let bad = |message: String| CmaError::Checkpoint {
-            path: path.to_path_buf(),
-            message,
-        };
-        let f = std::fs::File::open(path).map_err(|source| CmaError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let mut r = std::io::BufReader::with_capacity(1 << 20, f);
-        let mut line = Vec::new();
-        loop {
-            let mut byte = [0u8; 1];
-            match r.read(&mut byte) {
-                Ok(0) => return Err(bad("no header line".into())),
-                Ok(_) if byte[0] == b'\n' => break,
-                Ok(_) => line.push(byte[0]),
-                Err(source) => {
-                    return Err(CmaError::Io {
-                        path: path.to_path_buf(),
-                        source,
-                    })
-                }
-            }
-            if line.len() > 1 << 20 {
-                return Err(bad("header line longer than 1 MiB".into()));
-            }
-        }
-        let h: Header = serde_json::from_slice(&line).map_err(|e| bad(format!("header: {e}")))?;
+        let (mut rd, line) = Reader::open(path)?;
+        let h: Header =
+            serde_json::from_slice(&line).map_err(|e| rd.bad(format!("header: {e}")))?;
         if h.format != CHECKPOINT_FORMAT {
-            return Err(bad(format!(
+            return Err(rd.bad(format!(
                 "format {:?}, expected {CHECKPOINT_FORMAT:?}",
                 h.format
             )));
         }
-        if h.version != CHECKPOINT_VERSION {
-            return Err(bad(format!(
-                "version {}, this build reads {CHECKPOINT_VERSION}",
+        if h.version != 1 && h.version != CHECKPOINT_VERSION {
+            return Err(rd.bad(format!(
+                "version {}, this build reads 1 and {CHECKPOINT_VERSION}",
                 h.version
             )));
         }
+        if h.version == 1 && h.basis.is_some() {
+            return Err(rd.bad("a version-1 checkpoint has no basis file".into()));
+        }
         let (n, lambda) = (h.n, h.lambda);
         if n == 0 || lambda < 2 {
-            return Err(bad(format!("n = {n}, lambda = {lambda}")));
+            return Err(rd.bad(format!("n = {n}, lambda = {lambda}")));
         }
         let mut s = CmaEs::new(
             vec![0.0; n],
@@ -816,52 +997,49 @@ impl CmaEs {
                 seed: h.seed,
             },
         )
-        .map_err(|e| bad(e.to_string()))?;
+        .map_err(|e| rd.bad(e.to_string()))?;
+        if h.basis.is_some() && h.mode != CmaMode::Full {
+            return Err(rd.bad("a basis file, but the mode is not full".into()));
+        }
         let expected: Vec<(String, usize)> = s
-            .arrays()
+            .stored(h.version, h.basis.is_none())
             .iter()
             .map(|(k, v)| (k.to_string(), v.len()))
             .collect();
         if h.arrays != expected {
-            return Err(bad(format!(
+            return Err(rd.bad(format!(
                 "arrays {:?} do not match n = {n}, mode {:?} (expected {:?})",
                 h.arrays, h.mode, expected
             )));
         }
-        let mut read_into = |name: &str, dst: &mut [f64]| -> Result<(), CmaError> {
-            let mut buf = vec![0u8; 8 * 8192];
-            for chunk in dst.chunks_mut(8192) {
-                let bytes = &mut buf[..8 * chunk.len()];
-                r.read_exact(bytes)
-                    .map_err(|e| bad(format!("array {name}: {e} (file truncated?)")))?;
-                for (x, b) in chunk.iter_mut().zip(bytes.chunks_exact(8)) {
-                    *x = f64::from_le_bytes(b.try_into().expect("8 bytes"));
-                }
-            }
-            if let Some(i) = dst.iter().position(|x| x.is_nan()) {
-                return Err(bad(format!("array {name}[{i}] is NaN")));
-            }
-            Ok(())
-        };
-        read_into("mean", &mut s.mean)?;
-        read_into("ps", &mut s.ps)?;
-        read_into("pc", &mut s.pc)?;
-        read_into("best_x", &mut s.best_x)?;
+        rd.read_into("mean", &mut s.mean)?;
+        rd.read_into("ps", &mut s.ps)?;
+        rd.read_into("pc", &mut s.pc)?;
+        rd.read_into("best_x", &mut s.best_x)?;
         match &mut s.cov {
             Cov::Full { c, b, d } => {
-                read_into("C", c)?;
-                read_into("B", b)?;
-                read_into("D", d)?;
+                if h.version == 1 {
+                    rd.read_into("C", c)?;
+                } else {
+                    // The upper triangle stays as `new` left it: zero, as in
+                    // a run that never stopped.
+                    for j in 0..n {
+                        rd.read_into("C_lower", &mut c[j * n + j..(j + 1) * n])?;
+                    }
+                }
+                match &h.basis {
+                    None => rd.read_into("B", b)?,
+                    Some(r) => read_basis(path, r, n, b)?,
+                }
+                rd.read_into("D", d)?;
             }
             Cov::Sep { c, d } => {
-                read_into("C_diag", c)?;
-                read_into("D", d)?;
+                rd.read_into("C_diag", c)?;
+                rd.read_into("D", d)?;
             }
         }
-        let mut rest = [0u8; 1];
-        if r.read(&mut rest).map_err(|e| bad(e.to_string()))? != 0 {
-            return Err(bad("trailing bytes after the arrays".into()));
-        }
+        rd.expect_end()?;
+        let bad = |m: String| rd.bad(m);
         let seed_bytes: Vec<u8> = (0..h.rng_seed.len() / 2)
             .map(|i| u8::from_str_radix(&h.rng_seed[2 * i..2 * i + 2], 16))
             .collect::<Result<_, _>>()
@@ -891,6 +1069,34 @@ impl CmaEs {
         }
         Ok(s)
     }
+}
+
+/// Read the basis file a checkpoint names into `b`, checking it is that one.
+fn read_basis(ckpt: &Path, r: &BasisRef, n: usize, b: &mut [f64]) -> Result<(), CmaError> {
+    let bp = ckpt.parent().unwrap_or(Path::new("")).join(&r.file);
+    let (mut rd, line) = Reader::open(&bp)?;
+    let h: BasisHeader =
+        serde_json::from_slice(&line).map_err(|e| rd.bad(format!("basis header: {e}")))?;
+    if h.format != BASIS_FORMAT || h.n != n {
+        return Err(rd.bad(format!(
+            "format {:?}, n = {}: expected {BASIS_FORMAT:?}, n = {n}",
+            h.format, h.n
+        )));
+    }
+    if h.checksum != r.checksum {
+        return Err(rd.bad(format!(
+            "basis checksum {}, but {} expects {}",
+            h.checksum,
+            ckpt.display(),
+            r.checksum
+        )));
+    }
+    rd.read_into("B", b)?;
+    rd.expect_end()?;
+    if checksum(b) != r.checksum {
+        return Err(rd.bad("the basis data do not match its checksum (corrupt file)".into()));
+    }
+    Ok(())
 }
 
 /// Timings of [`bench_generation`].
@@ -959,6 +1165,59 @@ pub fn bench_generation(
         eigen_gap: gap,
         amortised_s: generation_s + eigen_s / gap as f64,
     }
+}
+
+/// Timings of [`bench_checkpoint`] (seconds, bytes).
+#[derive(Clone, Debug, Serialize)]
+pub struct CheckpointBench {
+    /// [`CmaEs::save`]: everything in one file (C's lower triangle and B).
+    pub inline_s: f64,
+    /// [`CmaEs::save_with_basis`] when the basis file must be (re)written.
+    pub new_basis_s: f64,
+    /// [`CmaEs::save_with_basis`] when the basis file is current: an
+    /// ordinary training generation.
+    pub shared_basis_s: f64,
+    /// Size of the inline checkpoint.
+    pub inline_bytes: u64,
+    /// Size of a checkpoint whose basis is in its own file.
+    pub shared_bytes: u64,
+}
+
+/// Measures writing a full-covariance checkpoint at dimension `n` (files in
+/// `dir`, removed afterwards).
+pub fn bench_checkpoint(n: usize, dir: &Path) -> Result<CheckpointBench, CmaError> {
+    let es = CmaEs::new(vec![0.0; n], 0.1, CmaOptions::default())?;
+    let io = |source| CmaError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let (inline, ck, basis) = (
+        dir.join("inline.cma"),
+        dir.join("ck.cma"),
+        dir.join("basis.cma"),
+    );
+    let timed = |f: &dyn Fn() -> Result<(), CmaError>| -> Result<f64, CmaError> {
+        let t = Instant::now();
+        f()?;
+        Ok(t.elapsed().as_secs_f64())
+    };
+    let inline_s = timed(&|| es.save(&inline))?;
+    let _ = std::fs::remove_file(&basis);
+    let new_basis_s = timed(&|| es.save_with_basis(&ck, Some(&basis)))?;
+    let shared_basis_s = timed(&|| es.save_with_basis(&ck, Some(&basis)))?;
+    let size = |p: &Path| std::fs::metadata(p).map(|m| m.len()).map_err(io);
+    let out = CheckpointBench {
+        inline_s,
+        new_basis_s,
+        shared_basis_s,
+        inline_bytes: size(&inline)?,
+        shared_bytes: size(&ck)?,
+    };
+    for p in [&inline, &ck, &basis] {
+        let _ = std::fs::remove_file(p);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -1184,6 +1443,106 @@ mod tests {
         assert_eq!(a.eigen_count(), c.eigen_count());
         // No temp file left behind.
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        // The same through a basis file, and through the version-1 layout.
+        let basis = dir.join("basis.cma");
+        let mut b2 = b.clone();
+        b2.save_with_basis(&path, Some(&basis)).unwrap();
+        assert_eq!(basis.exists(), mode == CmaMode::Full);
+        let mut c2 = CmaEs::load(&path).unwrap();
+        assert!(drive(&mut b2, 9) == drive(&mut c2, 9));
+        let v1 = dir.join("v1.cma");
+        save_v1(&b, &v1);
+        let mut c1 = CmaEs::load(&v1).unwrap();
+        assert!(
+            drive(&mut c1, 9) == pa,
+            "a version-1 checkpoint resumed differently"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A checkpoint in the version-1 layout (C and B whole, inline).
+    fn save_v1(es: &CmaEs, path: &Path) {
+        es.save(path).unwrap();
+        let bytes = std::fs::read(path).unwrap();
+        let end = bytes.iter().position(|&b| b == b'\n').unwrap();
+        let mut h: Header = serde_json::from_slice(&bytes[..end]).unwrap();
+        h.version = 1;
+        let stored = es.stored(1, true);
+        h.arrays = stored
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.len()))
+            .collect();
+        let data: Vec<Stored> = stored.into_iter().map(|(_, v)| v).collect();
+        write_arrays_atomic(path, &serde_json::to_string(&h).unwrap(), &data).unwrap();
+    }
+
+    #[test]
+    fn checkpoints_share_a_basis_file_until_it_changes() {
+        let dir = std::env::temp_dir().join(format!("forage-cma-basis-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (ck, basis) = (dir.join("ck.cma"), dir.join("basis.cma"));
+        let opts = CmaOptions {
+            popsize: Some(8),
+            mode: CmaMode::Full,
+            seed: 3,
+        };
+        // n = 200, λ = 8: an eigendecomposition every 5 generations.
+        let mut es = CmaEs::new(vec![0.5; 200], 0.3, opts).unwrap();
+        let sum_of = |p: &Path| {
+            let (_, line) = Reader::open(p).unwrap();
+            serde_json::from_slice::<BasisHeader>(&line)
+                .unwrap()
+                .checksum
+        };
+        let mut writes = 0;
+        let mut last: Option<(String, u64)> = None;
+        for _ in 0..12 {
+            drive(&mut es, 1);
+            let before = std::fs::metadata(&basis)
+                .ok()
+                .map(|m| m.modified().unwrap());
+            es.save_with_basis(&ck, Some(&basis)).unwrap();
+            let after = std::fs::metadata(&basis).unwrap().modified().unwrap();
+            let now = (sum_of(&basis), es.eigen_count());
+            if let Some((sum, count)) = &last {
+                // Same eigenbasis ⇔ same checksum; the file is rewritten only
+                // when the basis changed.
+                assert_eq!(*count == now.1, *sum == now.0);
+                if *count == now.1 {
+                    assert_eq!(before, Some(after), "unchanged basis was rewritten");
+                }
+            }
+            if last.as_ref().is_none_or(|(_, c)| *c != now.1) {
+                writes += 1;
+            }
+            last = Some(now);
+        }
+        assert!(
+            writes >= 3,
+            "expected several eigendecompositions, saw {writes}"
+        );
+        // The checkpoint is smaller than C and B whole: C's lower triangle only.
+        let n = 200u64;
+        let len = std::fs::metadata(&ck).unwrap().len();
+        assert!(len < 8 * (n * (n + 1) / 2 + 6 * n) + 4096, "{len} bytes");
+        // A stale or damaged basis is a clear error.
+        let good = std::fs::read(&basis).unwrap();
+        let mut other = CmaEs::new(vec![0.1; 200], 0.3, CmaOptions::default()).unwrap();
+        drive(&mut other, 6);
+        other
+            .save_with_basis(dir.join("x.cma"), Some(&basis))
+            .unwrap();
+        let e = CmaEs::load(&ck).unwrap_err().to_string();
+        assert!(e.contains("basis.cma") && e.contains("checksum"), "{e}");
+        let mut bad = good.clone();
+        let k = bad.len() - 4;
+        bad[k] ^= 0x10;
+        std::fs::write(&basis, &bad).unwrap();
+        let e = CmaEs::load(&ck).unwrap_err().to_string();
+        assert!(e.contains("checksum") || e.contains("NaN"), "{e}");
+        std::fs::remove_file(&basis).unwrap();
+        let e = CmaEs::load(&ck).unwrap_err().to_string();
+        assert!(e.contains("basis.cma"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -1223,7 +1582,7 @@ mod tests {
             v.extend_from_slice(&good[hdr_end..]);
             v
         };
-        assert!(err_of(&swap("\"version\":1", "\"version\":7")).contains("version 7"));
+        assert!(err_of(&swap("\"version\":2", "\"version\":7")).contains("version 7"));
         assert!(err_of(&swap("\"n\":5", "\"n\":6")).contains("do not match"));
         assert!(err_of(b"garbage").contains("no header"));
         let e = CmaEs::load(dir.join("missing")).unwrap_err().to_string();

@@ -8,7 +8,10 @@ pub mod ppo;
 pub mod rollout;
 pub mod toy;
 
-pub use cmaes::{bench_generation, CmaError, CmaEs, CmaMode, CmaOptions, GenerationBench};
+pub use cmaes::{
+    bench_checkpoint, bench_generation, CheckpointBench, CmaError, CmaEs, CmaMode, CmaOptions,
+    GenerationBench,
+};
 pub use env::{Env, EpisodeInfo, Step};
 pub use ppo::{Ppo, PpoConfig, UpdateStats};
 pub use rollout::{evaluate, mean_returns, run_episode, EpisodeResult};

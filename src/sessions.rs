@@ -97,7 +97,6 @@ pub fn train_sessions(
         bail!("--sessions {sessions} needs --final-episodes > 0 to choose between the sessions");
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
-    write_atomic(&out.join("config.toml"), cfg.to_toml().as_bytes())?;
     for k in 1..=sessions {
         let dir = session_dir(out, k);
         let o = TrainOptions {
@@ -109,6 +108,8 @@ pub fn train_sessions(
         train(cfg, &o, &dir, resume_k, &mut |row, it| on_iter(k, row, it))?;
     }
     let outcome = select(cfg, opts, sessions, out)?;
+    // Only now: a resume with another config fails in session 1 first.
+    write_atomic(&out.join("config.toml"), cfg.to_toml().as_bytes())?;
     write_outcome(out, &outcome, opts.final_episodes)?;
     Ok(outcome)
 }

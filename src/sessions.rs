@@ -154,7 +154,7 @@ fn select(
     Ok(SessionsOutcome { scores, winner })
 }
 
-/// `sessions.csv`, and the winner's `best.json`, `log.csv` and `curve.png` at
+/// `sessions.csv`, `sessions.png`, and the winner's `best.json`, `log.csv` and `curve.png` at
 /// the top of the run folder.
 fn write_outcome(out: &Path, o: &SessionsOutcome, episodes: usize) -> anyhow::Result<()> {
     let mut csv = Vec::new();
@@ -191,6 +191,7 @@ fn write_outcome(out: &Path, o: &SessionsOutcome, episodes: usize) -> anyhow::Re
         "scores": o.scores,
     });
     best.save(out.join("best.json"))?;
+    draw_sessions(out, o)?;
     for name in ["log.csv", "curve.png"] {
         let from = dir.join(name);
         let bytes =
@@ -198,4 +199,43 @@ fn write_outcome(out: &Path, o: &SessionsOutcome, episodes: usize) -> anyhow::Re
         write_atomic(&out.join(name), &bytes)?;
     }
     Ok(())
+}
+
+/// `sessions.png`: every session's mean reward per iteration (a trailing
+/// 10-iteration mean, so the lines can be told apart), the run-to-run spread
+/// at a glance.
+fn draw_sessions(out: &Path, o: &SessionsOutcome) -> anyhow::Result<()> {
+    use crate::render::charts::{line_chart, LineChart, Series};
+    let mut series = Vec::new();
+    for (i, s) in o.scores.iter().enumerate() {
+        let rows = crate::report::read_training_log(&session_dir(out, s.session).join("log.csv"))?;
+        let pts: Vec<(f64, f64)> = (0..rows.len())
+            .map(|k| {
+                let w = &rows[k.saturating_sub(9)..=k];
+                (
+                    rows[k].0,
+                    w.iter().map(|r| r.1).sum::<f64>() / w.len() as f64,
+                )
+            })
+            .collect();
+        let chosen = if i == o.winner { ", shipped" } else { "" };
+        series.push(Series::new(
+            format!(
+                "session {}: {:.0} % on selection{chosen}",
+                s.session,
+                100.0 * s.success
+            ),
+            pts,
+        ));
+    }
+    line_chart(
+        &out.join("sessions.png"),
+        &LineChart {
+            title: "CMA-ES sessions: mean reward per iteration (10-iteration mean)".into(),
+            x_label: "iteration".into(),
+            y_label: "reward".into(),
+            series,
+            ..LineChart::default()
+        },
+    )
 }

@@ -214,7 +214,7 @@ fn sessions_ship_the_best_and_resume_session_by_session() {
     let csv = std::fs::read_to_string(a.join("sessions.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
     assert_eq!(csv.lines().filter(|l| l.ends_with(",true")).count(), 1);
-    for f in ["config.toml", "log.csv", "curve.png"] {
+    for f in ["config.toml", "log.csv", "curve.png", "sessions.png"] {
         assert!(a.join(f).exists(), "missing {f}");
     }
     // Killed after session 1, resumed on two threads: the same outcome.

@@ -474,12 +474,12 @@ fn bench_cmaes(opts: &BenchOptions) -> CmaFigures {
                 col(|b| b.inline_s),
             ));
             figures.push(figure(
-                "checkpoint write, new eigenbasis file (after an eigendecomposition)",
+                "checkpoint write + new eigenbasis file",
                 "ms",
                 col(|b| b.new_basis_s),
             ));
             figures.push(figure(
-                "checkpoint write, eigenbasis file current (ordinary generation)",
+                "checkpoint write, eigenbasis file current",
                 "ms",
                 col(|b| b.shared_basis_s),
             ));

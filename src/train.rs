@@ -25,6 +25,10 @@ use crate::task::EpisodeStats;
 /// The paper's network: 6 → 64 tanh → 64 tanh → 3 linear.
 pub const PAPER_SIZES: [usize; 4] = [OBS_DIM, 64, 64, ACT_DIM];
 
+/// CMA-ES generations per session by default (the paper gives no number; a
+/// seed-1 run continued to 1,200 found no better policy, docs/RESULTS.md).
+pub const DEFAULT_ITERATIONS: usize = 600;
+
 /// Training options (stored in the run folder as `train.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -173,7 +177,7 @@ impl Randomize {
 impl Default for TrainOptions {
     fn default() -> Self {
         TrainOptions {
-            iterations: 600,
+            iterations: DEFAULT_ITERATIONS,
             seed: 1,
             cma: "full".into(),
             popsize: 8,

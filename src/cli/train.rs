@@ -5,7 +5,7 @@ use clap::Args;
 
 use super::common::{progress, with_threads, SettingArgs};
 use crate::sessions::{session_dir, train_sessions, DEFAULT_SESSIONS};
-use crate::train::TrainOptions;
+use crate::train::{TrainOptions, DEFAULT_ITERATIONS};
 
 /// Arguments of `forage train`.
 #[derive(Args, Debug)]
@@ -17,7 +17,7 @@ pub struct TrainArgs {
     pub out: PathBuf,
     /// Iterations in total, counting those of a resumed run: CMA-ES generations
     /// (the shipped policies/paper.json comes from a 600-generation run) or PPO updates.
-    #[arg(long, default_value_t = 600)]
+    #[arg(long, default_value_t = DEFAULT_ITERATIONS)]
     pub iterations: usize,
     /// Run seed (network init, CMA-ES sampling, training episodes).
     #[arg(long, default_value_t = 1)]
@@ -65,7 +65,7 @@ pub struct TrainArgs {
     /// Independent CMA-ES sessions (seeds derived from --seed; the first is
     /// --seed itself); best.json is the session winner that scores best on
     /// --final-episodes selection episodes none of them saw. The paper, too,
-    /// reports its best training session. Default 3 (CMA-ES), 1 (PPO).
+    /// reports its best training session. Default 5 (CMA-ES), 1 (PPO).
     #[arg(long)]
     pub sessions: Option<usize>,
     /// Continue a killed run in --out from its last checkpoint.

@@ -2,9 +2,10 @@
 use crate::ops::{apply_hedges, bound, is_gt, Hedge, SNorm, TNorm};
 use crate::term::{same, Term};
 
-/// An input variable: a crisp value fuzzified by its terms.
+/// What input and output variables share (fuzzylite's `Variable`); the wrappers add
+/// what only one side has and document what the shared settings mean for it.
 #[derive(Clone, Debug)]
-pub struct InputVariable {
+pub(crate) struct Variable {
     pub(crate) name: String,
     pub(crate) description: String,
     pub(crate) enabled: bool,
@@ -14,7 +15,7 @@ pub struct InputVariable {
     pub(crate) terms: Vec<Term>,
 }
 
-impl PartialEq for InputVariable {
+impl PartialEq for Variable {
     fn eq(&self, o: &Self) -> bool {
         self.name == o.name
             && self.description == o.description
@@ -26,34 +27,59 @@ impl PartialEq for InputVariable {
     }
 }
 
+impl Variable {
+    /// A variable as FLL declares it before any property: enabled, unbounded, no terms.
+    pub(crate) fn new(name: &str) -> Variable {
+        Variable {
+            name: name.to_string(),
+            description: String::new(),
+            enabled: true,
+            min: f64::NEG_INFINITY,
+            max: f64::INFINITY,
+            lock_range: false,
+            terms: Vec::new(),
+        }
+    }
+    /// Index of a term by name.
+    pub(crate) fn term_index(&self, name: &str) -> Option<usize> {
+        self.terms.iter().position(|t| t.name == name)
+    }
+}
+
+/// An input variable: a crisp value fuzzified by its terms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputVariable {
+    pub(crate) var: Variable,
+}
+
 impl InputVariable {
     /// The variable's name.
     pub fn name(&self) -> &str {
-        &self.name
+        &self.var.name
     }
     /// Free-text description ("" if none).
     pub fn description(&self) -> &str {
-        &self.description
+        &self.var.description
     }
     /// Disabled inputs make every proposition on them 0.
     pub fn enabled(&self) -> bool {
-        self.enabled
+        self.var.enabled
     }
     /// The range `(min, max)`; `(-inf, inf)` unless given.
     pub fn range(&self) -> (f64, f64) {
-        (self.min, self.max)
+        (self.var.min, self.var.max)
     }
     /// Whether values are clamped to the range before fuzzification.
     pub fn lock_range(&self) -> bool {
-        self.lock_range
+        self.var.lock_range
     }
     /// The terms in declaration order.
     pub fn terms(&self) -> &[Term] {
-        &self.terms
+        &self.var.terms
     }
     /// Index of a term by name.
     pub fn term_index(&self, name: &str) -> Option<usize> {
-        self.terms.iter().position(|t| t.name == name)
+        self.var.term_index(name)
     }
 }
 
@@ -80,55 +106,43 @@ pub enum Defuzzifier {
 /// An output variable whose terms are Constant or Linear consequents.
 #[derive(Clone, Debug)]
 pub struct OutputVariable {
-    pub(crate) name: String,
-    pub(crate) description: String,
-    pub(crate) enabled: bool,
-    pub(crate) min: f64,
-    pub(crate) max: f64,
-    pub(crate) lock_range: bool,
+    pub(crate) var: Variable,
     pub(crate) aggregation: Option<SNorm>,
     pub(crate) defuzzifier: Defuzzifier,
     pub(crate) default: f64,
     pub(crate) lock_previous: bool,
-    pub(crate) terms: Vec<Term>,
 }
 
 impl PartialEq for OutputVariable {
     fn eq(&self, o: &Self) -> bool {
-        self.name == o.name
-            && self.description == o.description
-            && self.enabled == o.enabled
-            && same(self.min, o.min)
-            && same(self.max, o.max)
-            && self.lock_range == o.lock_range
+        self.var == o.var
             && self.aggregation == o.aggregation
             && self.defuzzifier == o.defuzzifier
             && same(self.default, o.default)
             && self.lock_previous == o.lock_previous
-            && self.terms == o.terms
     }
 }
 
 impl OutputVariable {
     /// The variable's name.
     pub fn name(&self) -> &str {
-        &self.name
+        &self.var.name
     }
     /// Free-text description ("" if none).
     pub fn description(&self) -> &str {
-        &self.description
+        &self.var.description
     }
     /// A disabled output keeps its previous value (NaN at first).
     pub fn enabled(&self) -> bool {
-        self.enabled
+        self.var.enabled
     }
     /// The range `(min, max)`.
     pub fn range(&self) -> (f64, f64) {
-        (self.min, self.max)
+        (self.var.min, self.var.max)
     }
     /// Whether the crisp output is clamped to the range.
     pub fn lock_range(&self) -> bool {
-        self.lock_range
+        self.var.lock_range
     }
     /// Aggregation S-norm (parsed; unused by the weighted defuzzifiers, as in fuzzylite ≥ 6).
     pub fn aggregation(&self) -> Option<SNorm> {
@@ -148,11 +162,11 @@ impl OutputVariable {
     }
     /// The consequent terms in declaration order.
     pub fn terms(&self) -> &[Term] {
-        &self.terms
+        &self.var.terms
     }
     /// Index of a term by name.
     pub fn term_index(&self, name: &str) -> Option<usize> {
-        self.terms.iter().position(|t| t.name == name)
+        self.var.term_index(name)
     }
 }
 
@@ -382,11 +396,11 @@ impl Engine {
     }
     /// Index of an input variable by name.
     pub fn input_index(&self, name: &str) -> Option<usize> {
-        self.inputs.iter().position(|v| v.name == name)
+        self.inputs.iter().position(|v| v.var.name == name)
     }
     /// Index of an output variable by name.
     pub fn output_index(&self, name: &str) -> Option<usize> {
-        self.outputs.iter().position(|v| v.name == name)
+        self.outputs.iter().position(|v| v.var.name == name)
     }
     /// Number of input variables.
     pub fn n_inputs(&self) -> usize {
@@ -443,14 +457,14 @@ impl Engine {
         // Fuzzify every (input, term) once; rules then only look degrees up.
         for (i, v) in self.inputs.iter().enumerate() {
             let raw = inputs.get(i).copied().unwrap_or(f64::NAN);
-            let x = if v.lock_range {
-                bound(raw, v.min, v.max)
+            let x = if v.var.lock_range {
+                bound(raw, v.var.min, v.var.max)
             } else {
                 raw
             };
             s.values[i] = x;
             let off = self.term_offset[i];
-            for (t, term) in v.terms.iter().enumerate() {
+            for (t, term) in v.var.terms.iter().enumerate() {
                 s.mu[off + t] = term.membership(x);
             }
         }
@@ -474,11 +488,11 @@ impl Engine {
                 }
                 for c in &r.conclusions {
                     let out = &self.outputs[c.output];
-                    if !out.enabled {
+                    if !out.var.enabled {
                         continue;
                     }
                     let w = apply_hedges(&c.hedges, d);
-                    let z = out.terms[c.term].linear_value(&s.values);
+                    let z = out.var.terms[c.term].linear_value(&s.values);
                     s.sum_wz[c.output] += w * z;
                     s.sum_w[c.output] += w;
                     s.fired[c.output] = true;
@@ -486,7 +500,7 @@ impl Engine {
             }
         }
         for (o, v) in self.outputs.iter().enumerate() {
-            if v.enabled {
+            if v.var.enabled {
                 // fuzzylite remembers the last finite value as "previous" before defuzzifying.
                 if s.last[o].is_finite() {
                     s.prev[o] = s.last[o];
@@ -501,8 +515,8 @@ impl Engine {
                 } else {
                     v.default
                 };
-                s.last[o] = if v.lock_range {
-                    bound(result, v.min, v.max)
+                s.last[o] = if v.var.lock_range {
+                    bound(result, v.var.min, v.var.max)
                 } else {
                     result
                 };
@@ -536,20 +550,20 @@ impl Engine {
             });
         }
         for (v, &x) in self.inputs.iter().zip(inputs) {
-            if !v.enabled {
+            if !v.var.enabled {
                 continue;
             }
             if x.is_nan() {
                 return Err(EvalError::NotANumber {
-                    name: v.name.clone(),
+                    name: v.var.name.clone(),
                 });
             }
-            if x < v.min || x > v.max {
+            if x < v.var.min || x > v.var.max {
                 return Err(EvalError::OutOfRange {
-                    name: v.name.clone(),
+                    name: v.var.name.clone(),
                     value: x,
-                    min: v.min,
-                    max: v.max,
+                    min: v.var.min,
+                    max: v.var.max,
                 });
             }
         }
@@ -565,7 +579,7 @@ impl Engine {
                 term,
                 hedges,
             } => {
-                if !self.inputs[*input].enabled {
+                if !self.inputs[*input].var.enabled {
                     return 0.0;
                 }
                 apply_hedges(hedges, s.mu[self.term_offset[*input] + term])

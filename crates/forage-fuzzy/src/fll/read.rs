@@ -2,7 +2,9 @@
 //! the rule grammar once every variable is known.
 use super::rule::parse_rule;
 use super::{FllError, Src, RESERVED};
-use crate::engine::{Defuzzifier, Engine, InputVariable, OutputVariable, RuleBlock, WeightedType};
+use crate::engine::{
+    Defuzzifier, Engine, InputVariable, OutputVariable, RuleBlock, Variable, WeightedType,
+};
 use crate::ops::{SNorm, TNorm};
 use crate::term::{Term, TermKind};
 
@@ -233,31 +235,14 @@ fn parse_snorm(src: Src, v: &str) -> Result<Option<SNorm>, FllError> {
     })
 }
 
-fn new_input(name: &str) -> InputVariable {
-    InputVariable {
-        name: name.to_string(),
-        description: String::new(),
-        enabled: true,
-        min: f64::NEG_INFINITY,
-        max: f64::INFINITY,
-        lock_range: false,
-        terms: Vec::new(),
-    }
-}
-
+/// An output as FLL declares it; `defuzzifier:` must still follow (checked at the end).
 fn new_output(name: &str) -> OutputVariable {
     OutputVariable {
-        name: name.to_string(),
-        description: String::new(),
-        enabled: true,
-        min: f64::NEG_INFINITY,
-        max: f64::INFINITY,
-        lock_range: false,
+        var: Variable::new(name),
         aggregation: None,
         defuzzifier: Defuzzifier::WeightedAverage(WeightedType::Unspecified),
         default: f64::NAN,
         lock_previous: false,
-        terms: Vec::new(),
     }
 }
 
@@ -350,11 +335,15 @@ impl<'a> Reader<'a> {
     fn variable_header(&mut self, src: Src<'a>, key: &str, value: &'a str) -> Result<(), FllError> {
         check_name(src, value, "variable")?;
         let e = &self.e;
-        if e.inputs.iter().any(|x| x.name == value) || e.outputs.iter().any(|x| x.name == value) {
+        if e.inputs.iter().any(|x| x.var.name == value)
+            || e.outputs.iter().any(|x| x.var.name == value)
+        {
             return Err(src.err(value, format!("variable '{value}' is defined twice")));
         }
         if key == "InputVariable" {
-            self.e.inputs.push(new_input(value));
+            self.e.inputs.push(InputVariable {
+                var: Variable::new(value),
+            });
             self.section = Section::Input(self.e.inputs.len() - 1);
         } else {
             self.e.outputs.push(new_output(value));
@@ -389,10 +378,6 @@ impl<'a> Reader<'a> {
     ) -> Result<(), FllError> {
         let var = &mut self.e.outputs[ix];
         match key {
-            "description" => var.description = value.to_string(),
-            "enabled" => var.enabled = parse_bool(src, value)?,
-            "range" => (var.min, var.max) = parse_range(src, value)?,
-            "lock-range" => var.lock_range = parse_bool(src, value)?,
             "aggregation" | "accumulation" => var.aggregation = parse_snorm(src, value)?,
             "defuzzifier" => {
                 var.defuzzifier = parse_defuzzifier(src, value)?;
@@ -400,27 +385,21 @@ impl<'a> Reader<'a> {
             }
             "default" => var.default = parse_num(src, value)?,
             "lock-previous" | "lock-valid" => var.lock_previous = parse_bool(src, value)?,
-            "term" => {
-                let t = parse_term(src, value, true)?;
-                if var.term_index(&t.name).is_some() {
-                    return Err(src.err(
-                        value,
-                        format!("term '{}' is defined twice in '{}'", t.name, var.name),
+            _ => {
+                if !variable_property(&mut var.var, src, key, value, true)? {
+                    return Err(unknown_key(
+                        src,
+                        key,
+                        "OutputVariable",
+                        "description, enabled, range, lock-range, aggregation, defuzzifier, default, lock-previous, term",
                     ));
                 }
-                if t.kind == TermKind::Linear {
+                // Linear arity depends on inputs that may come later: check it at the end.
+                let terms = &var.var.terms;
+                if key == "term" && terms.last().is_some_and(|t| t.kind == TermKind::Linear) {
                     let tok = value.split_whitespace().nth(1).unwrap_or(value);
-                    self.linear_decl.push((ix, var.terms.len(), src, tok));
+                    self.linear_decl.push((ix, terms.len() - 1, src, tok));
                 }
-                var.terms.push(t);
-            }
-            _ => {
-                return Err(unknown_key(
-                    src,
-                    key,
-                    "OutputVariable",
-                    "description, enabled, range, lock-range, aggregation, defuzzifier, default, lock-previous, term",
-                ))
             }
         }
         Ok(())
@@ -501,7 +480,7 @@ impl<'a> Reader<'a> {
     fn check_linear_terms(&self) -> Result<(), FllError> {
         let n_in = self.e.inputs.len();
         for (o, t, src, tok) in &self.linear_decl {
-            let term = &self.e.outputs[*o].terms[*t];
+            let term = &self.e.outputs[*o].var.terms[*t];
             if term.params.len() != n_in + 1 {
                 return Err(src.err(
                     tok,
@@ -541,13 +520,32 @@ fn input_property(
     key: &str,
     value: &str,
 ) -> Result<(), FllError> {
+    if variable_property(&mut var.var, src, key, value, false)? {
+        return Ok(());
+    }
+    Err(unknown_key(
+        src,
+        key,
+        "InputVariable",
+        "description, enabled, range, lock-range, term",
+    ))
+}
+
+/// A property both variable kinds have; `Ok(false)` if `key` is not one of them.
+fn variable_property(
+    var: &mut Variable,
+    src: Src,
+    key: &str,
+    value: &str,
+    output: bool,
+) -> Result<bool, FllError> {
     match key {
         "description" => var.description = value.to_string(),
         "enabled" => var.enabled = parse_bool(src, value)?,
         "range" => (var.min, var.max) = parse_range(src, value)?,
         "lock-range" => var.lock_range = parse_bool(src, value)?,
         "term" => {
-            let t = parse_term(src, value, false)?;
+            let t = parse_term(src, value, output)?;
             if var.term_index(&t.name).is_some() {
                 return Err(src.err(
                     value,
@@ -556,16 +554,9 @@ fn input_property(
             }
             var.terms.push(t);
         }
-        _ => {
-            return Err(unknown_key(
-                src,
-                key,
-                "InputVariable",
-                "description, enabled, range, lock-range, term",
-            ))
-        }
+        _ => return Ok(false),
     }
-    Ok(())
+    Ok(true)
 }
 
 /// Where each input's memberships start in the evaluation buffer; the last entry is the total.
@@ -574,7 +565,7 @@ fn term_offsets(inputs: &[InputVariable]) -> Vec<usize> {
     let mut acc = 0;
     for v in inputs {
         off.push(acc);
-        acc += v.terms.len();
+        acc += v.var.terms.len();
     }
     off.push(acc);
     off

@@ -130,7 +130,7 @@ impl<'a, 'e> RuleParser<'a, 'e> {
                         format!("'{name}' is an output variable; antecedents take input variables (chained output propositions are not supported)")
                     } else {
                         let all: Vec<&str> =
-                            self.e.inputs.iter().map(|v| v.name.as_str()).collect();
+                            self.e.inputs.iter().map(|v| v.var.name.as_str()).collect();
                         format!(
                             "unknown variable '{name}' (expected an input variable: {})",
                             all.join(", ")
@@ -200,7 +200,7 @@ impl<'a, 'e> RuleParser<'a, 'e> {
             let msg = if self.e.input_index(name).is_some() {
                 format!("'{name}' is an input variable; consequents take output variables")
             } else {
-                let all: Vec<&str> = self.e.outputs.iter().map(|v| v.name.as_str()).collect();
+                let all: Vec<&str> = self.e.outputs.iter().map(|v| v.var.name.as_str()).collect();
                 format!(
                     "unknown variable '{name}' (expected an output variable: {})",
                     all.join(", ")
@@ -289,9 +289,9 @@ fn write_node(s: &mut String, e: &Engine, r: &Rule, n: usize) {
             hedges,
         } => {
             let v = &e.inputs[*input];
-            let _ = write!(s, "{} is ", v.name);
+            let _ = write!(s, "{} is ", v.var.name);
             write_hedges(s, hedges);
-            s.push_str(&v.terms[*term].name);
+            s.push_str(&v.var.terms[*term].name);
         }
         Node::And(l, rt) | Node::Or(l, rt) => {
             let is_and = matches!(node, Node::And(..));
@@ -331,9 +331,9 @@ pub fn rule_text(e: &Engine, r: &Rule) -> String {
             s.push_str(" and ");
         }
         let v = &e.outputs[c.output];
-        let _ = write!(s, "{} is ", v.name);
+        let _ = write!(s, "{} is ", v.var.name);
         write_hedges(&mut s, &c.hedges);
-        s.push_str(&v.terms[c.term].name);
+        s.push_str(&v.var.terms[c.term].name);
     }
     if !(r.weight == 1.0) {
         let _ = write!(s, " with {}", fmt_num(r.weight));

@@ -2,7 +2,7 @@
 use std::fmt::Write as _;
 
 use super::rule_text;
-use crate::engine::{Defuzzifier, Engine, WeightedType};
+use crate::engine::{Defuzzifier, Engine, Variable, WeightedType};
 use crate::term::Term;
 
 /// A number the way FLL tools read it back exactly: Rust's shortest round-trip `{}`,
@@ -17,6 +17,18 @@ pub fn fmt_num(x: f64) -> String {
     } else {
         format!("{x}")
     }
+}
+
+/// The section header and the properties both variable kinds have; terms come last, after
+/// the output-only properties, so the caller writes them.
+fn write_variable(s: &mut String, section: &str, v: &Variable) {
+    let _ = writeln!(s, "{section}: {}", v.name);
+    if !v.description.is_empty() {
+        let _ = writeln!(s, "  description: {}", v.description);
+    }
+    let _ = writeln!(s, "  enabled: {}", onoff(v.enabled));
+    let _ = writeln!(s, "  range: {} {}", fmt_num(v.min), fmt_num(v.max));
+    let _ = writeln!(s, "  lock-range: {}", onoff(v.lock_range));
 }
 
 fn write_term(s: &mut String, t: &Term) {
@@ -54,25 +66,13 @@ pub fn write(e: &Engine) -> String {
         let _ = writeln!(s, "description: {}", e.description);
     }
     for v in &e.inputs {
-        let _ = writeln!(s, "InputVariable: {}", v.name);
-        if !v.description.is_empty() {
-            let _ = writeln!(s, "  description: {}", v.description);
-        }
-        let _ = writeln!(s, "  enabled: {}", onoff(v.enabled));
-        let _ = writeln!(s, "  range: {} {}", fmt_num(v.min), fmt_num(v.max));
-        let _ = writeln!(s, "  lock-range: {}", onoff(v.lock_range));
-        for t in &v.terms {
+        write_variable(&mut s, "InputVariable", &v.var);
+        for t in &v.var.terms {
             write_term(&mut s, t);
         }
     }
     for v in &e.outputs {
-        let _ = writeln!(s, "OutputVariable: {}", v.name);
-        if !v.description.is_empty() {
-            let _ = writeln!(s, "  description: {}", v.description);
-        }
-        let _ = writeln!(s, "  enabled: {}", onoff(v.enabled));
-        let _ = writeln!(s, "  range: {} {}", fmt_num(v.min), fmt_num(v.max));
-        let _ = writeln!(s, "  lock-range: {}", onoff(v.lock_range));
+        write_variable(&mut s, "OutputVariable", &v.var);
         let _ = writeln!(
             s,
             "  aggregation: {}",
@@ -85,7 +85,7 @@ pub fn write(e: &Engine) -> String {
         let _ = writeln!(s, "  defuzzifier: {d}");
         let _ = writeln!(s, "  default: {}", fmt_num(v.default));
         let _ = writeln!(s, "  lock-previous: {}", onoff(v.lock_previous));
-        for t in &v.terms {
+        for t in &v.var.terms {
             write_term(&mut s, t);
         }
     }

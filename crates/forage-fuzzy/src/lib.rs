@@ -64,6 +64,9 @@
 //!
 //! Evaluation state (previous outputs for `lock-previous`, firing strengths) lives in a
 //! [`Scratch`], so one [`Engine`] can be shared by many robots and threads.
+// The crate is a library for others; keep every public item documented.
+#![warn(missing_docs)]
+
 pub mod engine;
 pub mod fll;
 pub mod ops;

@@ -59,6 +59,7 @@ impl<'a> Src<'a> {
         // `sub` comes from `text`, so `byte` is a char boundary; fall back safely anyway.
         self.text.get(..byte).map_or(1, |s| s.chars().count() + 1)
     }
+    /// An error on this line at the column of `sub`.
     fn err(&self, sub: &str, msg: impl Into<String>) -> FllError {
         FllError {
             line: self.no,

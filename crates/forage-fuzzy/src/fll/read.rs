@@ -18,12 +18,14 @@ enum Section {
     Block(usize),
 }
 
+/// A rule line kept until every variable is declared, with where it stood for errors.
 struct PendingRule<'a> {
     block: usize,
     src: Src<'a>,
     text: &'a str,
 }
 
+/// `true` or `false`, nothing else (fuzzylite's spelling).
 fn parse_bool(src: Src, v: &str) -> Result<bool, FllError> {
     match v {
         "true" => Ok(true),
@@ -50,6 +52,7 @@ pub(super) fn parse_num(src: Src, tok: &str) -> Result<f64, FllError> {
     Err(src.err(tok, format!("expected a number, found '{tok}'")))
 }
 
+/// A variable or term name must be one rule token and not a grammar word.
 fn check_name(src: Src, name: &str, what: &str) -> Result<(), FllError> {
     if name.is_empty() {
         return Err(src.err(name, format!("expected a {what} name")));
@@ -72,6 +75,7 @@ fn check_name(src: Src, name: &str, what: &str) -> Result<(), FllError> {
     Ok(())
 }
 
+/// The error for a key the section does not know, listing the keys it does.
 fn unknown_key(src: Src, key: &str, section: &str, allowed: &str) -> FllError {
     src.err(
         key,
@@ -166,6 +170,7 @@ fn parse_term(src: Src, v: &str, output: bool) -> Result<Term, FllError> {
     Ok(Term::new(name, kind, params, height))
 }
 
+/// `WeightedAverage|WeightedSum [TakagiSugeno|Automatic]`; the type word is kept for writing back.
 fn parse_defuzzifier(src: Src, v: &str) -> Result<Defuzzifier, FllError> {
     let toks: Vec<&str> = v.split_whitespace().collect();
     let Some(&first) = toks.first() else {
@@ -203,6 +208,7 @@ fn parse_defuzzifier(src: Src, v: &str) -> Result<Defuzzifier, FllError> {
     }
 }
 
+/// A T-norm name, or `none` / nothing for no operator.
 fn parse_tnorm(src: Src, v: &str) -> Result<Option<TNorm>, FllError> {
     if v == "none" || v.is_empty() {
         return Ok(None);
@@ -219,6 +225,7 @@ fn parse_tnorm(src: Src, v: &str) -> Result<Option<TNorm>, FllError> {
     })
 }
 
+/// An S-norm name, or `none` / nothing for no operator.
 fn parse_snorm(src: Src, v: &str) -> Result<Option<SNorm>, FllError> {
     if v == "none" || v.is_empty() {
         return Ok(None);

@@ -34,6 +34,7 @@ fn rule_tokens(text: &str) -> Vec<&str> {
     out
 }
 
+/// Recursive descent over one rule's tokens; antecedent nodes are pushed as they close.
 struct RuleParser<'a, 'e> {
     e: &'e Engine,
     block: &'e RuleBlock,
@@ -46,6 +47,7 @@ struct RuleParser<'a, 'e> {
 }
 
 impl<'a, 'e> RuleParser<'a, 'e> {
+    /// The current token, if any.
     fn peek(&self) -> Option<&'a str> {
         self.toks.get(self.pos).copied()
     }
@@ -59,6 +61,7 @@ impl<'a, 'e> RuleParser<'a, 'e> {
             }
         }
     }
+    /// What stands at the current position, for "expected …, found …" messages.
     fn found(&self) -> String {
         match self.peek() {
             Some(t) => format!("found '{t}'"),
@@ -66,6 +69,7 @@ impl<'a, 'e> RuleParser<'a, 'e> {
         }
     }
 
+    /// `and_expr (or and_expr)*`: `or` binds loosest and associates to the left.
     fn or_expr(&mut self, depth: usize) -> Result<usize, FllError> {
         let mut left = self.and_expr(depth)?;
         while self.peek() == Some("or") {
@@ -84,6 +88,7 @@ impl<'a, 'e> RuleParser<'a, 'e> {
         Ok(left)
     }
 
+    /// `primary (and primary)*`: `and` binds tighter than `or`.
     fn and_expr(&mut self, depth: usize) -> Result<usize, FllError> {
         let mut left = self.primary(depth)?;
         while self.peek() == Some("and") {
@@ -102,6 +107,7 @@ impl<'a, 'e> RuleParser<'a, 'e> {
         Ok(left)
     }
 
+    /// A parenthesised expression or one proposition `input is [hedges] term`.
     fn primary(&mut self, depth: usize) -> Result<usize, FllError> {
         match self.peek() {
             Some("(") => {
@@ -190,6 +196,7 @@ impl<'a, 'e> RuleParser<'a, 'e> {
         }
     }
 
+    /// One `output is [hedges] term` after `then`.
     fn conclusion(&mut self) -> Result<Conclusion, FllError> {
         let Some(name) = self.peek() else {
             return Err(
@@ -272,6 +279,7 @@ pub(super) fn parse_rule(
     })
 }
 
+/// Hedges in written order, each followed by a space.
 fn write_hedges(s: &mut String, hedges: &[Hedge]) {
     for h in hedges {
         s.push_str(h.name());
@@ -311,6 +319,7 @@ fn write_node(s: &mut String, e: &Engine, r: &Rule, n: usize) {
     }
 }
 
+/// Write `f`'s output, in parentheses if `paren`.
 fn wrap(s: &mut String, paren: bool, f: impl FnOnce(&mut String)) {
     if paren {
         s.push('(');

@@ -31,6 +31,7 @@ fn write_variable(s: &mut String, section: &str, v: &Variable) {
     let _ = writeln!(s, "  lock-range: {}", onoff(v.lock_range));
 }
 
+/// One `term:` line; the height only when it is not the default 1.
 fn write_term(s: &mut String, t: &Term) {
     let _ = write!(s, "  term: {} {}", t.name, t.kind.name());
     for p in &t.params {
@@ -42,6 +43,7 @@ fn write_term(s: &mut String, t: &Term) {
     s.push('\n');
 }
 
+/// FLL's spelling of a boolean.
 fn onoff(b: bool) -> &'static str {
     if b {
         "true"
@@ -50,6 +52,7 @@ fn onoff(b: bool) -> &'static str {
     }
 }
 
+/// The type word after a weighted defuzzifier, with its leading space, as it was read.
 fn weighted_type(t: WeightedType) -> &'static str {
     match t {
         WeightedType::Unspecified => "",

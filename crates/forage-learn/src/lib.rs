@@ -2,16 +2,15 @@
 //! eigendecomposition, or separable), the environment interface, a parallel
 //! and thread-count-independent episode runner, and PPO.
 
+pub mod bench;
 pub mod cmaes;
 pub mod env;
 pub mod ppo;
 pub mod rollout;
 pub mod toy;
 
-pub use cmaes::{
-    bench_checkpoint, bench_generation, CheckpointBench, CmaError, CmaEs, CmaMode, CmaOptions,
-    GenerationBench,
-};
+pub use bench::{bench_checkpoint, bench_generation, CheckpointBench, GenerationBench};
+pub use cmaes::{CmaError, CmaEs, CmaMode, CmaOptions};
 pub use env::{Env, EpisodeInfo, Step};
 pub use ppo::{Ppo, PpoConfig, UpdateStats};
 pub use rollout::{evaluate, mean_returns, run_episode, EpisodeResult};

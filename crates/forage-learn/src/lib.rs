@@ -12,5 +12,5 @@ pub mod toy;
 pub use bench::{bench_checkpoint, bench_generation, CheckpointBench, GenerationBench};
 pub use cmaes::{CmaError, CmaEs, CmaMode, CmaOptions};
 pub use env::{Env, EpisodeInfo, Step};
-pub use ppo::{Ppo, PpoConfig, UpdateStats};
+pub use ppo::{Ppo, PpoConfig, PpoError, UpdateStats};
 pub use rollout::{evaluate, mean_returns, run_episode, EpisodeResult};

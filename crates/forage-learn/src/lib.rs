@@ -6,11 +6,11 @@ pub mod bench;
 pub mod cmaes;
 pub mod env;
 pub mod ppo;
-pub mod rollout;
+#[cfg(test)]
+mod rollout;
 pub mod toy;
 
 pub use bench::{bench_checkpoint, bench_generation, CheckpointBench, GenerationBench};
 pub use cmaes::{CmaError, CmaEs, CmaMode, CmaOptions};
 pub use env::{Env, EpisodeInfo, Step};
 pub use ppo::{Ppo, PpoConfig, PpoError, UpdateStats};
-pub use rollout::{evaluate, mean_returns, run_episode, EpisodeResult};

@@ -1,5 +1,7 @@
-//! Evaluating parameter vectors on an [`Env`], in parallel, with results that
-//! do not depend on the number of threads.
+//! Test support: evaluating parameter vectors on an [`Env`], in parallel,
+//! with results that do not depend on the number of threads. Only this
+//! crate's tests run episodes this way (the root crate has its own runner),
+//! so it is compiled for tests only and is not public API.
 //!
 //! Every (candidate, episode) pair is an independent task on a fresh
 //! environment from the caller's factory, reset with its episode seed; rayon
@@ -12,7 +14,7 @@ use rayon::prelude::*;
 
 /// The outcome of one episode.
 #[derive(Clone, Debug, PartialEq)]
-pub struct EpisodeResult {
+pub(crate) struct EpisodeResult {
     /// Undiscounted sum of rewards.
     pub ret: f64,
     /// Steps taken.
@@ -28,7 +30,7 @@ pub struct EpisodeResult {
 /// Runs one episode of the deterministic policy `mlp` (actions = network
 /// outputs, after the optional observation normalisation) from `seed`, for
 /// at most `max_steps` steps.
-pub fn run_episode<E: Env + ?Sized>(
+pub(crate) fn run_episode<E: Env + ?Sized>(
     env: &mut E,
     mlp: &Mlp,
     obs_norm: Option<&ObsNorm>,
@@ -73,7 +75,7 @@ pub fn run_episode<E: Env + ?Sized>(
 /// pairs. Returns `results[candidate][episode]`. Panics if a candidate's
 /// length differs from `template.n_params()` or the env's dimensions do not
 /// match the network (programming errors, not user input).
-pub fn evaluate<E, F, P>(
+pub(crate) fn evaluate<E, F, P>(
     make_env: F,
     template: &Mlp,
     obs_norm: Option<&ObsNorm>,
@@ -116,7 +118,7 @@ where
 }
 
 /// Mean return per candidate, summed in episode order (deterministic).
-pub fn mean_returns(results: &[Vec<EpisodeResult>]) -> Vec<f64> {
+pub(crate) fn mean_returns(results: &[Vec<EpisodeResult>]) -> Vec<f64> {
     results
         .iter()
         .map(|eps| {

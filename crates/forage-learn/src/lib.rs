@@ -1,6 +1,23 @@
 //! Learning for forage: an ask/tell CMA-ES (full covariance with a lazy
-//! eigendecomposition, or separable), the environment interface, a parallel
-//! and thread-count-independent episode runner, and PPO.
+//! eigendecomposition, or separable), PPO, and the environment interface
+//! they drive. It knows nothing of foraging: the root crate implements
+//! [`Env`] for its task and runs its own episodes.
+//!
+//! Layout, one concern a file:
+//! - [`cmaes`]: options, strategy parameters and ask/tell (`cmaes/mod.rs`),
+//!   the binary checkpoint format (`cmaes/checkpoint.rs`).
+//! - [`ppo`]: configuration, learner and rollouts (`ppo/mod.rs`), the loss
+//!   and its gradient (`ppo/loss.rs`), the checkpointable [`ppo::PpoState`]
+//!   (`ppo/state.rs`).
+//! - [`env`](mod@env): the [`Env`] trait and what a step reports.
+//! - [`bench`](mod@bench): timings of CMA-ES generations and checkpoints.
+//! - [`toy`]: a tiny task for tests.
+//!
+//! Unit tests sit beside the code, in `tests.rs` files for the two large
+//! modules; `rollout.rs` is test-only support (a deterministic parallel
+//! episode runner).
+
+#![warn(missing_docs)]
 
 pub mod bench;
 pub mod cmaes;

@@ -94,8 +94,9 @@ impl Minibatch<'_> {
 /// the result) does not depend on the number of threads.
 pub(super) const GRAD_CHUNK: usize = 128;
 
-/// [`loss_and_grad`] with the minibatch split into chunks of [`GRAD_CHUNK`]
-/// rows computed in parallel and summed in chunk order.
+/// `loss_and_grad` (the tests' reference) with the minibatch split into
+/// chunks of [`GRAD_CHUNK`] rows computed in parallel and summed in chunk
+/// order.
 pub(super) fn par_loss_and_grad(
     actor: &Mlp,
     log_std: &[f64],

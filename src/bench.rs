@@ -5,12 +5,13 @@
 //! over several repeats (with the smallest and largest repeat), measured on one
 //! thread unless its section says "all cores".
 use crate::driver::{Driver, MlpDriver};
-use crate::eval::{episode_seed, run_episode, run_many, SeedDomain};
+use crate::episode::{episode_seed, run_episode, run_many, SeedDomain};
+use crate::swarm::zones;
 use crate::swarm::{range_bearing, Controller};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
 use forage_learn::{bench_checkpoint, bench_generation, CmaMode};
 use forage_policy::{BatchWorkspace, Mlp, Scratch};
-use forage_sim::{zones, Pose, RobotId, World, WorldConfig};
+use forage_sim::{Pose, RobotId, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;

@@ -18,7 +18,7 @@ use serde::Serialize;
 use crate::cli::common::{eval_seeds, progress, with_threads, SettingArgs};
 use crate::config::Config;
 use crate::driver::MlpDriver;
-use crate::eval::{run_many, Summary};
+use crate::episode::{run_many, Summary};
 use crate::render::charts::{self, BandKind, LineChart};
 use crate::render::io::RgbImage;
 use crate::task::foraging::Foraging;

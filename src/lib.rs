@@ -9,18 +9,15 @@ pub use forage_learn as learn;
 pub use forage_policy as policy;
 pub use forage_sim as sim;
 
+pub use forage_env::{config, driver, episode, swarm, task};
+
 pub mod bench;
 pub mod cli;
 pub mod compare;
-pub mod config;
-pub mod driver;
-pub mod eval;
 pub mod render;
 pub mod render_episode;
 pub mod report;
 pub mod sessions;
-pub mod swarm;
 pub mod sweep;
-pub mod task;
 pub mod train;
 pub mod train_ppo;

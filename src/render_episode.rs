@@ -2,7 +2,7 @@
 //! few snapshots (the paper's Figure 7), and an animation.
 use std::path::{Path, PathBuf};
 
-use crate::eval::Trace;
+use crate::episode::Trace;
 use crate::render::anim::{save_gif, GifOptions};
 use crate::render::scene::{FormationMark, Scene};
 

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context};
 
 use crate::config::Config;
-use crate::eval::{episode_seed, run_episode, run_many, SeedDomain, Trace};
+use crate::episode::{episode_seed, run_episode, run_many, SeedDomain, Trace};
 use crate::fuzzy::Engine;
 use crate::render::charts::{training_curve, Marker};
 use crate::render::formation::{save_formation_png, u_slots, FormationDiagram};

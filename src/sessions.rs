@@ -17,7 +17,7 @@ use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 
 use crate::config::Config;
-use crate::eval::{episode_seed, SeedDomain};
+use crate::episode::{episode_seed, SeedDomain};
 use crate::policy::{write_atomic, PolicyFile};
 use crate::train::{better_validation, score, success_and_return, train, LogRow, TrainOptions};
 use crate::train::{final_pick, EnvSource};

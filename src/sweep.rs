@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Config;
 use crate::driver::{Driver, MlpDriver, ScriptedDriver};
-use crate::eval::{episode_seed, run_many, SeedDomain, Summary};
+use crate::episode::{episode_seed, run_many, SeedDomain, Summary};
 use crate::render::charts::{grouped_bar_chart, BarChart, BarGroup};
 use crate::task::foraging::Foraging;
 

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Config;
 use crate::driver::MlpDriver;
-use crate::eval::{episode_seed, run_episode, SeedDomain};
+use crate::episode::{episode_seed, run_episode, SeedDomain};
 use crate::learn::cmaes::{CmaEs, CmaMode, CmaOptions};
 use crate::policy::{write_atomic, Mlp, PolicyFile};
 use crate::render::charts::{training_curve, Marker};
@@ -451,7 +451,7 @@ pub fn score(
 
 /// (success rate, mean return) of some episodes: what a validation scores.
 pub fn success_and_return(st: &[EpisodeStats]) -> (f64, f64) {
-    let s = crate::eval::Summary::of(st);
+    let s = crate::episode::Summary::of(st);
     (s.success_rate, s.mean_return)
 }
 

@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Config;
 use crate::driver::MlpDriver;
-use crate::eval::{episode_seed, run_many, SeedDomain};
+use crate::episode::{episode_seed, run_many, SeedDomain};
 use crate::learn::ppo::{Ppo, PpoConfig, PpoState, UpdateStats};
 use crate::learn::{Env, Step};
 use crate::policy::{write_atomic, PolicyFile};

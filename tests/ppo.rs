@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use forage::config::Config;
 use forage::driver::{Driver, MlpDriver};
-use forage::eval::run_many;
+use forage::episode::run_many;
 use forage::learn::Env;
 use forage::policy::PolicyFile;
 use forage::task::foraging::{Foraging, ACT_DIM, OBS_DIM};

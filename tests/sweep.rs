@@ -5,7 +5,7 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use forage::config::Config;
-use forage::eval::{run_many, Summary};
+use forage::episode::{run_many, Summary};
 use forage::policy::{Mlp, PolicyFile};
 use forage::report::{run_paper, PaperOptions, PolicySource};
 use forage::sweep::{

@@ -1,7 +1,7 @@
 //! The foraging MDP: reward cases of equation (7), observation invariance, determinism.
 use forage::config::Config;
 use forage::driver::ScriptedDriver;
-use forage::eval::{episode_seed, run_many, SeedDomain};
+use forage::episode::{episode_seed, run_many, SeedDomain};
 use forage::sim::Pose;
 use forage::task::{Foraging, RewardCase, RewardInputs, TaskConfig};
 

@@ -4,7 +4,7 @@ use clap::Args;
 use super::common::{eval_seeds, run_episodes, EpisodesCsvArg, RunArgs, SettingArgs};
 use super::eval::print_summary;
 use crate::driver::ScriptedDriver;
-use crate::eval::Summary;
+use crate::episode::Summary;
 use crate::task::Foraging;
 
 /// Arguments of `forage baseline`.

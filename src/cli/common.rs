@@ -89,7 +89,7 @@ impl EpisodesCsvArg {
     /// Write the CSV atomically if a path was given.
     pub fn write(&self, stats: &[crate::task::EpisodeStats]) -> anyhow::Result<()> {
         if let Some(p) = &self.episodes_csv {
-            crate::policy::write_atomic(p, crate::eval::episodes_csv(stats).as_bytes())
+            crate::policy::write_atomic(p, crate::episode::episodes_csv(stats).as_bytes())
                 .with_context(|| format!("writing {}", p.display()))?;
         }
         Ok(())
@@ -141,7 +141,7 @@ where
         seeds
             .chunks(chunk)
             .flat_map(|c| {
-                let r = crate::eval::run_many(env, driver, c);
+                let r = crate::episode::run_many(env, driver, c);
                 pb.inc(c.len() as u64);
                 r
             })
@@ -154,6 +154,6 @@ where
 /// Evaluation seeds for `n` episodes of run seed `seed`.
 pub fn eval_seeds(seed: u64, n: usize) -> Vec<u64> {
     (0..n as u64)
-        .map(|i| crate::eval::episode_seed(crate::eval::SeedDomain::Eval, seed, 0, i))
+        .map(|i| crate::episode::episode_seed(crate::episode::SeedDomain::Eval, seed, 0, i))
         .collect()
 }

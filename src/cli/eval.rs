@@ -5,7 +5,7 @@ use clap::Args;
 
 use super::common::{eval_seeds, run_episodes, EpisodesCsvArg, RunArgs, SettingArgs};
 use crate::driver::MlpDriver;
-use crate::eval::Summary;
+use crate::episode::Summary;
 use crate::task::Foraging;
 
 /// Arguments of `forage eval`.

@@ -6,7 +6,7 @@ use clap::Args;
 
 use super::common::{eval_seeds, SettingArgs};
 use crate::driver::{Driver, MlpDriver, ScriptedDriver};
-use crate::eval::{run_episode, Trace};
+use crate::episode::{run_episode, Trace};
 use crate::render_episode::save_episode;
 use crate::task::Foraging;
 

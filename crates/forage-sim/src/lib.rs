@@ -9,7 +9,7 @@
 //! - [`world`]: [`World`], the bodies, the step (wheel forces, floor friction) and
 //!   the ray casts; `Clone` is the episode reset.
 //! - [`drive`]: commands → wheel speeds → bounded wheel forces.
-//! - [`lidar`]: beam directions and [`zones`].
+//! - [`lidar`]: beam directions.
 //! - [`noise`]: the LiDAR beam mixture and wheel-speed noise.
 //! - [`snapshot`]: a plain copy of the world for pictures.
 //!
@@ -55,6 +55,5 @@ pub use config::{
     NestConfig, NoiseConfig, PhysicsConfig, RobotConfig, WorldConfig, N_BEAMS,
     PAPER_LIDAR_ANGLES_DEG,
 };
-pub use lidar::{zones, Zones};
 pub use snapshot::{BoxShot, RobotShot, Snapshot};
 pub use world::{BoxId, Pose, RobotId, World};

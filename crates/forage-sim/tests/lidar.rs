@@ -1,6 +1,6 @@
-//! LiDAR against analytic distances (noise off), beam sides, range limit, zones.
+//! LiDAR against analytic distances (noise off), beam sides, range limit.
 mod common;
-use forage_sim::{zones, Pose, World, PAPER_LIDAR_ANGLES_DEG};
+use forage_sim::{Pose, World, PAPER_LIDAR_ANGLES_DEG};
 use std::f64::consts::FRAC_PI_4;
 
 const TOL: f64 = 1e-4; // m; rapier is f32 (~1e-7 relative), so 0.1 mm is generous
@@ -117,8 +117,12 @@ fn beam0_left_beam12_right() {
             "beam 0 should not see a box on the right: {}",
             s[0]
         );
-        let z = zones(&s);
-        assert!((z.right - 0.5).abs() < TOL && z.left > 1.5);
+        let (left, right) = (s[..4].iter(), s[9..].iter());
+        let (left, right) = (
+            left.copied().fold(f64::INFINITY, f64::min),
+            right.copied().fold(f64::INFINITY, f64::min),
+        );
+        assert!((right - 0.5).abs() < TOL && left > 1.5);
     }
 }
 
@@ -154,39 +158,4 @@ fn removed_box_is_not_seen() {
     let s = scan_of(&mut w, r);
     assert!((s[6] - 2.5).abs() < TOL, "{}", s[6]);
     assert!(w.snapshot().boxes[0].delivered);
-}
-
-#[test]
-fn zone_values_are_minima_of_their_beams() {
-    let s: Vec<f64> = (0..13).map(|i| 4.0 - 0.1 * ((i * 7) % 13) as f64).collect();
-    let z = zones(&s);
-    let min = |a: usize, b: usize| s[a..=b].iter().copied().fold(f64::INFINITY, f64::min);
-    assert_eq!(z.left, min(0, 3));
-    assert_eq!(z.front, min(4, 8));
-    assert_eq!(z.right, min(9, 12));
-    // One close reading in each zone moves only that zone.
-    for (beam, which) in [(2, 0), (6, 1), (11, 2)] {
-        let mut t = vec![4.0; 13];
-        t[beam] = 0.3;
-        let z = zones(&t);
-        let got = [z.left, z.front, z.right];
-        for (k, &g) in got.iter().enumerate() {
-            assert_eq!(g, if k == which { 0.3 } else { 4.0 }, "beam {beam}");
-        }
-    }
-}
-
-#[test]
-fn zones_from_world_scan() {
-    let cfg = common::quiet();
-    let mut w = World::new(&cfg);
-    let r = w.add_robot(Pose::new(0.0, 0.0, 0.0));
-    w.add_box(Pose::new(0.7, 0.0, 0.0), 0.2, 1.0);
-    let s = scan_of(&mut w, r);
-    let z = zones(&s);
-    assert!((z.front - 0.6).abs() < TOL, "{z:?}");
-    assert!(
-        (z.left - 2.5).abs() < TOL && (z.right - 2.5).abs() < TOL,
-        "{z:?}"
-    );
 }

@@ -5,6 +5,7 @@
 //! each robot's fuzzy controller chases its slot.
 use serde::{Deserialize, Serialize};
 
+use crate::error::EnvError;
 use crate::sim::Pose;
 
 /// Formation limits and shape (the `[swarm.formation]` config table). SI units.
@@ -48,12 +49,14 @@ impl Default for FormationConfig {
 
 impl FormationConfig {
     /// Check ranges; errors name the field under `swarm.formation`.
-    pub fn validate(&self) -> Result<(), String> {
-        let f = |name: &str, v: f64, ok: bool, what: &str| -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), EnvError> {
+        let f = |name: &str, v: f64, ok: bool, what: &str| -> Result<(), EnvError> {
             if v.is_finite() && ok {
                 Ok(())
             } else {
-                Err(format!("swarm.formation.{name} = {v}: expected {what}"))
+                Err(EnvError::Invalid(format!(
+                    "swarm.formation.{name} = {v}: expected {what}"
+                )))
             }
         };
         let tau = std::f64::consts::TAU;
@@ -375,7 +378,7 @@ mod tests {
             radius_min: -1.0,
             ..FormationConfig::default()
         };
-        let e = c.validate().unwrap_err();
+        let e = c.validate().unwrap_err().to_string();
         assert!(e.contains("swarm.formation.radius_min"), "{e}");
     }
 }

@@ -1,6 +1,7 @@
 //! Formation drivers: whatever turns an observation into the formation's action
 //! (v_tras, v_rot, v_sca) ∈ [−1, 1]³. The learned policy is one; the scripted
 //! baseline — a hand-written reference, no learning — is another.
+use crate::error::EnvError;
 use crate::policy::{Mlp, ObsNorm, PolicyFile};
 use crate::swarm::wrap_angle;
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
@@ -26,12 +27,12 @@ pub struct MlpDriver {
 
 impl MlpDriver {
     /// Wrap a network (input 6, output 3).
-    pub fn new(mlp: Mlp, obs_norm: Option<ObsNorm>) -> anyhow::Result<MlpDriver> {
+    pub fn new(mlp: Mlp, obs_norm: Option<ObsNorm>) -> Result<MlpDriver, EnvError> {
         if mlp.input_dim() != OBS_DIM || mlp.output_dim() != ACT_DIM {
-            anyhow::bail!(
+            return Err(EnvError::Invalid(format!(
                 "policy network is {:?}: the foraging task needs {OBS_DIM} inputs and {ACT_DIM} outputs",
                 mlp.sizes()
-            );
+            )));
         }
         Ok(MlpDriver {
             mlp,
@@ -41,7 +42,7 @@ impl MlpDriver {
     }
 
     /// Load a policy file.
-    pub fn load(path: &std::path::Path) -> anyhow::Result<MlpDriver> {
+    pub fn load(path: &std::path::Path) -> Result<MlpDriver, EnvError> {
         let f = PolicyFile::load(path)?;
         let mlp = f.mlp()?;
         MlpDriver::new(mlp, f.obs_norm.clone())

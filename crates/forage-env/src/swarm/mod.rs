@@ -4,11 +4,14 @@ use serde::{Deserialize, Serialize};
 
 pub mod controller;
 pub mod formation;
+pub mod zones;
 
 pub use controller::Controller;
 pub use formation::{wrap_angle, Formation, FormationConfig};
+pub use zones::{zones, Zones};
 
-use crate::sim::{zones, Pose, RobotId, World};
+use crate::error::EnvError;
+use crate::sim::{Pose, RobotId, World};
 
 /// The `[swarm]` config table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,29 +40,32 @@ impl Default for SwarmConfig {
 
 impl SwarmConfig {
     /// Check ranges; errors name the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), EnvError> {
         if self.robots == 0 || self.robots > 64 {
-            return Err(format!(
+            return Err(EnvError::Invalid(format!(
                 "swarm.robots = {}: expected 1 to 64 robots",
                 self.robots
-            ));
+            )));
         }
         if !(self.control_hz.is_finite() && self.control_hz > 0.0) {
-            return Err(format!(
+            return Err(EnvError::Invalid(format!(
                 "swarm.control_hz = {}: expected a rate > 0 Hz",
                 self.control_hz
-            ));
+            )));
         }
         self.formation.validate()
     }
 
     /// Load and bind the configured rule base.
-    pub fn controller(&self) -> anyhow::Result<Controller> {
+    pub fn controller(&self) -> Result<Controller, EnvError> {
         if self.rules.is_empty() {
             return Ok(Controller::paper());
         }
-        let text = std::fs::read_to_string(&self.rules)
-            .map_err(|e| anyhow::anyhow!("swarm.rules: cannot read `{}`: {e}", self.rules))?;
+        let text = std::fs::read_to_string(&self.rules).map_err(|error| EnvError::Read {
+            what: "swarm.rules: cannot read".into(),
+            path: self.rules.clone(),
+            error,
+        })?;
         Controller::from_fll(&text, &self.rules)
     }
 }

@@ -5,6 +5,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::potential::{self, Attractor};
+use crate::error::EnvError;
 use crate::learn::{Env, Step};
 use crate::sim::{BoxId, Pose, World, WorldConfig};
 use crate::swarm::{range_bearing, wrap_angle, Controller, Formation, Swarm, SwarmConfig};
@@ -81,19 +82,23 @@ impl Default for TaskConfig {
 
 impl TaskConfig {
     /// Check ranges; errors name the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), EnvError> {
         let pos = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("task.{name} = {v}: expected a finite value > 0"))
+                Err(EnvError::Invalid(format!(
+                    "task.{name} = {v}: expected a finite value > 0"
+                )))
             }
         };
         let nonneg = |name: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("task.{name} = {v}: expected a finite value ≥ 0"))
+                Err(EnvError::Invalid(format!(
+                    "task.{name} = {v}: expected a finite value ≥ 0"
+                )))
             }
         };
         pos("macro_step", self.macro_step)?;
@@ -110,14 +115,21 @@ impl TaskConfig {
             ("reward_other", self.reward_other),
         ] {
             if !v.is_finite() {
-                return Err(format!("task.{n} = {v}: expected a finite number"));
+                return Err(EnvError::Invalid(format!(
+                    "task.{n} = {v}: expected a finite number"
+                )));
             }
         }
         if self.max_steps == 0 {
-            return Err("task.max_steps = 0: expected at least 1 macro step".into());
+            return Err(EnvError::Invalid(
+                "task.max_steps = 0: expected at least 1 macro step".to_string(),
+            ));
         }
         if self.boxes == 0 || self.boxes > 32 {
-            return Err(format!("task.boxes = {}: expected 1 to 32", self.boxes));
+            return Err(EnvError::Invalid(format!(
+                "task.boxes = {}: expected 1 to 32",
+                self.boxes
+            )));
         }
         Ok(())
     }
@@ -260,7 +272,7 @@ impl Foraging {
         world: &WorldConfig,
         swarm: &SwarmConfig,
         task: &TaskConfig,
-    ) -> anyhow::Result<Foraging> {
+    ) -> Result<Foraging, EnvError> {
         let controller = swarm.controller()?;
         Ok(Foraging::with_controller(world, swarm, task, controller))
     }

@@ -4,9 +4,9 @@
 //! impossible values are errors that name the file and the field.
 use std::path::Path;
 
-use anyhow::{anyhow, Context};
 use serde::{Deserialize, Serialize};
 
+use crate::error::{EnvError, Result};
 use crate::sim::WorldConfig;
 use crate::swarm::SwarmConfig;
 use crate::task::TaskConfig;
@@ -25,22 +25,27 @@ pub struct Config {
 
 impl Config {
     /// Parse TOML text; `origin` (a file name) prefixes every error.
-    pub fn from_toml_str(text: &str, origin: &str) -> anyhow::Result<Config> {
-        let cfg: Config =
-            toml::from_str(text).map_err(|e| anyhow!("{origin}: invalid config: {e}"))?;
-        cfg.validate().map_err(|e| anyhow!("{origin}: {e}"))?;
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Config> {
+        let cfg: Config = toml::from_str(text).map_err(|error| EnvError::Toml {
+            origin: origin.to_string(),
+            error,
+        })?;
+        cfg.validate().map_err(|e| e.context(origin))?;
         Ok(cfg)
     }
 
     /// Read and parse a TOML file.
-    pub fn load(path: &Path) -> anyhow::Result<Config> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read config `{}`", path.display()))?;
+    pub fn load(path: &Path) -> Result<Config> {
+        let text = std::fs::read_to_string(path).map_err(|error| EnvError::Read {
+            what: "cannot read config".into(),
+            path: path.display().to_string(),
+            error,
+        })?;
         Config::from_toml_str(&text, &path.display().to_string())
     }
 
     /// The file at `path`, or the defaults (= `configs/paper.toml`) when `None`.
-    pub fn load_or_default(path: Option<&Path>) -> anyhow::Result<Config> {
+    pub fn load_or_default(path: Option<&Path>) -> Result<Config> {
         match path {
             Some(p) => Config::load(p),
             None => Ok(Config::default()),
@@ -48,17 +53,17 @@ impl Config {
     }
 
     /// Check every table; the message names the field (e.g. `world.boxes.mass`).
-    pub fn validate(&self) -> Result<(), String> {
-        self.world.validate().map_err(|e| e.to_string())?;
+    pub fn validate(&self) -> Result<()> {
+        self.world.validate()?;
         self.swarm.validate()?;
         self.task.validate()?;
         let w = &self.world;
         let need = 2.0 * self.task.wall_margin;
         if need >= w.arena.width || need >= w.arena.height {
-            return Err(format!(
+            return Err(EnvError::Invalid(format!(
                 "task.wall_margin = {}: leaves no room for a box in a {} × {} m arena",
                 self.task.wall_margin, w.arena.width, w.arena.height
-            ));
+            )));
         }
         Ok(())
     }

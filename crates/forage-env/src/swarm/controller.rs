@@ -1,14 +1,14 @@
 //! The microscopic controller: one fuzzy rule base bound to a robot's sensors and
 //! wheels. Inputs are the LiDAR zones (left, front, right) and the distance and
 //! bearing of the robot's target; outputs are (vtrans, vrot).
-use anyhow::{anyhow, Context};
+use crate::error::EnvError;
 
+use super::zones::Zones;
 use crate::fuzzy::{Engine, Scratch};
-use crate::sim::Zones;
 
 /// The rule base shipped with forage (`rules/paper.fll`), compiled in so the
 /// defaults work from any directory.
-pub const PAPER_RULES: &str = include_str!("../../rules/paper.fll");
+pub const PAPER_RULES: &str = include_str!("../../../../rules/paper.fll");
 
 /// Input and output variable names a controller rule base must define.
 pub const INPUTS: [&str; 5] = ["left", "front", "right", "dist", "ang"];
@@ -29,17 +29,17 @@ pub struct Controller {
 impl Controller {
     /// Bind an engine; it must have the inputs `left front right dist ang` and the
     /// outputs `vtrans vrot` (any extra variables are left at 0).
-    pub fn new(engine: Engine) -> anyhow::Result<Controller> {
+    pub fn new(engine: Engine) -> Result<Controller, EnvError> {
         let mut input_idx = [0; 5];
         for (slot, name) in input_idx.iter_mut().zip(INPUTS) {
             *slot = engine.input_index(name).ok_or_else(|| {
-                anyhow!("rule base has no input variable `{name}` (a controller needs inputs {INPUTS:?})")
+                EnvError::Invalid(format!("rule base has no input variable `{name}` (a controller needs inputs {INPUTS:?})"))
             })?;
         }
         let mut output_idx = [0; 2];
         for (slot, name) in output_idx.iter_mut().zip(OUTPUTS) {
             *slot = engine.output_index(name).ok_or_else(|| {
-                anyhow!("rule base has no output variable `{name}` (a controller needs outputs {OUTPUTS:?})")
+                EnvError::Invalid(format!("rule base has no output variable `{name}` (a controller needs outputs {OUTPUTS:?})"))
             })?;
         }
         let scratch = engine.scratch();
@@ -56,9 +56,12 @@ impl Controller {
     }
 
     /// Parse FLL text (`origin` names it in errors) and bind it.
-    pub fn from_fll(text: &str, origin: &str) -> anyhow::Result<Controller> {
-        let engine = Engine::from_fll(text).map_err(|e| anyhow!("{origin}: {e}"))?;
-        Controller::new(engine).with_context(|| format!("{origin}: not a robot controller"))
+    pub fn from_fll(text: &str, origin: &str) -> Result<Controller, EnvError> {
+        let engine = Engine::from_fll(text).map_err(|e| EnvError::Rules {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        Controller::new(engine).map_err(|e| e.context(format!("{origin}: not a robot controller")))
     }
 
     /// The paper's controller (`rules/paper.fll`).

@@ -1,0 +1,23 @@
+//! The foraging environment as a library, with no command-line, progress-bar
+//! or plotting dependencies: what the `forage` binary, the Python bindings and
+//! a user's own program build on.
+//!
+//! - [`swarm`]: microscopic fuzzy controllers bound to robots, and the U
+//!   formation whose slots they chase (the seam for a new sensor).
+//! - [`task`]: the foraging MDP (the only place the reward lives).
+//! - [`config`]: the scenario TOML (`[world]`, `[swarm]`, `[task]`).
+//! - [`driver`]: what moves the formation each macro step (learned, scripted).
+//! - [`episode`]: the one episode runner, its seeds, traces and summaries.
+pub use forage_fuzzy as fuzzy;
+pub use forage_learn as learn;
+pub use forage_policy as policy;
+pub use forage_sim as sim;
+
+pub mod config;
+pub mod driver;
+pub mod episode;
+pub mod error;
+pub mod swarm;
+pub mod task;
+
+pub use error::EnvError;

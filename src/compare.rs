@@ -22,8 +22,9 @@ use crate::episode::{run_many, Summary};
 use crate::render::charts::{self, BandKind, LineChart};
 use crate::render::io::RgbImage;
 use crate::task::foraging::Foraging;
+use crate::train::run::read_log;
 use crate::train::{train, TrainOptions};
-use crate::train_ppo::{read_log, train_ppo, PpoTrainOptions};
+use crate::train::{train_ppo, PpoTrainOptions};
 
 /// Arguments of the comparison.
 #[derive(Args, Debug, Clone)]
@@ -112,8 +113,15 @@ fn curve(dir: &Path) -> anyhow::Result<Vec<(f64, [f64; 5])>> {
     Ok(rows
         .into_iter()
         .map(|r| {
-            total += r[4];
-            (total, r)
+            total += r.sim_steps as f64;
+            let row = [
+                r.iteration as f64,
+                r.mean_reward,
+                r.max_reward,
+                r.success_rate,
+                r.sim_steps as f64,
+            ];
+            (total, row)
         })
         .collect())
 }
@@ -247,19 +255,12 @@ fn result_of(
 
 /// Training wall seconds of a run (sum of the `wall_seconds` column).
 fn wall(dir: &Path) -> f64 {
-    let Ok(text) = std::fs::read_to_string(dir.join("log.csv")) else {
-        return f64::NAN;
-    };
-    let mut lines = text.lines();
-    let Some(col) = lines
-        .next()
-        .and_then(|h| h.split(',').position(|c| c == "wall_seconds"))
-    else {
-        return f64::NAN;
-    };
-    lines
-        .filter_map(|l| l.split(',').nth(col)?.parse::<f64>().ok())
-        .sum()
+    read_log(&dir.join("log.csv")).map_or(f64::NAN, |rows| {
+        rows.iter()
+            .map(|r| r.wall_seconds)
+            .filter(|w| w.is_finite())
+            .sum()
+    })
 }
 
 /// Run (or continue) the comparison, then write the plot and the table.

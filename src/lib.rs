@@ -9,15 +9,12 @@ pub use forage_learn as learn;
 pub use forage_policy as policy;
 pub use forage_sim as sim;
 
-pub use forage_env::{config, driver, episode, swarm, task};
+pub use forage_env::{config, driver, episode, setting, swarm, task};
 
 pub mod bench;
 pub mod cli;
 pub mod compare;
+pub mod paper;
 pub mod render;
-pub mod render_episode;
-pub mod report;
-pub mod sessions;
 pub mod sweep;
 pub mod train;
-pub mod train_ppo;

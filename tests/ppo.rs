@@ -8,7 +8,8 @@ use forage::episode::run_many;
 use forage::learn::Env;
 use forage::policy::PolicyFile;
 use forage::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
-use forage::train_ppo::{train_ppo, FreshForaging, PpoLogRow, PpoTrainOptions};
+use forage::train::ppo::{train_ppo, FreshForaging, PpoTrainOptions};
+use forage::train::LogRow;
 
 fn short_config(steps: usize) -> Config {
     let mut cfg = Config::default();
@@ -73,7 +74,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// Log rows without the wall time (the only field allowed to differ).
-fn rows(log: &[PpoLogRow]) -> Vec<String> {
+fn rows(log: &[LogRow]) -> Vec<String> {
     log.iter()
         .map(|r| {
             format!(

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use forage::config::Config;
 use forage::episode::{run_many, Summary};
+use forage::paper::{run_paper, PaperOptions, PolicySource};
 use forage::policy::{Mlp, PolicyFile};
-use forage::report::{run_paper, PaperOptions, PolicySource};
 use forage::sweep::{
     parse_values, row_seeds, run_sweep, AnyDriver, Param, PAPER_TABLE2_BOX_MASS,
     PAPER_TABLE3_BOX_SIZE, PAPER_TABLE4_ROBOTS,

@@ -171,7 +171,7 @@ fn resume_and_thread_count_give_the_same_run() {
 
 #[test]
 fn sessions_ship_the_best_and_resume_session_by_session() {
-    use forage::sessions::{session_dir, session_seed, train_sessions};
+    use forage::train::sessions::{session_dir, session_seed, train_sessions};
     let tmp = std::env::temp_dir().join(format!("forage-sessions-test-{}", std::process::id()));
     let (a, b, plain) = (tmp.join("a"), tmp.join("b"), tmp.join("plain"));
     let _ = std::fs::remove_dir_all(&tmp);

@@ -5,7 +5,7 @@ use clap::Args;
 
 use super::common::{with_threads, RunArgs};
 use crate::config::Config;
-use crate::report::{run_paper, PaperOptions, PolicySource};
+use crate::paper::{run_paper, PaperOptions, PolicySource};
 use crate::train::TrainOptions;
 
 /// Arguments of `forage paper`.
@@ -56,7 +56,7 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
                 seed: a.run.seed,
                 ..TrainOptions::default()
             },
-            crate::sessions::DEFAULT_SESSIONS,
+            crate::train::DEFAULT_SESSIONS,
         )
     } else {
         let p = a

@@ -7,7 +7,7 @@ use clap::Args;
 use super::common::{eval_seeds, SettingArgs};
 use crate::driver::{Driver, MlpDriver, ScriptedDriver};
 use crate::episode::{run_episode, Trace};
-use crate::render_episode::save_episode;
+use crate::render::episode::save_episode;
 use crate::task::Foraging;
 
 /// Arguments of `forage render`.

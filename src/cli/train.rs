@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::common::{progress, with_threads, SettingArgs};
-use crate::sessions::{session_dir, train_sessions, DEFAULT_SESSIONS};
+use crate::train::sessions::{session_dir, train_sessions, DEFAULT_SESSIONS};
 use crate::train::{TrainOptions, DEFAULT_ITERATIONS};
 
 /// Arguments of `forage train`.
@@ -201,7 +201,7 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
 
 /// `forage train --algo ppo`: the same run folder and progress bar as CMA-ES.
 fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
-    use crate::train_ppo::{train_ppo, PpoTrainOptions};
+    use crate::train::{train_ppo, PpoTrainOptions};
     if a.sessions.is_some_and(|n| n != 1) {
         anyhow::bail!("--sessions is CMA-ES only: PPO trains one session");
     }

@@ -1,6 +1,7 @@
 //! Pictures: top-down scenes, animations, charts and membership-function plots.
 pub mod anim;
 pub mod charts;
+pub mod episode;
 pub mod formation;
 pub mod io;
 pub mod membership;

@@ -8,6 +8,8 @@
 //! - [`config`]: the scenario TOML (`[world]`, `[swarm]`, `[task]`).
 //! - [`driver`]: what moves the formation each macro step (learned, scripted).
 //! - [`episode`]: the one episode runner, its seeds, traces and summaries.
+//! - [`setting`]: the settings experiments vary (robots, box size and mass, ...),
+//!   one parser and one checked setter.
 pub use forage_fuzzy as fuzzy;
 pub use forage_learn as learn;
 pub use forage_policy as policy;
@@ -17,7 +19,9 @@ pub mod config;
 pub mod driver;
 pub mod episode;
 pub mod error;
+pub mod setting;
 pub mod swarm;
 pub mod task;
 
 pub use error::EnvError;
+pub use setting::{Overrides, Setting};

@@ -10,17 +10,18 @@
 //! Session 1 uses the run seed itself (so one session is exactly the plain run);
 //! later sessions' seeds are hashed from (run seed, session), so adding sessions
 //! never changes earlier ones, and a killed run resumes session by session.
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 
+use super::cmaes::{final_pick, train, TrainOptions};
+use super::randomize::EnvSource;
+use super::run::{read_log, write_atomic, write_csv, LogRow};
+use super::score::{better_validation, score, success_and_return};
 use crate::config::Config;
 use crate::episode::{episode_seed, SeedDomain};
-use crate::policy::{write_atomic, PolicyFile};
-use crate::train::{better_validation, score, success_and_return, train, LogRow, TrainOptions};
-use crate::train::{final_pick, EnvSource};
+use crate::policy::PolicyFile;
 
 /// Sessions of a default `forage train`: 3 until session 6, then 5, raised
 /// after the 3-session run had come out at 74 % (docs/DESIGN-DECISIONS.md).
@@ -154,31 +155,36 @@ fn select(
     Ok(SessionsOutcome { scores, winner })
 }
 
+/// One row of `sessions.csv`.
+#[derive(Serialize)]
+struct SessionRow {
+    session: usize,
+    seed: u64,
+    iteration: usize,
+    revalidation_success: Option<f64>,
+    selection_success: f64,
+    selection_mean_return: f64,
+    chosen: bool,
+}
+
 /// `sessions.csv`, `sessions.png`, and the winner's `best.json`, `log.csv` and `curve.png` at
 /// the top of the run folder.
 fn write_outcome(out: &Path, o: &SessionsOutcome, episodes: usize) -> anyhow::Result<()> {
-    let mut csv = Vec::new();
-    writeln!(
-        csv,
-        "session,seed,iteration,revalidation_success,selection_success,selection_mean_return,chosen"
-    )?;
-    for (i, s) in o.scores.iter().enumerate() {
-        let reval = s
-            .revalidation_success
-            .map_or_else(String::new, |r| r.to_string());
-        writeln!(
-            csv,
-            "{},{},{},{},{},{},{}",
-            s.session,
-            s.seed,
-            s.iteration,
-            reval,
-            s.success,
-            s.mean_return,
-            i == o.winner
-        )?;
-    }
-    write_atomic(&out.join("sessions.csv"), &csv)?;
+    let rows: Vec<SessionRow> = o
+        .scores
+        .iter()
+        .enumerate()
+        .map(|(i, s)| SessionRow {
+            session: s.session,
+            seed: s.seed,
+            iteration: s.iteration,
+            revalidation_success: s.revalidation_success,
+            selection_success: s.success,
+            selection_mean_return: s.mean_return,
+            chosen: i == o.winner,
+        })
+        .collect();
+    write_csv(&out.join("sessions.csv"), &rows)?;
     let w = &o.scores[o.winner];
     let dir = session_dir(out, w.session);
     let mut best = PolicyFile::load(dir.join("best.json"))?;
@@ -208,13 +214,13 @@ fn draw_sessions(out: &Path, o: &SessionsOutcome) -> anyhow::Result<()> {
     use crate::render::charts::{line_chart, LineChart, Series};
     let mut series = Vec::new();
     for (i, s) in o.scores.iter().enumerate() {
-        let rows = crate::report::read_training_log(&session_dir(out, s.session).join("log.csv"))?;
+        let rows = read_log(&session_dir(out, s.session).join("log.csv"))?;
         let pts: Vec<(f64, f64)> = (0..rows.len())
             .map(|k| {
                 let w = &rows[k.saturating_sub(9)..=k];
                 (
-                    rows[k].0,
-                    w.iter().map(|r| r.1).sum::<f64>() / w.len() as f64,
+                    rows[k].iteration as f64,
+                    w.iter().map(|r| r.mean_reward).sum::<f64>() / w.len() as f64,
                 )
             })
             .collect();

@@ -11,13 +11,13 @@ use crate::config::Config;
 use crate::episode::{episode_seed, run_episode, run_many, SeedDomain, Trace};
 use crate::fuzzy::Engine;
 use crate::render::charts::{training_curve, Marker};
+use crate::render::episode::save_episode;
 use crate::render::formation::{save_formation_png, u_slots, FormationDiagram};
 use crate::render::potential::{save_potential_png, PotentialFigure};
-use crate::render_episode::save_episode;
-use crate::sessions::train_sessions;
 use crate::sweep::{markdown_table, run_sweep, save_sweep, AnyDriver, Param, SweepRow};
 use crate::task::foraging::Foraging;
-use crate::train::TrainOptions;
+use crate::train::run::{find_training_log, read_log, GIT_COMMIT};
+use crate::train::{train_sessions, TrainOptions};
 
 /// Where the policy comes from.
 #[derive(Clone, Debug)]
@@ -83,59 +83,6 @@ fn say(o: &PaperOptions, stages: &[(String, f64)]) {
     if let (false, Some((name, t))) = (o.quiet, stages.last()) {
         eprintln!("{name}: done in {t:.1} s");
     }
-}
-
-/// The training log of a policy file: `<stem>.log.csv` beside it, else `log.csv` in its folder.
-pub fn find_training_log(policy: &Path) -> Option<PathBuf> {
-    let dir = policy.parent().unwrap_or(Path::new("."));
-    let stem = policy.file_stem()?.to_string_lossy().to_string();
-    [dir.join(format!("{stem}.log.csv")), dir.join("log.csv")]
-        .into_iter()
-        .find(|p| p.is_file())
-}
-
-/// (iteration, mean reward, max reward) rows of a training `log.csv` (columns found by name).
-pub fn read_training_log(path: &Path) -> anyhow::Result<Vec<(f64, f64, f64)>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .ok_or_else(|| anyhow!("{}: empty file", path.display()))?
-        .split(',')
-        .map(str::trim)
-        .collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| anyhow!("{}: no `{name}` column in the header", path.display()))
-    };
-    let (ci, cm, cx) = (col("iteration")?, col("mean_reward")?, col("max_reward")?);
-    let mut rows = Vec::new();
-    for (k, line) in lines.enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        let get = |c: usize| -> anyhow::Result<f64> {
-            f.get(c)
-                .and_then(|s| s.trim().parse::<f64>().ok())
-                .ok_or_else(|| {
-                    anyhow!(
-                        "{}: line {}: column {} is not a number",
-                        path.display(),
-                        k + 2,
-                        header[c]
-                    )
-                })
-        };
-        rows.push((get(ci)?, get(cm)?, get(cx)?));
-    }
-    if rows.is_empty() {
-        bail!("{}: no iterations logged yet", path.display());
-    }
-    Ok(rows)
 }
 
 /// The rule base the config's controllers use, as an engine (for Figure 1).
@@ -357,7 +304,13 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
     pb.set_message("Fig. 6 training curve");
     match policy_path.as_deref().map(|p| (p, find_training_log(p))) {
         Some((pp, Some(log))) => {
-            let rows = read_training_log(&log)?;
+            let rows: Vec<(f64, f64, f64)> = read_log(&log)?
+                .iter()
+                .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
+                .collect();
+            if rows.is_empty() {
+                bail!("{}: no iterations logged yet", log.display());
+            }
             let marker = crate::policy::PolicyFile::load(pp)
                 .ok()
                 .and_then(|f| f.metadata.get("iteration").and_then(|v| v.as_f64()))
@@ -465,7 +418,7 @@ fn index_markdown(
         "| seeds | evaluation seed {}; row k of every table uses `episode_seed(Eval, {}, k + 1, i)` (listed in the CSVs), so the base setting's row is the same episodes in all three tables, as in the paper |",
         o.seed, o.seed
     );
-    let _ = writeln!(s, "| git commit | {} |", crate::train::git_commit());
+    let _ = writeln!(s, "| git commit | {} |", GIT_COMMIT);
     let _ = writeln!(s, "| wall time | {wall:.1} s |\n");
     let _ = writeln!(
         s,

@@ -1,25 +1,28 @@
-//! `forage train` with CMA-ES: the run folder, the iteration loop, checkpoints
-//! and resume.
+//! CMA-ES training (the paper's method): the iteration loop, validation and
+//! finalists, checkpoints and resume.
 //!
 //! Every candidate of an iteration is scored on the same episodes (common random
 //! numbers): seeds come from (run seed, iteration, episode index) only, so the
 //! result does not depend on the number of threads, and a resumed run continues
 //! exactly where the killed one stopped.
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::randomize::{EnvSource, Randomize};
+use super::run::{
+    check_resumable, mean_or, wall_seconds, write_atomic, write_csv, write_log, LogRow, RunDir,
+    GIT_COMMIT,
+};
+use super::score::{better_validation, score, success_and_return};
 use crate::config::Config;
-use crate::driver::MlpDriver;
-use crate::episode::{episode_seed, run_episode, SeedDomain};
+use crate::episode::{episode_seed, SeedDomain};
 use crate::learn::cmaes::{CmaEs, CmaMode, CmaOptions};
-use crate::policy::{write_atomic, Mlp, PolicyFile};
+use crate::policy::{Mlp, PolicyFile};
 use crate::render::charts::{training_curve, Marker};
-use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
+use crate::task::foraging::{ACT_DIM, OBS_DIM};
 use crate::task::EpisodeStats;
 
 /// The paper's network: 6 → 64 tanh → 64 tanh → 3 linear.
@@ -82,98 +85,6 @@ fn default_final_episodes() -> usize {
     100
 }
 
-/// Ranges the setting is drawn from, uniformly and per episode
-/// (`robots=2..10,box-size=0.1..0.4,box-mass=0.5..2`; bounds inclusive).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Randomize {
-    /// Number of robots.
-    pub robots: Option<(usize, usize)>,
-    /// Box side (m).
-    pub box_size: Option<(f64, f64)>,
-    /// Box mass (kg).
-    pub box_mass: Option<(f64, f64)>,
-}
-
-impl std::str::FromStr for Randomize {
-    type Err = anyhow::Error;
-
-    fn from_str(text: &str) -> anyhow::Result<Randomize> {
-        let mut r = Randomize::default();
-        for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-            let (key, range) = part
-                .split_once('=')
-                .ok_or_else(|| anyhow::anyhow!("--randomize `{part}`: expected KEY=LOW..HIGH"))?;
-            let (lo, hi) = range.split_once("..").ok_or_else(|| {
-                anyhow::anyhow!("--randomize `{part}`: expected a range LOW..HIGH")
-            })?;
-            let num = |v: &str| -> anyhow::Result<f64> {
-                v.trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| anyhow::anyhow!("--randomize `{part}`: `{v}` is not a number"))
-            };
-            let (a, b) = (num(lo)?, num(hi)?);
-            if a > b || a <= 0.0 {
-                bail!("--randomize `{part}`: expected 0 < LOW ≤ HIGH");
-            }
-            match key.trim() {
-                "robots" => {
-                    if a.fract() != 0.0 || b.fract() != 0.0 {
-                        bail!("--randomize `{part}`: robot counts are whole numbers");
-                    }
-                    r.robots = Some((a as usize, b as usize));
-                }
-                "box-size" => r.box_size = Some((a, b)),
-                "box-mass" => r.box_mass = Some((a, b)),
-                k => bail!("--randomize: unknown key `{k}` (expected robots, box-size, box-mass)"),
-            }
-        }
-        Ok(r)
-    }
-}
-
-impl Randomize {
-    /// The setting of the episode with this seed (a stream of its own, so the
-    /// episode's placement and noise are unaffected).
-    pub fn sample(&self, base: &Config, seed: u64) -> Config {
-        use rand::{RngExt, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_0F5E_7714_6500);
-        let mut c = base.clone();
-        if let Some((a, b)) = self.robots {
-            c.swarm.robots = rng.random_range(a..=b);
-        }
-        if let Some((a, b)) = self.box_size {
-            c.world.boxes.size = rng.random_range(a..=b);
-        }
-        if let Some((a, b)) = self.box_mass {
-            c.world.boxes.mass = rng.random_range(a..=b);
-        }
-        c
-    }
-
-    /// Check every setting at the range's corners is a valid config.
-    pub fn validate(&self, base: &Config) -> anyhow::Result<()> {
-        for pick in 0..8u32 {
-            let mut c = base.clone();
-            let corner = |(a, b): (f64, f64), bit: u32| if pick >> bit & 1 == 1 { b } else { a };
-            if let Some((a, b)) = self.robots {
-                c.swarm.robots = corner((a as f64, b as f64), 0) as usize;
-            }
-            if let Some(r) = self.box_size {
-                c.world.boxes.size = corner(r, 1);
-            }
-            if let Some(r) = self.box_mass {
-                c.world.boxes.mass = corner(r, 2);
-            }
-            c.validate()
-                .map_err(|e| anyhow::anyhow!("--randomize leads to an invalid setting: {e}"))?;
-        }
-        Ok(())
-    }
-}
-
 impl Default for TrainOptions {
     fn default() -> Self {
         TrainOptions {
@@ -210,79 +121,6 @@ impl TrainOptions {
         s.push(ACT_DIM);
         s
     }
-}
-
-/// One row of `log.csv`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LogRow {
-    /// Iteration (1-based).
-    pub iteration: usize,
-    /// Mean over candidates of their mean episode return.
-    pub mean_reward: f64,
-    /// Best candidate's mean episode return.
-    pub max_reward: f64,
-    /// Fraction of this iteration's episodes that delivered the box.
-    pub success_rate: f64,
-    /// Macro steps simulated in this iteration.
-    pub sim_steps: u64,
-    /// Wall seconds this iteration took.
-    pub wall_seconds: f64,
-    /// Validation success rate of the policy kept as best after this iteration
-    /// (NaN when no validation ran this iteration).
-    #[serde(deserialize_with = "null_as_nan")]
-    pub val_success: f64,
-    /// Its validation mean return (NaN when no validation ran).
-    #[serde(deserialize_with = "null_as_nan")]
-    pub val_return: f64,
-}
-
-const LOG_HEADER: &str =
-    "iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds,val_success,val_return";
-
-impl LogRow {
-    fn csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{:.3},{},{}",
-            self.iteration,
-            self.mean_reward,
-            self.max_reward,
-            self.success_rate,
-            self.sim_steps,
-            self.wall_seconds,
-            self.val_success,
-            self.val_return
-        )
-    }
-}
-
-/// Refuse to resume a run folder whose stored options (`same` = they match the
-/// requested ones, ignoring the run length) or `config.toml` differ.
-pub fn check_resumable(
-    out: &Path,
-    same: bool,
-    stored: &impl std::fmt::Debug,
-    cfg: &Config,
-) -> anyhow::Result<()> {
-    if !same {
-        bail!(
-            "{}: cannot resume: the run was started with different options ({:?})",
-            out.display(),
-            stored
-        );
-    }
-    if Config::load(&out.join("config.toml"))? != *cfg {
-        bail!(
-            "{}: cannot resume: config differs from the run's config.toml",
-            out.display()
-        );
-    }
-    Ok(())
-}
-
-/// JSON has no NaN or infinities (serde_json writes them as `null`); read a
-/// `null` back as NaN ("no value").
-pub fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// Read a `null` back as −∞ (a best score before any score).
@@ -333,12 +171,6 @@ pub struct FinalScore {
     pub mean_return: f64,
 }
 
-/// (success, return) ordering of validation results: higher success wins, then
-/// higher return.
-pub(crate) fn better_validation(a: (f64, f64), b: (f64, f64)) -> bool {
-    a.0 > b.0 || (a.0 == b.0 && a.1 > b.1)
-}
-
 impl Progress {
     /// Where `best.json` comes from, for the curve: (iteration, label).
     fn best_marker(&self) -> Option<(usize, String)> {
@@ -380,88 +212,9 @@ impl Progress {
     }
 }
 
-/// The files of a run folder.
-pub struct RunDir {
-    /// The folder.
-    pub dir: PathBuf,
-}
-
-impl RunDir {
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.join(name)
-    }
-}
-
-/// Where an episode's environment comes from.
-pub enum EnvSource {
-    /// One setting: a prepared environment, cloned per episode.
-    Fixed(Box<Foraging>),
-    /// A setting drawn per episode from its seed.
-    Randomized(Box<Config>, Randomize),
-}
-
-impl EnvSource {
-    /// The environments of `cfg`, or of a distribution around it.
-    pub fn new(cfg: &Config, randomize: Option<&Randomize>) -> anyhow::Result<EnvSource> {
-        Ok(match randomize {
-            None => EnvSource::Fixed(Box::new(Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?)),
-            Some(r) => {
-                r.validate(cfg)?;
-                EnvSource::Randomized(Box::new(cfg.clone()), r.clone())
-            }
-        })
-    }
-
-    /// The environment for the episode with this seed.
-    pub fn env(&self, seed: u64) -> Foraging {
-        match self {
-            EnvSource::Fixed(t) => (**t).clone(),
-            EnvSource::Randomized(base, r) => {
-                let c = r.sample(base, seed);
-                Foraging::new(&c.world, &c.swarm, &c.task)
-                    .expect("the base config's rule base loaded when the run started")
-            }
-        }
-    }
-}
-
-/// Score candidates: every candidate on the same `seeds`, in parallel over
-/// (candidate, episode) pairs, results in index order.
-pub fn score(
-    envs: &EnvSource,
-    sizes: &[usize],
-    candidates: &[Vec<f64>],
-    seeds: &[u64],
-) -> Vec<Vec<EpisodeStats>> {
-    let jobs: Vec<(usize, usize)> = (0..candidates.len())
-        .flat_map(|c| (0..seeds.len()).map(move |e| (c, e)))
-        .collect();
-    let results: Vec<EpisodeStats> = jobs
-        .par_iter()
-        .map(|&(c, e)| {
-            let mut mlp = Mlp::new(sizes);
-            mlp.set_flat(&candidates[c]);
-            let mut driver = MlpDriver::new(mlp, None).expect("sizes match the task");
-            let mut env = envs.env(seeds[e]);
-            run_episode(&mut env, &mut driver, seeds[e], None)
-        })
-        .collect();
-    results.chunks(seeds.len()).map(|c| c.to_vec()).collect()
-}
-
-/// (success rate, mean return) of some episodes: what a validation scores.
-pub fn success_and_return(st: &[EpisodeStats]) -> (f64, f64) {
-    let s = crate::episode::Summary::of(st);
-    (s.success_rate, s.mean_return)
-}
-
+/// Mean of some values (0 when there are none).
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 {
-        0.0
-    } else {
-        s / n as f64
-    }
+    mean_or(v, 0.0)
 }
 
 /// Write a policy file for `params` with the run's metadata.
@@ -481,22 +234,11 @@ pub fn policy_file(
         "seed": opts.seed,
         "iteration": iteration,
         "fitness_mean_return": fitness,
-        "git_commit": git_commit(),
+        "git_commit": GIT_COMMIT,
         "train_options": opts,
         "config": cfg,
     });
     PolicyFile::new(&mlp, None, meta)
-}
-
-/// The current git commit, if the binary runs inside a checkout.
-pub fn git_commit() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "--short", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
 }
 
 /// Called after every iteration with the new log row (for progress output).
@@ -640,7 +382,7 @@ pub fn train(
             max_reward: br,
             success_rate: mean(all.iter().map(|s| s.success as u8 as f64)),
             sim_steps: all.iter().map(|s| s.steps as u64).sum(),
-            wall_seconds: t0.elapsed().as_secs_f64(),
+            wall_seconds: wall_seconds(t0),
             val_success,
             val_return,
         };
@@ -699,6 +441,17 @@ pub fn final_pick(out: &Path) -> anyhow::Result<Option<FinalScore>> {
     Ok(prog.final_pick)
 }
 
+/// One row of `finalists.csv`.
+#[derive(Serialize)]
+struct FinalistRow {
+    rank: usize,
+    iteration: usize,
+    validation_success: f64,
+    final_success: f64,
+    final_mean_return: f64,
+    chosen: bool,
+}
+
 /// Re-score the finalists on `final_episodes` validation episodes they were
 /// never selected on, write the winner to `best.json` and every score to
 /// `finalists.csv`.
@@ -738,24 +491,19 @@ fn revalidate_finalists(
             win = i;
         }
     }
-    let mut csv = Vec::new();
-    writeln!(
-        csv,
-        "rank,iteration,validation_success,final_success,final_mean_return,chosen"
-    )?;
-    for (i, s) in scores.iter().enumerate() {
-        writeln!(
-            csv,
-            "{},{},{},{},{},{}",
-            i + 1,
-            s.iteration,
-            s.validation_success,
-            s.success,
-            s.mean_return,
-            i == win
-        )?;
-    }
-    write_atomic(&run.path("finalists.csv"), &csv)?;
+    let rows: Vec<FinalistRow> = scores
+        .iter()
+        .enumerate()
+        .map(|(i, s)| FinalistRow {
+            rank: i + 1,
+            iteration: s.iteration,
+            validation_success: s.validation_success,
+            final_success: s.success,
+            final_mean_return: s.mean_return,
+            chosen: i == win,
+        })
+        .collect();
+    write_csv(&run.path("finalists.csv"), &rows)?;
     let w = scores[win].clone();
     let mut file = policy_file(
         sizes,
@@ -776,16 +524,6 @@ fn revalidate_finalists(
     prog.best_iteration = w.iteration;
     prog.best_fitness = w.mean_return;
     prog.final_pick = Some(w);
-    Ok(())
-}
-
-fn write_log(run: &RunDir, log: &[LogRow]) -> anyhow::Result<()> {
-    let mut s = Vec::new();
-    writeln!(s, "{LOG_HEADER}")?;
-    for r in log {
-        writeln!(s, "{}", r.csv())?;
-    }
-    write_atomic(&run.path("log.csv"), &s)?;
     Ok(())
 }
 

@@ -1,5 +1,5 @@
 //! `forage train --algo ppo`: the PPO run folder, the update loop, checkpoints
-//! and resume — the same layout as CMA-ES's (`src/train.rs`): `config.toml`,
+//! and resume — the same layout as CMA-ES's (`cmaes.rs`): `config.toml`,
 //! `train.json`, `log.csv`, `checkpoint.json`, `best.json`, `mean.json`,
 //! `curve.png`.
 //!
@@ -14,7 +14,6 @@
 //! The saved policies (`mean.json`, `best.json`) are the deterministic mean
 //! network with PPO's observation normalisation in `PolicyFile.obs_norm`, which
 //! [`MlpDriver`] applies, so `forage eval --policy` runs them unchanged.
-use std::io::Write;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
@@ -22,6 +21,11 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 
+use super::run::{
+    check_resumable, mean_or, null_as_nan, wall_seconds, write_csv, write_log, LogRow, RunDir,
+    GIT_COMMIT,
+};
+use super::score::success_and_return;
 use crate::config::Config;
 use crate::driver::MlpDriver;
 use crate::episode::{episode_seed, run_many, SeedDomain};
@@ -30,7 +34,6 @@ use crate::learn::{Env, Step};
 use crate::policy::{write_atomic, PolicyFile};
 use crate::render::charts;
 use crate::task::foraging::Foraging;
-use crate::train::git_commit;
 
 /// PPO training options (stored in the run folder as `train.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -96,81 +99,27 @@ impl PpoTrainOptions {
     }
 }
 
-/// One row of `log.csv` (the CMA-ES columns; iteration = PPO update).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PpoLogRow {
-    /// Update (1-based).
-    pub iteration: usize,
-    /// Mean return of the episodes of this update (stochastic policy).
-    #[serde(deserialize_with = "nan_if_null")]
-    pub mean_reward: f64,
-    /// Best return among them.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub max_reward: f64,
-    /// Fraction of them that delivered the box.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub success_rate: f64,
-    /// Macro steps simulated in this update (its batch size).
-    pub sim_steps: u64,
-    /// Wall seconds this update took.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub wall_seconds: f64,
-    /// Validation success rate of the policy kept as best after this update
-    /// (NaN when no validation ran this update).
-    #[serde(deserialize_with = "nan_if_null")]
-    pub val_success: f64,
-    /// Its validation mean return (NaN when no validation ran).
-    #[serde(deserialize_with = "nan_if_null")]
-    pub val_return: f64,
-}
-
-/// serde_json writes non-finite floats as `null`; read them back as NaN.
-fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
-}
-
-const LOG_HEADER: &str =
-    "iteration,mean_reward,max_reward,success_rate,sim_steps,wall_seconds,val_success,val_return";
-
-impl PpoLogRow {
-    fn csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{:.3},{},{}",
-            self.iteration,
-            self.mean_reward,
-            self.max_reward,
-            self.success_rate,
-            self.sim_steps,
-            self.wall_seconds,
-            self.val_success,
-            self.val_return
-        )
-    }
-}
-
 /// One row of `ppo_stats.csv`: the learner's diagnostics of an update.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PpoDiagRow {
     /// Update (1-based).
     pub iteration: usize,
     /// Value loss of the last minibatch (scaled rewards).
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(deserialize_with = "null_as_nan")]
     pub v_loss: f64,
     /// Surrogate loss of the last minibatch.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(deserialize_with = "null_as_nan")]
     pub pg_loss: f64,
     /// Approximate KL(old‖new) over the last epoch.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(deserialize_with = "null_as_nan")]
     pub approx_kl: f64,
     /// Fraction of clipped ratios in the last epoch.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(deserialize_with = "null_as_nan")]
     pub clip_frac: f64,
     /// Mean policy standard deviation after the update.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(deserialize_with = "null_as_nan")]
     pub std: f64,
 }
-
-const DIAG_HEADER: &str = "iteration,v_loss,pg_loss,approx_kl,clip_frac,std";
 
 /// The checkpoint: learner state and run progress in one atomically written file.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -184,7 +133,7 @@ struct Checkpoint {
     /// Best training mean return (used when not validating); None before the first.
     best_return: Option<f64>,
     best_iteration: usize,
-    log: Vec<PpoLogRow>,
+    log: Vec<LogRow>,
     /// Learner diagnostics per update.
     #[serde(default)]
     diag: Vec<PpoDiagRow>,
@@ -233,15 +182,11 @@ impl Env for FreshForaging {
 }
 
 /// Called after every update with the new log row and the update number.
-pub type OnUpdate<'a> = &'a mut dyn FnMut(&PpoLogRow, usize);
+pub type OnUpdate<'a> = &'a mut dyn FnMut(&LogRow, usize);
 
+/// Mean of some values (NaN when there are none: no episode ended).
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        s / n as f64
-    }
+    mean_or(v, f64::NAN)
 }
 
 /// The learner's current deterministic policy as a policy file with the run's metadata.
@@ -259,7 +204,7 @@ fn policy_file(
         "sim_steps": ppo.global_step(),
         "fitness_mean_return": fitness,
         "log_std": ppo.log_std(),
-        "git_commit": git_commit(),
+        "git_commit": GIT_COMMIT,
         "train_options": opts,
         "config": cfg,
     });
@@ -289,12 +234,12 @@ fn validate(ppo: &Ppo<FreshForaging>, template: &Foraging, opts: &PpoTrainOption
         .map(|e| episode_seed(SeedDomain::Validation, opts.ppo.seed, 0, e))
         .collect();
     let driver = MlpDriver::new(ppo.actor().clone(), ppo.obs_norm()).expect("sizes match the task");
-    crate::train::success_and_return(&run_many(template, &driver, &seeds))
+    success_and_return(&run_many(template, &driver, &seeds))
 }
 
 /// The log row of one update's statistics.
-fn row_of(it: usize, s: &UpdateStats, wall: f64) -> PpoLogRow {
-    PpoLogRow {
+fn row_of(it: usize, s: &UpdateStats, wall: f64) -> LogRow {
+    LogRow {
         iteration: it,
         mean_reward: mean(s.episode_returns.iter().copied()),
         max_reward: s
@@ -317,7 +262,7 @@ pub fn train_ppo(
     out: &Path,
     resume: bool,
     on_update: OnUpdate,
-) -> anyhow::Result<Vec<PpoLogRow>> {
+) -> anyhow::Result<Vec<LogRow>> {
     opts.check()?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
     let ckpt_path = out.join("checkpoint.json");
@@ -336,7 +281,7 @@ pub fn train_ppo(
             max_sim_steps: opts.max_sim_steps,
             ..stored.clone()
         } == *opts;
-        crate::train::check_resumable(out, same, &stored, cfg)?;
+        check_resumable(out, same, &stored, cfg)?;
         let ck: Checkpoint = serde_json::from_str(&std::fs::read_to_string(&ckpt_path)?)
             .with_context(|| format!("{}: corrupt PPO checkpoint", ckpt_path.display()))?;
         if ck.algorithm != "ppo" {
@@ -373,7 +318,7 @@ pub fn train_ppo(
         }
     };
     let template = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
-    write_log(out, &ck.log, &ck.diag)?;
+    write_logs(out, &ck.log, &ck.diag)?;
     let budget_left = |ck: &Checkpoint| {
         opts.max_sim_steps == 0
             || ck.log.iter().map(|r| r.sim_steps).sum::<u64>() < opts.max_sim_steps
@@ -404,7 +349,7 @@ pub fn train_ppo(
                 (row.val_success, row.val_return) = b;
             }
         }
-        row.wall_seconds = t0.elapsed().as_secs_f64();
+        row.wall_seconds = wall_seconds(t0);
         ck.log.push(row.clone());
         ck.diag.push(PpoDiagRow {
             iteration: it,
@@ -420,7 +365,7 @@ pub fn train_ppo(
         // the previous or the new checkpoint, never a mix.
         write_atomic(&ckpt_path, serde_json::to_string(&ck)?.as_bytes())?;
         policy_file(&ppo, cfg, opts, it, row.mean_reward).save(out.join("mean.json"))?;
-        write_log(out, &ck.log, &ck.diag)?;
+        write_logs(out, &ck.log, &ck.diag)?;
         on_update(&row, it);
     }
     if !out.join("best.json").exists() {
@@ -431,29 +376,19 @@ pub fn train_ppo(
     Ok(ck.log)
 }
 
-/// `log.csv` (the CMA-ES columns) and `ppo_stats.csv` (learner diagnostics).
-fn write_log(out: &Path, log: &[PpoLogRow], diag: &[PpoDiagRow]) -> anyhow::Result<()> {
-    let mut s = Vec::new();
-    writeln!(s, "{LOG_HEADER}")?;
-    for r in log {
-        writeln!(s, "{}", r.csv())?;
-    }
-    write_atomic(&out.join("log.csv"), &s)?;
-    let mut s = Vec::new();
-    writeln!(s, "{DIAG_HEADER}")?;
-    for d in diag {
-        writeln!(
-            s,
-            "{},{},{},{},{},{}",
-            d.iteration, d.v_loss, d.pg_loss, d.approx_kl, d.clip_frac, d.std
-        )?;
-    }
-    write_atomic(&out.join("ppo_stats.csv"), &s)?;
-    Ok(())
+/// `log.csv` (the common columns) and `ppo_stats.csv` (learner diagnostics).
+fn write_logs(out: &Path, log: &[LogRow], diag: &[PpoDiagRow]) -> anyhow::Result<()> {
+    write_log(
+        &RunDir {
+            dir: out.to_path_buf(),
+        },
+        log,
+    )?;
+    write_csv(&out.join("ppo_stats.csv"), diag)
 }
 
 /// `curve.png`: mean and max episode return per update.
-fn draw_curve(out: &Path, log: &[PpoLogRow]) -> anyhow::Result<()> {
+fn draw_curve(out: &Path, log: &[LogRow]) -> anyhow::Result<()> {
     let rows: Vec<(f64, f64, f64)> = log
         .iter()
         .filter(|r| r.mean_reward.is_finite())
@@ -468,48 +403,4 @@ fn draw_curve(out: &Path, log: &[PpoLogRow]) -> anyhow::Result<()> {
         None,
         "PPO: episode return per update",
     )
-}
-
-/// Reads a run folder's `log.csv` (CMA-ES or PPO: the same columns) as
-/// (iteration, mean_reward, max_reward, success_rate, sim_steps) rows.
-pub fn read_log(path: &Path) -> anyhow::Result<Vec<[f64; 5]>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .with_context(|| format!("{}: empty", path.display()))?
-        .split(',')
-        .collect();
-    let want = [
-        "iteration",
-        "mean_reward",
-        "max_reward",
-        "success_rate",
-        "sim_steps",
-    ];
-    let cols: Vec<usize> = want
-        .iter()
-        .map(|w| {
-            header
-                .iter()
-                .position(|h| h == w)
-                .with_context(|| format!("{}: no `{w}` column", path.display()))
-        })
-        .collect::<anyhow::Result<_>>()?;
-    let mut rows = Vec::new();
-    for (i, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let mut r = [0.0; 5];
-        for (k, &c) in cols.iter().enumerate() {
-            r[k] = f
-                .get(c)
-                .and_then(|v| v.parse::<f64>().ok())
-                .with_context(|| {
-                    format!("{} line {}: bad `{}` value", path.display(), i + 2, want[k])
-                })?;
-        }
-        rows.push(r);
-    }
-    Ok(rows)
 }

@@ -1,0 +1,159 @@
+//! The run folder every trainer writes: its files, the one `log.csv` format
+//! (CMA-ES and PPO share it), resume checks and the metadata a policy records.
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+pub use crate::policy::write_atomic;
+
+/// The commit the binary was built from (embedded by `build.rs`; "unknown"
+/// outside a git checkout), so a policy records the code that trained it, not
+/// the repository it happens to be run in.
+pub const GIT_COMMIT: &str = env!("FORAGE_GIT_COMMIT");
+
+/// The files of a run folder.
+pub struct RunDir {
+    /// The folder.
+    pub dir: PathBuf,
+}
+
+impl RunDir {
+    /// A file of the run folder.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+}
+
+/// One row of `log.csv`: one CMA-ES generation or one PPO update.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LogRow {
+    /// Iteration (1-based).
+    pub iteration: usize,
+    /// Mean episode return: over candidates of their mean (CMA-ES), over the
+    /// update's episodes (PPO; NaN when none ended).
+    #[serde(deserialize_with = "null_as_nan")]
+    pub mean_reward: f64,
+    /// Best candidate's mean return (CMA-ES), best episode return (PPO).
+    #[serde(deserialize_with = "null_as_nan")]
+    pub max_reward: f64,
+    /// Fraction of this iteration's episodes that delivered the box.
+    #[serde(deserialize_with = "null_as_nan")]
+    pub success_rate: f64,
+    /// Macro steps simulated in this iteration.
+    pub sim_steps: u64,
+    /// Wall seconds this iteration took (to the millisecond).
+    #[serde(deserialize_with = "null_as_nan")]
+    pub wall_seconds: f64,
+    /// Validation success rate of the policy kept as best after this iteration
+    /// (NaN when no validation ran this iteration).
+    #[serde(deserialize_with = "null_as_nan")]
+    pub val_success: f64,
+    /// Its validation mean return (NaN when no validation ran).
+    #[serde(deserialize_with = "null_as_nan")]
+    pub val_return: f64,
+}
+
+/// Wall seconds as a log row stores them: to the millisecond.
+pub fn wall_seconds(t0: std::time::Instant) -> f64 {
+    (t0.elapsed().as_secs_f64() * 1000.0).round() / 1000.0
+}
+
+/// Write rows as a CSV file (header from the field names), atomically.
+pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> anyhow::Result<()> {
+    write_atomic(path, &csv_bytes(rows)?).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Rows as CSV text with a header from the field names.
+pub fn csv_bytes<T: Serialize>(rows: &[T]) -> anyhow::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.into_inner().context("CSV buffer")
+}
+
+/// Read a CSV file of rows (columns found by the header's names; extra columns
+/// are ignored). Errors name the file and the line.
+pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::Result<Vec<T>> {
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut rows = Vec::new();
+    for (i, row) in r.deserialize().enumerate() {
+        rows.push(row.map_err(|e| {
+            anyhow::anyhow!("{} line {}: {}", path.display(), i + 2, csv_message(&e))
+        })?);
+    }
+    Ok(rows)
+}
+
+/// A CSV error's message without the position, which the caller gives as a line.
+fn csv_message(e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::Deserialize { err, .. } => match err.field() {
+            Some(f) => format!("column {}: {}", f + 1, err.kind()),
+            None => err.kind().to_string(),
+        },
+        _ => e.to_string(),
+    }
+}
+
+/// Write a run's `log.csv`.
+pub fn write_log(run: &RunDir, log: &[LogRow]) -> anyhow::Result<()> {
+    write_csv(&run.path("log.csv"), log)
+}
+
+/// Read a `log.csv` (CMA-ES or PPO).
+pub fn read_log(path: &Path) -> anyhow::Result<Vec<LogRow>> {
+    read_csv(path)
+}
+
+/// The training log of a policy file: `<stem>.log.csv` beside it, else `log.csv` in its folder.
+pub fn find_training_log(policy: &Path) -> Option<PathBuf> {
+    let dir = policy.parent().unwrap_or(Path::new("."));
+    let stem = policy.file_stem()?.to_string_lossy().to_string();
+    [dir.join(format!("{stem}.log.csv")), dir.join("log.csv")]
+        .into_iter()
+        .find(|p| p.is_file())
+}
+
+/// Refuse to resume a run folder whose stored options (`same` = they match the
+/// requested ones, ignoring the run length) or `config.toml` differ.
+pub fn check_resumable(
+    out: &Path,
+    same: bool,
+    stored: &impl std::fmt::Debug,
+    cfg: &Config,
+) -> anyhow::Result<()> {
+    if !same {
+        bail!(
+            "{}: cannot resume: the run was started with different options ({:?})",
+            out.display(),
+            stored
+        );
+    }
+    if Config::load(&out.join("config.toml"))? != *cfg {
+        bail!(
+            "{}: cannot resume: config differs from the run's config.toml",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// JSON has no NaN or infinities (serde_json writes them as `null`); read a
+/// `null` (or an empty CSV field) back as NaN ("no value").
+pub fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// Mean of some values (`empty` when there are none).
+pub fn mean_or(v: impl Iterator<Item = f64>, empty: f64) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 {
+        empty
+    } else {
+        s / n as f64
+    }
+}

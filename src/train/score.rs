@@ -1,0 +1,45 @@
+//! Scoring parameter vectors on episodes: what every trainer's selection and
+//! validation rests on.
+use rayon::prelude::*;
+
+use super::randomize::EnvSource;
+use crate::driver::MlpDriver;
+use crate::episode::run_episode;
+use crate::policy::Mlp;
+use crate::task::EpisodeStats;
+
+/// Score candidates: every candidate on the same `seeds`, in parallel over
+/// (candidate, episode) pairs, results in index order.
+pub fn score(
+    envs: &EnvSource,
+    sizes: &[usize],
+    candidates: &[Vec<f64>],
+    seeds: &[u64],
+) -> Vec<Vec<EpisodeStats>> {
+    let jobs: Vec<(usize, usize)> = (0..candidates.len())
+        .flat_map(|c| (0..seeds.len()).map(move |e| (c, e)))
+        .collect();
+    let results: Vec<EpisodeStats> = jobs
+        .par_iter()
+        .map(|&(c, e)| {
+            let mut mlp = Mlp::new(sizes);
+            mlp.set_flat(&candidates[c]);
+            let mut driver = MlpDriver::new(mlp, None).expect("sizes match the task");
+            let mut env = envs.env(seeds[e]);
+            run_episode(&mut env, &mut driver, seeds[e], None)
+        })
+        .collect();
+    results.chunks(seeds.len()).map(|c| c.to_vec()).collect()
+}
+
+/// (success rate, mean return) of some episodes: what a validation scores.
+pub fn success_and_return(st: &[EpisodeStats]) -> (f64, f64) {
+    let s = crate::episode::Summary::of(st);
+    (s.success_rate, s.mean_return)
+}
+
+/// (success, return) ordering of validation results: higher success wins, then
+/// higher return.
+pub fn better_validation(a: (f64, f64), b: (f64, f64)) -> bool {
+    a.0 > b.0 || (a.0 == b.0 && a.1 > b.1)
+}

@@ -7,11 +7,11 @@ use clap::Parser;
 #[command(name = "ppo_vs_cmaes")]
 struct Cli {
     #[command(flatten)]
-    args: forage::compare::CompareArgs,
+    args: forage::cli::compare::CompareArgs,
 }
 
 fn main() {
-    if let Err(e) = forage::compare::run(Cli::parse().args) {
+    if let Err(e) = forage::cli::compare::run(Cli::parse().args) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }

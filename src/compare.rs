@@ -12,13 +12,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use clap::Args;
 use serde::Serialize;
 
-use crate::cli::common::{eval_seeds, progress, with_threads, SettingArgs};
 use crate::config::Config;
 use crate::driver::MlpDriver;
-use crate::episode::{run_many, Summary};
+use crate::episode::{eval_seeds, run_many, Summary};
+use crate::progress::{progress, with_threads};
 use crate::render::charts::{self, BandKind, LineChart};
 use crate::render::io::RgbImage;
 use crate::task::foraging::Foraging;
@@ -26,34 +25,26 @@ use crate::train::run::read_log;
 use crate::train::{train, TrainOptions};
 use crate::train::{train_ppo, PpoTrainOptions};
 
-/// Arguments of the comparison.
-#[derive(Args, Debug, Clone)]
-pub struct CompareArgs {
-    #[command(flatten)]
-    pub setting: SettingArgs,
+/// What to compare, and where (`forage compare`'s flags build it).
+#[derive(Debug, Clone)]
+pub struct CompareOptions {
+    /// The scenario every run trains and is evaluated on.
+    pub config: Config,
     /// Folder of the run folders (cmaes-s1, ppo-b24-s1, ...), summary.md and summary.json.
-    #[arg(long, default_value = "runs/compare")]
     pub out: PathBuf,
     /// Training budget of every run, in simulated macro steps.
-    #[arg(long, default_value_t = 400_000)]
     pub budget: u64,
     /// Run seeds (one run of every algorithm per seed).
-    #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     pub seeds: Vec<u64>,
     /// PPO batch sizes to compare, in whole episodes per update.
-    #[arg(long, value_delimiter = ',', default_value = "3,12,48")]
     pub batches: Vec<usize>,
     /// Held-out evaluation episodes for each run's final and best policy.
-    #[arg(long, default_value_t = 40)]
     pub eval_episodes: usize,
     /// The plot (PNG).
-    #[arg(long, default_value = "docs/ppo_vs_cmaes.png")]
     pub png: PathBuf,
     /// Worker threads (0 = all cores); results do not depend on it.
-    #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Only redraw the plot and the table from the run folders.
-    #[arg(long)]
     pub plot_only: bool,
 }
 
@@ -183,7 +174,7 @@ fn train_one(
     cfg: &Config,
     algo: &Algo,
     seed: u64,
-    a: &CompareArgs,
+    a: &CompareOptions,
     what: &str,
 ) -> anyhow::Result<()> {
     let dir = algo.dir(&a.out, seed);
@@ -220,7 +211,7 @@ fn result_of(
     template: &Foraging,
     algo: &Algo,
     seed: u64,
-    a: &CompareArgs,
+    a: &CompareOptions,
 ) -> anyhow::Result<RunResult> {
     let dir = algo.dir(&a.out, seed);
     let c = curve(&dir)?;
@@ -263,9 +254,10 @@ fn wall(dir: &Path) -> f64 {
     })
 }
 
-/// Run (or continue) the comparison, then write the plot and the table.
-pub fn run(a: CompareArgs) -> anyhow::Result<()> {
-    let cfg = a.setting.config()?;
+/// Run (or continue) the comparison, then write the plot, `summary.md` and
+/// `summary.json`; returns the table (Markdown).
+pub fn run_compare(a: &CompareOptions) -> anyhow::Result<String> {
+    let cfg = &a.config;
     if a.seeds.is_empty() || a.budget == 0 || a.eval_episodes == 0 {
         anyhow::bail!("--seeds, --budget and --eval-episodes must not be empty or 0");
     }
@@ -277,7 +269,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<()> {
     let mut algos = vec![Algo::CmaEs];
     algos.extend(a.batches.iter().map(|&b| Algo::Ppo(b)));
     let n = algos.len() * a.seeds.len();
-    with_threads(a.threads, || -> anyhow::Result<()> {
+    with_threads(a.threads, || -> anyhow::Result<String> {
         if !a.plot_only {
             let mut k = 0;
             for &seed in &a.seeds {
@@ -285,7 +277,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<()> {
                     k += 1;
                     let what = format!("[{k}/{n}] {} seed {seed}", algo.label());
                     eprintln!("{what}: {}", algo.dir(&a.out, seed).display());
-                    train_one(&cfg, algo, seed, &a, &what)?;
+                    train_one(cfg, algo, seed, a, &what)?;
                 }
             }
         }
@@ -301,30 +293,22 @@ pub fn run(a: CompareArgs) -> anyhow::Result<()> {
                     );
                     continue;
                 }
-                results.push(result_of(&template, algo, seed, &a)?);
+                results.push(result_of(&template, algo, seed, a)?);
             }
         }
-        plot(&a, &algos)?;
-        let table = table(&a, &algos, &results);
-        print!("{table}");
+        plot(a, &algos)?;
+        let table = table(a, &algos, &results);
         crate::policy::write_atomic(&a.out.join("summary.md"), table.as_bytes())?;
         crate::policy::write_atomic(
             &a.out.join("summary.json"),
             serde_json::to_string_pretty(&results)?.as_bytes(),
         )?;
-        eprintln!(
-            "wrote {}, {}/summary.md, {}/summary.json",
-            a.png.display(),
-            a.out.display(),
-            a.out.display()
-        );
-        Ok(())
-    })??;
-    Ok(())
+        Ok(table)
+    })?
 }
 
 /// Two stacked panels (return, success rate) against macro steps.
-fn plot(a: &CompareArgs, algos: &[Algo]) -> anyhow::Result<()> {
+fn plot(a: &CompareOptions, algos: &[Algo]) -> anyhow::Result<()> {
     let points = 40;
     let step = a.budget as f64 / points as f64;
     let w = a.budget as f64 / 10.0;
@@ -423,7 +407,7 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
 }
 
 /// The Markdown table: one row per algorithm (mean ± sd over seeds), then one per run.
-fn table(a: &CompareArgs, algos: &[Algo], results: &[RunResult]) -> String {
+fn table(a: &CompareOptions, algos: &[Algo], results: &[RunResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,

@@ -15,6 +15,8 @@ pub mod bench;
 pub mod cli;
 pub mod compare;
 pub mod paper;
+pub mod progress;
 pub mod render;
+pub mod sim_demo;
 pub mod sweep;
 pub mod train;

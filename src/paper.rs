@@ -70,7 +70,7 @@ pub struct PaperReport {
 }
 
 fn bar(len: u64, what: &str, quiet: bool) -> indicatif::ProgressBar {
-    let pb = crate::cli::common::progress(len, what);
+    let pb = crate::progress::progress(len, what);
     if quiet {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }

@@ -1,10 +1,12 @@
 //! `forage baseline`: the scripted formation driver (no learning) as a reference.
 use clap::Args;
 
-use super::common::{eval_seeds, run_episodes, EpisodesCsvArg, RunArgs, SettingArgs};
+use super::common::{EpisodesCsvArg, RunArgs, SettingArgs};
 use super::eval::print_summary;
 use crate::driver::ScriptedDriver;
+use crate::episode::eval_seeds;
 use crate::episode::Summary;
+use crate::progress::run_episodes;
 use crate::task::Foraging;
 
 /// Arguments of `forage baseline`.

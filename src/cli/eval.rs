@@ -3,9 +3,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{eval_seeds, run_episodes, EpisodesCsvArg, RunArgs, SettingArgs};
+use super::common::{EpisodesCsvArg, RunArgs, SettingArgs};
 use crate::driver::MlpDriver;
+use crate::episode::eval_seeds;
 use crate::episode::Summary;
+use crate::progress::run_episodes;
 use crate::task::Foraging;
 
 /// Arguments of `forage eval`.

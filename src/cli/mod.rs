@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 pub mod baseline;
 pub mod bench;
 pub mod common;
+pub mod compare;
 pub mod eval;
 pub mod fuzzy;
 pub mod paper;
@@ -36,7 +37,7 @@ pub enum Command {
     /// Record one episode and draw it: final state with paths, snapshots, GIF.
     Render(render::RenderArgs),
     /// Compare CMA-ES and PPO at an equal budget of simulated steps (docs/PPO.md).
-    Compare(crate::compare::CompareArgs),
+    Compare(compare::CompareArgs),
     /// Measure throughput: physics steps/s, LiDAR scans/s, fuzzy evaluations/s, ...
     Bench(bench::BenchArgs),
     /// Sweep box mass, box size or swarm size (Tables 2–4), ours beside the paper's.
@@ -51,7 +52,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(a) => sim::run(a),
         Command::Fuzzy(a) => fuzzy::run(a),
         Command::Bench(a) => bench::run(a),
-        Command::Compare(a) => crate::compare::run(a),
+        Command::Compare(a) => compare::run(a),
         Command::Train(a) => train::run(*a),
         Command::Eval(a) => eval::run(a),
         Command::Baseline(a) => baseline::run(a),

@@ -3,9 +3,10 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{with_threads, RunArgs};
+use super::common::RunArgs;
 use crate::config::Config;
 use crate::paper::{run_paper, PaperOptions, PolicySource};
+use crate::progress::with_threads;
 use crate::train::TrainOptions;
 
 /// Arguments of `forage paper`.

@@ -4,8 +4,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{eval_seeds, SettingArgs};
+use super::common::SettingArgs;
 use crate::driver::{Driver, MlpDriver, ScriptedDriver};
+use crate::episode::eval_seeds;
 use crate::episode::{run_episode, Trace};
 use crate::render::episode::save_episode;
 use crate::task::Foraging;

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{progress, with_threads, RunArgs, SettingArgs};
+use super::common::{RunArgs, SettingArgs};
+use crate::progress::{progress, with_threads};
 use crate::sweep::{markdown_table, parse_values, run_sweep, save_sweep, AnyDriver, Param};
 
 /// Arguments of `forage sweep`.

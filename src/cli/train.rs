@@ -3,7 +3,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{progress, with_threads, SettingArgs};
+use super::common::SettingArgs;
+use crate::progress::{progress, with_threads};
 use crate::train::sessions::{session_dir, train_sessions, DEFAULT_SESSIONS};
 use crate::train::{TrainOptions, DEFAULT_ITERATIONS};
 

@@ -38,6 +38,13 @@ pub fn episode_seed(domain: SeedDomain, run: u64, group: u64, index: u64) -> u64
     z
 }
 
+/// Evaluation seeds for `n` episodes of run seed `seed`.
+pub fn eval_seeds(seed: u64, n: usize) -> Vec<u64> {
+    (0..n as u64)
+        .map(|i| episode_seed(SeedDomain::Eval, seed, 0, i))
+        .collect()
+}
+
 /// The formation at one macro step, for pictures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FormationShot {

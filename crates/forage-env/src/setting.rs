@@ -80,17 +80,15 @@ impl Setting {
         if !value.is_finite() {
             return bad(format!("{name}: value {value} is not a number"));
         }
-        if self.is_count() {
-            if value.fract() != 0.0 || value < 1.0 {
-                let what = match self {
-                    Setting::Robots => "robots",
-                    Setting::Boxes => "boxes",
-                    _ => "macro steps",
-                };
-                return bad(format!(
-                    "{name}: {value} is not a whole number of {what} ≥ 1"
-                ));
-            }
+        if self.is_count() && (value.fract() != 0.0 || value < 1.0) {
+            let what = match self {
+                Setting::Robots => "robots",
+                Setting::Boxes => "boxes",
+                _ => "macro steps",
+            };
+            return bad(format!(
+                "{name}: {value} is not a whole number of {what} ≥ 1"
+            ));
         }
         match self {
             Setting::Robots => cfg.swarm.robots = value as usize,

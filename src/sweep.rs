@@ -15,7 +15,9 @@ use crate::config::Config;
 use crate::driver::{Driver, MlpDriver, ScriptedDriver};
 use crate::episode::{episode_seed, run_many, SeedDomain, Summary};
 use crate::render::charts::{grouped_bar_chart, BarChart, BarGroup};
+use crate::setting::Setting;
 use crate::task::foraging::Foraging;
+use forage_env::csv_fields::{display, display_opt};
 
 /// One row of a table of the paper: the setting (our units) and its published figures.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -109,22 +111,23 @@ impl Param {
     /// All three, in the paper's table order.
     pub const ALL: [Param; 3] = [Param::BoxMass, Param::BoxSize, Param::Robots];
 
+    /// The setting it varies.
+    pub fn setting(self) -> Setting {
+        match self {
+            Param::BoxMass => Setting::BoxMass,
+            Param::BoxSize => Setting::BoxSize,
+            Param::Robots => Setting::Robots,
+        }
+    }
+
     /// The command-line name (`box-mass`, `box-size`, `robots`), also the file stem.
     pub fn name(self) -> &'static str {
-        match self {
-            Param::BoxMass => "box-mass",
-            Param::BoxSize => "box-size",
-            Param::Robots => "robots",
-        }
+        self.setting().name()
     }
 
     /// The config field it sets.
     pub fn field(self) -> &'static str {
-        match self {
-            Param::BoxMass => "world.boxes.mass",
-            Param::BoxSize => "world.boxes.size",
-            Param::Robots => "swarm.robots",
-        }
+        self.setting().field()
     }
 
     /// Human description with our unit, for table headers and chart axes.
@@ -178,44 +181,9 @@ impl Param {
 
     /// `base` with the value applied, validated; errors name the option and the field.
     pub fn apply(self, base: &Config, value: f64) -> anyhow::Result<Config> {
-        let mut c = base.clone();
-        let name = self.name();
-        if !value.is_finite() {
-            bail!("--param {name}: value {value} is not a number");
-        }
-        match self {
-            Param::BoxMass => {
-                // The paper's table is in grams: catch "500" meant as 500 g.
-                if value > 50.0 {
-                    bail!("--param box-mass: {value} kg is not a sensible box mass; values are in kg (the paper's 500 g is 0.5)");
-                }
-                c.world.boxes.mass = value;
-            }
-            Param::BoxSize => {
-                if value > 5.0 {
-                    bail!("--param box-size: {value} m is not a sensible box size; values are in m (the paper's 20 cm is 0.2)");
-                }
-                // Boxes are placed with their centre `task.wall_margin` from the walls;
-                // a larger box would start inside a wall.
-                let max = base.task.wall_margin * std::f64::consts::SQRT_2;
-                if value >= max {
-                    bail!("--param box-size: a {value} m box does not fit between the walls and the placement area (task.wall_margin = {} m): expected less than {max:.2} m", base.task.wall_margin);
-                }
-                c.world.boxes.size = value;
-            }
-            Param::Robots => {
-                if value.fract() != 0.0 || value < 1.0 {
-                    bail!("--param robots: {value} is not a whole number of robots ≥ 1");
-                }
-                c.swarm.robots = value as usize;
-            }
-        }
-        c.validate()
-            .map_err(|e| anyhow::anyhow!("--param {name} = {value}: {e}"))?;
-        // Building the task also checks that robots fit in the nest and a box fits in the arena.
-        Foraging::new(&c.world, &c.swarm, &c.task)
-            .with_context(|| format!("--param {name} = {value} ({})", self.field()))?;
-        Ok(c)
+        self.setting()
+            .apply(base, value)
+            .map_err(|e| anyhow::anyhow!("--param {e}"))
     }
 }
 
@@ -401,36 +369,66 @@ pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
 /// The CSV header of [`write_csv`].
 pub const CSV_HEADER: &str = "param,value,episodes,successes,success_pct,fail_distance_mean_cm,fail_distance_std_cm,cv,mean_success_steps,mean_return,paper_success_pct,paper_fail_mean_cm,paper_fail_std_cm,paper_cv,seed,seed_group,seeds";
 
+/// One line of a sweep's CSV.
+#[derive(Serialize)]
+struct CsvRow {
+    param: &'static str,
+    #[serde(serialize_with = "display")]
+    value: f64,
+    episodes: usize,
+    successes: usize,
+    #[serde(serialize_with = "display")]
+    success_pct: f64,
+    #[serde(serialize_with = "display")]
+    fail_distance_mean_cm: f64,
+    #[serde(serialize_with = "display")]
+    fail_distance_std_cm: f64,
+    #[serde(serialize_with = "display")]
+    cv: f64,
+    #[serde(serialize_with = "display")]
+    mean_success_steps: f64,
+    #[serde(serialize_with = "display")]
+    mean_return: f64,
+    #[serde(serialize_with = "display_opt")]
+    paper_success_pct: Option<f64>,
+    #[serde(serialize_with = "display_opt")]
+    paper_fail_mean_cm: Option<f64>,
+    #[serde(serialize_with = "display_opt")]
+    paper_fail_std_cm: Option<f64>,
+    #[serde(serialize_with = "display_opt")]
+    paper_cv: Option<f64>,
+    seed: u64,
+    seed_group: u64,
+    seeds: String,
+}
+
 /// The rows as CSV text (seeds space-separated in the last column; empty paper cells when absent).
 pub fn csv_text(rows: &[SweepRow]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "{CSV_HEADER}");
-    let o = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.param.name(),
-            r.value,
-            r.summary.episodes,
-            r.summary.successes,
-            100.0 * r.summary.success_rate,
-            r.summary.fail_distance_mean_cm,
-            r.summary.fail_distance_std_cm,
-            r.summary.cv,
-            r.summary.mean_success_steps,
-            r.summary.mean_return,
-            o(r.paper.map(|p| p.success_pct)),
-            o(r.paper.map(|p| p.fail_mean_cm)),
-            o(r.paper.map(|p| p.fail_std_cm)),
-            o(r.paper.and_then(|p| p.cv)),
-            r.seed,
-            r.seed_group,
-            seeds.join(" ")
-        );
+        w.serialize(CsvRow {
+            param: r.param.name(),
+            value: r.value,
+            episodes: r.summary.episodes,
+            successes: r.summary.successes,
+            success_pct: 100.0 * r.summary.success_rate,
+            fail_distance_mean_cm: r.summary.fail_distance_mean_cm,
+            fail_distance_std_cm: r.summary.fail_distance_std_cm,
+            cv: r.summary.cv,
+            mean_success_steps: r.summary.mean_success_steps,
+            mean_return: r.summary.mean_return,
+            paper_success_pct: r.paper.map(|p| p.success_pct),
+            paper_fail_mean_cm: r.paper.map(|p| p.fail_mean_cm),
+            paper_fail_std_cm: r.paper.map(|p| p.fail_std_cm),
+            paper_cv: r.paper.and_then(|p| p.cv),
+            seed: r.seed,
+            seed_group: r.seed_group,
+            seeds: seeds.join(" "),
+        })
+        .expect("writing to memory");
     }
-    s
+    String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of numbers is UTF-8")
 }
 
 /// Write the rows as CSV, atomically.

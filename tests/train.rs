@@ -12,7 +12,7 @@ fn tiny() -> (Config, TrainOptions) {
     let o = TrainOptions {
         iterations: 3,
         seed: 5,
-        cma: "full".into(),
+        cma: forage::train::cmaes::Covariance::Full,
         popsize: 4,
         sigma0: 0.1,
         episodes: 2,

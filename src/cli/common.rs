@@ -5,6 +5,7 @@ use anyhow::Context;
 use clap::Args;
 
 use crate::config::Config;
+use crate::setting::{Overrides, Setting};
 
 /// The scenario and its overrides.
 #[derive(Args, Debug, Clone)]
@@ -36,27 +37,28 @@ impl SettingArgs {
     /// The config file (or defaults) with the overrides applied and validated.
     pub fn config(&self) -> anyhow::Result<Config> {
         let mut c = Config::load_or_default(self.config.as_deref())?;
-        if let Some(n) = self.robots {
-            c.swarm.robots = n;
-        }
-        if let Some(m) = self.box_mass {
-            c.world.boxes.mass = m;
-        }
-        if let Some(s) = self.box_size {
-            c.world.boxes.size = s;
-        }
-        if let Some(b) = self.boxes {
-            c.task.boxes = b;
-        }
-        if let Some(s) = self.steps {
-            c.task.max_steps = s;
-        }
         if let Some(r) = &self.rules {
             c.swarm.rules = r.display().to_string();
         }
-        c.validate()
-            .map_err(|e| anyhow::anyhow!("after command-line overrides: {e}"))?;
-        Ok(c)
+        Ok(self.overrides().apply(&c, "--")?)
+    }
+
+    /// The setting flags given, as overrides.
+    pub fn overrides(&self) -> Overrides {
+        let mut o = Overrides::default();
+        let given = [
+            (Setting::Robots, self.robots.map(|v| v as f64)),
+            (Setting::BoxMass, self.box_mass),
+            (Setting::BoxSize, self.box_size),
+            (Setting::Boxes, self.boxes.map(|v| v as f64)),
+            (Setting::Steps, self.steps.map(|v| v as f64)),
+        ];
+        for (s, v) in given {
+            if let Some(v) = v {
+                o.push(s, v);
+            }
+        }
+        o
     }
 }
 

@@ -5,8 +5,29 @@ use clap::Args;
 
 use super::common::SettingArgs;
 use crate::progress::{progress, with_threads};
+use crate::train::cmaes::Covariance;
 use crate::train::sessions::{session_dir, train_sessions, DEFAULT_SESSIONS};
-use crate::train::{TrainOptions, DEFAULT_ITERATIONS};
+use crate::train::{PpoTrainOptions, TrainOptions, DEFAULT_ITERATIONS};
+
+/// The CMA-ES defaults, the one place they are written (`TrainOptions::default`).
+fn cma() -> TrainOptions {
+    TrainOptions::default()
+}
+
+/// The PPO defaults, the one place they are written (`PpoTrainOptions::default`).
+fn ppo() -> PpoTrainOptions {
+    PpoTrainOptions::default()
+}
+
+/// The training algorithms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Algo {
+    /// CMA-ES, the paper's method.
+    #[value(alias = "cma-es")]
+    Cmaes,
+    /// PPO, the comparison (docs/PPO.md).
+    Ppo,
+}
 
 /// Arguments of `forage train`.
 #[derive(Args, Debug)]
@@ -21,40 +42,40 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = DEFAULT_ITERATIONS)]
     pub iterations: usize,
     /// Run seed (network init, CMA-ES sampling, training episodes).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = cma().seed)]
     pub seed: u64,
     /// Worker threads (0 = all cores); results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// CMA-ES covariance: `full` (the paper) or `sep` (diagonal).
-    #[arg(long, default_value = "full")]
-    pub cma: String,
+    /// CMA-ES covariance: full (the paper) or sep (diagonal).
+    #[arg(long, value_enum, default_value_t = cma().cma)]
+    pub cma: Covariance,
     /// Population size λ.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = cma().popsize)]
     pub popsize: usize,
     /// Initial step size σ₀.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = cma().sigma0)]
     pub sigma0: f64,
     /// Episodes per candidate per iteration (common to all candidates).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = cma().episodes)]
     pub episodes: usize,
     /// Validate the CMA-ES mean and the best candidate every N iterations on
     /// held-out episodes; best.json is the best validated policy (0 = off).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = cma().validate_every)]
     pub validate_every: usize,
     /// Episodes per validation.
-    #[arg(long, default_value_t = 24)]
+    #[arg(long, default_value_t = cma().validate_episodes)]
     pub validate_episodes: usize,
     /// Keep the best N validated policies; at the end, re-score them on
     /// --final-episodes fresh validation episodes and ship the winner as
     /// best.json (0 = the best single validation).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = cma().finalists)]
     pub finalists: usize,
     /// Episodes of the finalists' re-validation.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = cma().final_episodes)]
     pub final_episodes: usize,
     /// Hidden layer widths, comma-separated (the paper: 64,64).
-    #[arg(long, value_delimiter = ',', default_value = "64,64")]
+    #[arg(long, value_delimiter = ',', default_values_t = cma().hidden)]
     pub hidden: Vec<usize>,
     /// Train over a distribution of settings, e.g.
     /// `robots=2..10,box-size=0.1..0.4,box-mass=0.5..2` (drawn per episode).
@@ -72,11 +93,10 @@ pub struct TrainArgs {
     /// Continue a killed run in --out from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
-    /// Training algorithm: `cmaes` (the paper's) or `ppo` (the comparison).
-    /// --cma, --popsize, --sigma0 and --episodes are CMA-ES only; the flags
-    /// below marked PPO are PPO only; the others apply to both.
-    #[arg(long, default_value = "cmaes")]
-    pub algo: String,
+    /// Training algorithm. --cma, --popsize, --sigma0 and --episodes are
+    /// CMA-ES only; the flags marked PPO are PPO only; the others apply to both.
+    #[arg(long, value_enum, default_value_t = Algo::Cmaes)]
+    pub algo: Algo,
     #[command(flatten)]
     pub ppo: Box<PpoArgs>,
 }
@@ -86,43 +106,41 @@ pub struct TrainArgs {
 #[derive(Args, Debug)]
 pub struct PpoArgs {
     /// PPO: whole episodes per update (the batch; each from reset).
-    #[arg(long, default_value_t = 24)]
+    #[arg(long, default_value_t = ppo().ppo.episodes_per_update)]
     pub batch: usize,
     /// PPO: epochs over each batch.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = ppo().ppo.update_epochs)]
     pub epochs: usize,
     /// PPO: minibatches per epoch.
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, default_value_t = ppo().ppo.num_minibatches)]
     pub minibatches: usize,
     /// PPO: Adam learning rate (the paper: 3e-4).
-    #[arg(long, default_value_t = 3e-4)]
+    #[arg(long, default_value_t = ppo().ppo.learning_rate)]
     pub lr: f64,
     /// PPO: entropy bonus coefficient.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = ppo().ppo.ent_coef)]
     pub ent_coef: f64,
     /// PPO: initial log standard deviation of the Gaussian policy.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = ppo().ppo.init_log_std)]
     pub init_log_std: f64,
     /// PPO: rewards are multiplied by this for learning (reported returns are unscaled).
-    #[arg(long)]
-    pub reward_scale: Option<f64>,
+    #[arg(long, default_value_t = ppo().ppo.reward_scale)]
+    pub reward_scale: f64,
     /// PPO: also stop once training has simulated this many macro steps (0 = no limit).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = ppo().max_sim_steps)]
     pub max_sim_steps: u64,
 }
 
 /// Run `forage train`.
 pub fn run(a: TrainArgs) -> anyhow::Result<()> {
-    match a.algo.as_str() {
-        "cmaes" | "cma-es" => {}
-        "ppo" => return run_ppo(a),
-        o => anyhow::bail!("--algo {o}: expected `cmaes` or `ppo`"),
+    if a.algo == Algo::Ppo {
+        return run_ppo(a);
     }
     let cfg = a.setting.config()?;
     let opts = TrainOptions {
         iterations: a.iterations,
         seed: a.seed,
-        cma: a.cma.clone(),
+        cma: a.cma,
         popsize: a.popsize,
         sigma0: a.sigma0,
         episodes: a.episodes,
@@ -202,7 +220,7 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
 
 /// `forage train --algo ppo`: the same run folder and progress bar as CMA-ES.
 fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
-    use crate::train::{train_ppo, PpoTrainOptions};
+    use crate::train::train_ppo;
     if a.sessions.is_some_and(|n| n != 1) {
         anyhow::bail!("--sessions is CMA-ES only: PPO trains one session");
     }
@@ -226,7 +244,7 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
             learning_rate: p.lr,
             ent_coef: p.ent_coef,
             init_log_std: p.init_log_std,
-            reward_scale: p.reward_scale.unwrap_or(d.ppo.reward_scale),
+            reward_scale: p.reward_scale,
             hidden: a.hidden.clone(),
             ..d.ppo
         },

@@ -1,6 +1,5 @@
 //! Image buffers, PNG encoding and atomic file writes shared by every picture.
 use anyhow::{bail, Context, Result};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// An 8-bit RGB image, row-major, top row first (what plotters' bitmap backend draws into).
@@ -86,8 +85,9 @@ pub fn encode_png(width: u32, height: u32, color: png::ColorType, data: &[u8]) -
     Ok(out)
 }
 
-/// Write `bytes` to `path` so that readers never see a half-written file: write a temporary file
-/// in the same directory, flush it, then rename it over the target. Creates missing parent folders.
+/// Write `bytes` to `path` atomically ([`crate::policy::write_atomic`]: a
+/// temporary file in the same folder, flushed, then renamed over the target),
+/// creating missing parent folders; errors name the file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -95,29 +95,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     };
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("cannot create folder {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} is not a file path", path.display()))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = dir.join(tmp_name);
-    let result = (|| -> Result<()> {
-        let mut f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        f.write_all(bytes)
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.sync_all()
-            .with_context(|| format!("cannot flush {}", tmp.display()))?;
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        // Best effort: do not leave the temporary behind; the original error is what matters.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    crate::policy::write_atomic(path, bytes)
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 #[cfg(test)]

@@ -32,6 +32,26 @@ pub const PAPER_SIZES: [usize; 4] = [OBS_DIM, 64, 64, ACT_DIM];
 /// seed-1 run continued to 1,200 found no better policy, docs/RESULTS.md).
 pub const DEFAULT_ITERATIONS: usize = 600;
 
+/// CMA-ES's covariance model (stored as `full` / `sep` in `train.json`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Covariance {
+    /// The full covariance matrix (the paper's CMA-ES).
+    Full,
+    /// Diagonal only (sep-CMA-ES): linear time and memory in the parameters.
+    Sep,
+}
+
+impl Covariance {
+    /// The optimiser's mode.
+    pub fn mode(self) -> CmaMode {
+        match self {
+            Covariance::Full => CmaMode::Full,
+            Covariance::Sep => CmaMode::Sep,
+        }
+    }
+}
+
 /// Training options (stored in the run folder as `train.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -40,8 +60,8 @@ pub struct TrainOptions {
     pub iterations: usize,
     /// Run seed: network initialisation, CMA-ES sampling, episode seeds.
     pub seed: u64,
-    /// `full` (the paper's full covariance) or `sep` (diagonal).
-    pub cma: String,
+    /// The covariance: `full` (the paper's) or `sep` (diagonal).
+    pub cma: Covariance,
     /// Population size λ (the paper: 8).
     pub popsize: usize,
     /// Initial step size σ₀ (the paper: 0.1).
@@ -90,7 +110,7 @@ impl Default for TrainOptions {
         TrainOptions {
             iterations: DEFAULT_ITERATIONS,
             seed: 1,
-            cma: "full".into(),
+            cma: Covariance::Full,
             popsize: 8,
             sigma0: 0.1,
             episodes: 3,
@@ -106,14 +126,6 @@ impl Default for TrainOptions {
 }
 
 impl TrainOptions {
-    fn mode(&self) -> anyhow::Result<CmaMode> {
-        match self.cma.as_str() {
-            "full" => Ok(CmaMode::Full),
-            "sep" => Ok(CmaMode::Sep),
-            o => bail!("--cma {o}: expected `full` or `sep`"),
-        }
-    }
-
     /// Layer sizes of the network.
     pub fn sizes(&self) -> Vec<usize> {
         let mut s = vec![OBS_DIM];
@@ -256,7 +268,7 @@ pub fn train(
         dir: out.to_path_buf(),
     };
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
-    let mode = opts.mode()?;
+    let mode = opts.cma.mode();
     let sizes = opts.sizes();
     let prog_path = run.path("checkpoint.json");
     let (mut es, mut prog) = if resume && prog_path.exists() {
@@ -446,8 +458,11 @@ pub fn final_pick(out: &Path) -> anyhow::Result<Option<FinalScore>> {
 struct FinalistRow {
     rank: usize,
     iteration: usize,
+    #[serde(serialize_with = "forage_env::csv_fields::display")]
     validation_success: f64,
+    #[serde(serialize_with = "forage_env::csv_fields::display")]
     final_success: f64,
+    #[serde(serialize_with = "forage_env::csv_fields::display")]
     final_mean_return: f64,
     chosen: bool,
 }

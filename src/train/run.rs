@@ -26,7 +26,9 @@ impl RunDir {
     }
 }
 
-/// One row of `log.csv`: one CMA-ES generation or one PPO update.
+/// One row of `log.csv`: one CMA-ES generation or one PPO update. Reading
+/// needs only `iteration`, `mean_reward` and `max_reward` (a log from another
+/// tool); a missing column reads as NaN (or 0 steps).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LogRow {
     /// Iteration (1-based).
@@ -39,20 +41,26 @@ pub struct LogRow {
     #[serde(deserialize_with = "null_as_nan")]
     pub max_reward: f64,
     /// Fraction of this iteration's episodes that delivered the box.
-    #[serde(deserialize_with = "null_as_nan")]
+    #[serde(deserialize_with = "null_as_nan", default = "nan")]
     pub success_rate: f64,
     /// Macro steps simulated in this iteration.
+    #[serde(default)]
     pub sim_steps: u64,
     /// Wall seconds this iteration took (to the millisecond).
-    #[serde(deserialize_with = "null_as_nan")]
+    #[serde(deserialize_with = "null_as_nan", default = "nan")]
     pub wall_seconds: f64,
     /// Validation success rate of the policy kept as best after this iteration
     /// (NaN when no validation ran this iteration).
-    #[serde(deserialize_with = "null_as_nan")]
+    #[serde(deserialize_with = "null_as_nan", default = "nan")]
     pub val_success: f64,
     /// Its validation mean return (NaN when no validation ran).
-    #[serde(deserialize_with = "null_as_nan")]
+    #[serde(deserialize_with = "null_as_nan", default = "nan")]
     pub val_return: f64,
+}
+
+/// A missing column's value.
+fn nan() -> f64 {
+    f64::NAN
 }
 
 /// Wall seconds as a log row stores them: to the millisecond.

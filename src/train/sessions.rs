@@ -161,8 +161,11 @@ struct SessionRow {
     session: usize,
     seed: u64,
     iteration: usize,
+    #[serde(serialize_with = "forage_env::csv_fields::display_opt")]
     revalidation_success: Option<f64>,
+    #[serde(serialize_with = "forage_env::csv_fields::display")]
     selection_success: f64,
+    #[serde(serialize_with = "forage_env::csv_fields::display")]
     selection_mean_return: f64,
     chosen: bool,
 }

@@ -252,28 +252,44 @@ impl Summary {
 /// The header of [`episodes_csv`].
 pub const EPISODES_CSV_HEADER: &str = "episode,seed,success,delivered,steps,final_distance_cm,return,reached_box_step,approach_steps,push_steps,other_steps";
 
+/// One row of the per-episode CSV (`forage eval --episodes-csv`).
+#[derive(Serialize)]
+struct EpisodeRow {
+    episode: usize,
+    seed: u64,
+    success: bool,
+    delivered: usize,
+    steps: usize,
+    #[serde(serialize_with = "crate::csv_fields::display")]
+    final_distance_cm: f64,
+    #[serde(rename = "return", serialize_with = "crate::csv_fields::display")]
+    ret: f64,
+    reached_box_step: Option<usize>,
+    approach_steps: usize,
+    push_steps: usize,
+    other_steps: usize,
+}
+
 /// One CSV row per episode (in the given order), for looking at failures one by one.
 pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(s, "{EPISODES_CSV_HEADER}");
+    let mut w = csv::Writer::from_writer(Vec::new());
     for (i, e) in stats.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "{i},{},{},{},{},{},{},{},{},{},{}",
-            e.seed,
-            e.success,
-            e.delivered,
-            e.steps,
-            e.final_distance * 100.0,
-            e.ret,
-            e.reached_box.map_or(String::new(), |k| k.to_string()),
-            e.case_steps[1],
-            e.case_steps[2],
-            e.case_steps[3]
-        );
+        w.serialize(EpisodeRow {
+            episode: i,
+            seed: e.seed,
+            success: e.success,
+            delivered: e.delivered,
+            steps: e.steps,
+            final_distance_cm: e.final_distance * 100.0,
+            ret: e.ret,
+            reached_box_step: e.reached_box,
+            approach_steps: e.case_steps[1],
+            push_steps: e.case_steps[2],
+            other_steps: e.case_steps[3],
+        })
+        .expect("writing to memory");
     }
-    s
+    String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of numbers is UTF-8")
 }
 
 #[cfg(test)]

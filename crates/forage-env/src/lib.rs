@@ -16,6 +16,7 @@ pub use forage_policy as policy;
 pub use forage_sim as sim;
 
 pub mod config;
+pub mod csv_fields;
 pub mod driver;
 pub mod episode;
 pub mod error;

@@ -1,0 +1,77 @@
+use super::*;
+
+fn pose(x: f64, y: f64, theta: f64) -> Pose {
+    Pose { x, y, theta }
+}
+
+#[test]
+fn slots_leave_the_opening_on_the_heading() {
+    for n in 1..=12 {
+        let f = Formation::new(pose(1.0, -0.5, 0.3), 0.5, 1.2, n);
+        let beta = f.beta();
+        assert!((beta - (std::f64::consts::TAU - 1.2) / n as f64).abs() < 1e-12);
+        for k in 0..n {
+            let (x, y) = f.slot(k);
+            let r = ((x - 1.0).powi(2) + (y + 0.5).powi(2)).sqrt();
+            assert!((r - 0.5).abs() < 1e-12);
+            // No slot inside the opening: its angle from the heading exceeds α/2.
+            let off = wrap_angle(f.slot_angle(k) - 0.3).abs();
+            assert!(off > 0.6 - 1e-9, "n={n} k={k} off={off}");
+        }
+        // Neighbours are β apart.
+        for k in 1..n {
+            let d = wrap_angle(f.slot_angle(k) - f.slot_angle(k - 1));
+            assert!((d - beta).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn one_robot_sits_at_the_back() {
+    let f = Formation::new(pose(0.0, 0.0, 0.0), 0.4, 1.0, 1);
+    let (x, y) = f.slot(0);
+    assert!((x + 0.4).abs() < 1e-12 && y.abs() < 1e-12);
+}
+
+#[test]
+fn reassignment_untangles_crossed_robots() {
+    let mut f = Formation::new(pose(0.0, 0.0, 0.0), 0.5, 1.5, 3);
+    // Robots sit exactly on slots 2, 1, 0 but are assigned 0, 1, 2: robots 0 and
+    // 2 would cross through the formation.
+    let robots: Vec<(f64, f64)> = (0..3).rev().map(|k| f.slot(k)).collect();
+    f.reassign(&robots);
+    assert_eq!(f.slot_of, vec![2, 1, 0]);
+    // And it is stable: asking again changes nothing.
+    f.reassign(&robots);
+    assert_eq!(f.slot_of, vec![2, 1, 0]);
+}
+
+#[test]
+fn advance_clips_rates_and_respects_the_leash() {
+    let cfg = FormationConfig::default();
+    let mut f = Formation::new(pose(0.0, 0.0, 0.0), 0.35, cfg.alpha, 3);
+    let on_slots = f.slots();
+    // Robots on their slots: a huge forward rate is clipped to max_speed.
+    f.advance([10.0, 0.0, 0.0], 1.0, &cfg, &on_slots, (2.5, 2.5));
+    assert!((f.pose.x - cfg.max_speed).abs() < 1e-12, "{}", f.pose.x);
+    // Robots left far behind: the formation does not advance further, and is
+    // pulled back to within the leash.
+    let behind = vec![(-2.0, 0.3), (-2.2, 0.0), (-2.0, -0.3)];
+    let before = f.pose.x;
+    f.advance([10.0, 0.0, 0.0], 1.0, &cfg, &behind, (2.5, 2.5));
+    assert!(f.pose.x < before);
+    assert!(f.lag(&behind) <= cfg.leash + 0.02, "{}", f.lag(&behind));
+    // Radius stays within limits.
+    f.advance([0.0, 0.0, -100.0], 10.0, &cfg, &behind, (2.5, 2.5));
+    assert_eq!(f.radius, cfg.radius_min);
+}
+
+#[test]
+fn config_validation_names_the_field() {
+    let c = FormationConfig {
+        radius_min: -1.0,
+        ..FormationConfig::default()
+    };
+    let e = c.validate().unwrap_err().to_string();
+    assert!(e.contains("swarm.formation.radius_min"), "{e}");
+}

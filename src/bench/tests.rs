@@ -1,0 +1,53 @@
+use super::*;
+
+#[test]
+fn median_and_format() {
+    assert_eq!(stats(vec![3.0, 1.0, 2.0]), (2.0, 1.0, 3.0));
+    assert_eq!(stats(vec![4.0, 1.0, 2.0, 3.0]).0, 2.5);
+    assert_eq!(fmt_value(1234567.0), "1,234,567");
+    assert_eq!(fmt_value(5.4321), "5.43");
+}
+
+#[test]
+fn quick_sim_bench_runs() {
+    let opts = BenchOptions {
+        quick: true,
+        repeats: 1,
+    };
+    let b = bench_sim(&opts);
+    assert!(b.steps_per_s > 0.0 && b.scans_per_s > 0.0 && b.clone_us > 0.0);
+    let sec = b.section();
+    assert_eq!(sec.figures.len(), 5);
+}
+
+#[test]
+fn quick_report_has_every_section_with_positive_figures() {
+    let report = run_all(&BenchOptions::new(true));
+    let names: Vec<&str> = report.sections.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["sim", "fuzzy", "policy", "cmaes", "episodes", "split"]
+    );
+    for sec in &report.sections {
+        assert!(!sec.figures.is_empty(), "section {} is empty", sec.name);
+        for f in &sec.figures {
+            for v in [f.value, f.min, f.max] {
+                assert!(
+                    v.is_finite() && v > 0.0,
+                    "[{}] {} = {v}",
+                    sec.name,
+                    f.metric
+                );
+            }
+            assert!(f.min <= f.value && f.value <= f.max, "{}: range", f.metric);
+        }
+    }
+    // --quick skips the eigendecomposition and says so.
+    let cma = &report.sections[3];
+    assert!(cma.setup.contains("skipped"));
+    assert!(!cma.figures.iter().any(|f| f.metric.contains("eigen")));
+    // The JSON form parses back with every section.
+    let json = serde_json::to_string(&report).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["sections"].as_array().map(|a| a.len()), Some(6));
+}

@@ -1,0 +1,106 @@
+use super::*;
+use crate::render::scene::tests::{decode_png, distinct_colours, look};
+
+fn training_rows() -> Vec<(f64, f64, f64)> {
+    (0..150)
+        .map(|i| {
+            let t = i as f64;
+            let mean = -700.0 + 900.0 / (1.0 + (-(t - 60.0) / 10.0).exp());
+            (t, mean, mean + 150.0 + 30.0 * (t * 0.7).sin())
+        })
+        .collect()
+}
+
+fn count_colour(img: &RgbImage, c: [u8; 3]) -> usize {
+    img.data.chunks_exact(3).filter(|p| **p == c).count()
+}
+
+#[test]
+fn training_curve_png() {
+    let dir = std::env::temp_dir().join(format!("forage-charts-{}", std::process::id()));
+    let p = dir.join("curve.png");
+    let m = Marker {
+        x: 80.0,
+        label: " box delivered".into(),
+    };
+    training_curve(&p, &training_rows(), Some(m), "CMA-ES training").unwrap();
+    let bytes = std::fs::read(&p).unwrap();
+    look("training_curve.png", &bytes);
+    let (w, h, data, ch) = decode_png(&bytes);
+    assert_eq!((w, h), (800, 500));
+    assert!(distinct_colours(&data, ch) > 20);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bands_and_series_colours_are_drawn() {
+    let xs: Vec<f64> = (0..50).map(|i| i as f64 * 1e5).collect();
+    let runs = |k: f64| -> Vec<Vec<f64>> {
+        (0..4)
+            .map(|r| {
+                xs.iter()
+                    .map(|x| k * (x / 1e6).sqrt() + r as f64 * 20.0)
+                    .collect()
+            })
+            .collect()
+    };
+    let ppo = mean_with_band("PPO", &xs, &runs(300.0), BandKind::Std);
+    let cma = mean_with_band("CMA-ES", &xs, &runs(600.0), BandKind::MinMax);
+    assert_eq!(cma.band[10].1, cma.points[10].1 - 30.0);
+    let c = LineChart {
+        title: "return vs simulated steps".into(),
+        x_label: "simulated steps".into(),
+        y_label: "episode return".into(),
+        series: vec![ppo, cma],
+        ..LineChart::default()
+    };
+    let img = render_line_chart(&c).unwrap();
+    look("compare.png", &img.encode_png().unwrap());
+    // Both series colours appear, as lines.
+    assert!(count_colour(&img, PALETTE[0]) > 200);
+    assert!(count_colour(&img, PALETTE[1]) > 200);
+    // No data is an error, not a panic.
+    let empty = LineChart {
+        series: vec![Series::new("x", vec![(f64::NAN, 1.0)])],
+        ..LineChart::default()
+    };
+    assert!(render_line_chart(&empty).is_err());
+}
+
+#[test]
+fn grouped_bars_png() {
+    let c = BarChart {
+        title: "Success vs box mass".into(),
+        x_label: "box mass (kg)".into(),
+        y_label: "success (%)".into(),
+        categories: vec!["0.5".into(), "1".into(), "1.5".into(), "2".into()],
+        groups: vec![
+            BarGroup {
+                name: "ours".into(),
+                values: vec![Some(90.0), Some(82.0), Some(60.0), Some(35.0)],
+            },
+            BarGroup {
+                name: "paper".into(),
+                values: vec![Some(84.0), Some(80.0), None, Some(47.0)],
+            },
+        ],
+        y_range: Some((0.0, 100.0)),
+        ..BarChart::default()
+    };
+    let img = render_grouped_bar_chart(&c).unwrap();
+    let bytes = img.encode_png().unwrap();
+    look("bars.png", &bytes);
+    let (w, h, data, ch) = decode_png(&bytes);
+    assert_eq!((w, h), (800, 500));
+    assert!(distinct_colours(&data, ch) > 10);
+    // Taller bars cover more pixels: ours has 4 bars summing more than paper's 3.
+    let ours = count_colour(&img, PALETTE[0]);
+    let paper = count_colour(&img, PALETTE[1]);
+    assert!(ours > paper && paper > 1000, "{ours} {paper}");
+    let mut bad = c.clone();
+    bad.groups[1].values.pop();
+    assert!(render_grouped_bar_chart(&bad).is_err());
+    let dir = std::env::temp_dir().join(format!("forage-bars-{}", std::process::id()));
+    grouped_bar_chart(&dir.join("b.png"), &c).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}

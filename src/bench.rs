@@ -273,13 +273,7 @@ impl SimBench {
 /// A figure from its repeats: median, min and max.
 fn figure(metric: &str, unit: &str, samples: Vec<f64>) -> Figure {
     let (value, min, max) = stats(samples);
-    Figure {
-        metric: metric.to_string(),
-        value,
-        unit: unit.to_string(),
-        min,
-        max,
-    }
+    derived(metric, unit, value, min, max)
 }
 
 /// A figure derived from others, with its range given explicitly.

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::common::{EpisodesCsvArg, RunArgs, SettingArgs};
-use crate::driver::MlpDriver;
+use crate::config::Config;
+use crate::driver::{Driver, MlpDriver};
 use crate::episode::eval_seeds;
 use crate::episode::Summary;
 use crate::progress::run_episodes;
@@ -17,6 +18,13 @@ pub struct EvalArgs {
     #[arg(long, default_value = "policies/paper.json")]
     pub policy: PathBuf,
     #[command(flatten)]
+    pub episodes: EpisodeArgs,
+}
+
+/// What `eval` and `baseline` share: the setting, the episodes, the outputs.
+#[derive(Args, Debug)]
+pub struct EpisodeArgs {
+    #[command(flatten)]
     pub setting: SettingArgs,
     #[command(flatten)]
     pub run: RunArgs,
@@ -25,6 +33,35 @@ pub struct EvalArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Run `driver` on the episodes `a` asks for in `cfg`, write the CSV if asked,
+/// and print `header` and the summary (or the summary as JSON).
+pub fn evaluate<D>(
+    a: &EpisodeArgs,
+    cfg: &Config,
+    driver: &D,
+    what: &str,
+    header: &[String],
+) -> anyhow::Result<()>
+where
+    D: Driver + Clone + Send + Sync,
+{
+    let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
+    let seeds = eval_seeds(a.run.seed, a.run.episodes);
+    let t0 = std::time::Instant::now();
+    let stats = run_episodes(&env, driver, &seeds, a.run.threads, what, a.json)?;
+    let s = Summary::of(&stats);
+    a.csv.write(&stats)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        for line in header {
+            println!("{line}");
+        }
+        print_summary(&s, t0.elapsed().as_secs_f64());
+    }
+    Ok(())
 }
 
 /// Print a summary as the human-readable block `eval` and `baseline` share.
@@ -58,27 +95,18 @@ pub fn print_summary(s: &Summary, wall: f64) {
 
 /// Run `forage eval`.
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
-    let cfg = a.setting.config()?;
+    let cfg = a.episodes.setting.config()?;
     let driver = MlpDriver::load(&a.policy)?;
-    let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
-    let seeds = eval_seeds(a.run.seed, a.run.episodes);
-    let t0 = std::time::Instant::now();
-    let stats = run_episodes(&env, &driver, &seeds, a.run.threads, "eval", a.json)?;
-    let s = Summary::of(&stats);
-    a.csv.write(&stats)?;
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&s)?);
-    } else {
-        println!("policy             {}", a.policy.display());
-        println!(
+    let header = [
+        format!("policy             {}", a.policy.display()),
+        format!(
             "setting            {} robots, box {} m / {} kg, {} box(es), {} steps",
             cfg.swarm.robots,
             cfg.world.boxes.size,
             cfg.world.boxes.mass,
             cfg.task.boxes,
             cfg.task.max_steps
-        );
-        print_summary(&s, t0.elapsed().as_secs_f64());
-    }
-    Ok(())
+        ),
+    ];
+    evaluate(&a.episodes, &cfg, &driver, "eval", &header)
 }

@@ -195,8 +195,34 @@ pub struct PhysicsConfig {
     /// Gravity for floor friction and wheel traction only (m/s²); the engine itself
     /// runs without gravity (top-down).
     pub gravity: f64,
-    /// Constraint solver iterations per step (rapier's default is 4).
+    /// Constraint solver iterations per step (rapier's default is 4): substeps of
+    /// the contact solver in both engines.
     pub solver_iterations: usize,
+    /// Which world engine steps the bodies and casts the rays: `"rapier"` (the
+    /// general engine, the reference) or `"fast"` (this crate's engine for discs,
+    /// squares and four walls, same model; see `forage_sim::fast`).
+    pub engine: PhysicsEngine,
+}
+
+/// The world engine behind [`crate::World`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PhysicsEngine {
+    /// rapier2d 0.36 (f32), the reference.
+    #[default]
+    Rapier,
+    /// The specialised engine in [`crate::fast`] (f64).
+    Fast,
+}
+
+impl PhysicsEngine {
+    /// The name used in configs and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            PhysicsEngine::Rapier => "rapier",
+            PhysicsEngine::Fast => "fast",
+        }
+    }
 }
 
 impl Default for PhysicsConfig {
@@ -207,6 +233,7 @@ impl Default for PhysicsConfig {
             restitution: 0.0,
             gravity: 9.81,
             solver_iterations: 4,
+            engine: PhysicsEngine::default(),
         }
     }
 }

@@ -113,6 +113,32 @@ pub fn wheel_forces(
     }
 }
 
+/// The wheels' force (world frame, N) and torque (N·m) on a robot this step, from
+/// its noisy wheel speeds `(vl, vr)` and its state `(vx, vy, ω, θ)` before the step.
+///
+/// The torque is predicted first, to get the spin over the step: the body frame for
+/// the forces is the heading at mid-step, which is the direction of the exact chord
+/// of equation (1). Both engines call this, so they drive with the same model.
+pub fn body_forces(
+    rc: &RobotConfig,
+    dt: f64,
+    (vl, vr): (f64, f64),
+    (vx, vy, omega, theta): (f64, f64, f64, f64),
+    integral: &mut DriveIntegral,
+) -> (f64, f64, f64) {
+    let (_, w_t) = wheels_to_twist(vl, vr, rc.wheel_base);
+    let tau = rc.drive_time_constant.max(dt);
+    let w_pred = omega + (w_t - omega) * (dt / tau);
+    let phi = theta + 0.5 * w_pred * dt;
+    let (s, c) = phi.sin_cos();
+    let v_fwd = vx * c + vy * s;
+    let v_lat = -vx * s + vy * c;
+    let f = wheel_forces(rc, dt, vl, vr, v_fwd, v_lat, omega, integral);
+    let fx = f.forward * c - f.lateral * s;
+    let fy = f.forward * s + f.lateral * c;
+    (fx, fy, f.torque)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

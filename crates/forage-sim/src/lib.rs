@@ -1,13 +1,19 @@
 //! forage's physical world: a walled arena, differential-drive robots, pushable
-//! square boxes, a nest zone and a 13-beam LiDAR with noise, on rapier2d.
+//! square boxes, a nest zone and a 13-beam LiDAR with noise, on one of two engines
+//! with the same model: rapier2d (the reference) or [`fast`], this crate's own
+//! engine for exactly this scene (`[world.physics] engine = "rapier" | "fast"`).
 //!
-//! Conventions: SI units, f64 in the API (rapier's f32 inside), origin at the arena
-//! centre, x right, y up, angles counter-clockwise radians, heading 0 = +x.
+//! Conventions: SI units, f64 in the API (rapier's f32 inside, the fast engine's
+//! f64), origin at the arena centre, x right, y up, angles counter-clockwise
+//! radians, heading 0 = +x.
 //!
 //! - [`config`]: [`WorldConfig`], every physical parameter with the paper's defaults,
 //!   TOML loading and validation.
-//! - [`world`]: [`World`], the bodies, the step (wheel forces, floor friction) and
-//!   the ray casts; `Clone` is the episode reset.
+//! - [`world`]: [`World`], the one API over both engines: the step (wheel forces,
+//!   floor friction, shared) and the ray casts (LiDAR noise, shared); `Clone` is
+//!   the episode reset.
+//! - `rapier` (private): the bodies, contacts and ray casts on rapier2d.
+//! - [`fast`]: the same on discs, squares and four half-plane walls, by hand.
 //! - [`drive`]: commands → wheel speeds → bounded wheel forces.
 //! - [`lidar`]: beam directions.
 //! - [`noise`]: the LiDAR beam mixture and wheel-speed noise.
@@ -18,9 +24,9 @@
 //!
 //! # Model notes
 //!
-//! - **Top-down.** rapier runs with zero gravity; the floor acts through forces
-//!   this crate adds before every step (rapier 0.36 keeps added forces, so they are
-//!   reset each step).
+//! - **Top-down.** Both engines run with zero gravity; the floor acts through
+//!   forces this crate computes before every step from the velocities then (rapier
+//!   0.36 keeps added forces, so they are reset each step).
 //! - **Wheels.** The commanded wheel speeds give a target (v, ω) (equation (1)).
 //!   Forward force and torque follow a PI speed loop: the proportional part drives
 //!   the speed error to zero with time constant `robot.drive_time_constant`, the
@@ -45,14 +51,16 @@
 //!   is clipped first, then the translation reduced to fit the wheel limit.
 pub mod config;
 pub mod drive;
+pub mod fast;
 pub mod lidar;
 pub mod noise;
+mod rapier;
 pub mod snapshot;
 pub mod world;
 
 pub use config::{
     ActuatorNoiseConfig, ArenaConfig, BoxConfig, ConfigError, LidarConfig, LidarNoiseConfig,
-    NestConfig, NoiseConfig, PhysicsConfig, RobotConfig, WorldConfig, N_BEAMS,
+    NestConfig, NoiseConfig, PhysicsConfig, PhysicsEngine, RobotConfig, WorldConfig, N_BEAMS,
     PAPER_LIDAR_ANGLES_DEG,
 };
 pub use snapshot::{BoxShot, RobotShot, Snapshot};

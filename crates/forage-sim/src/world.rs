@@ -1,15 +1,21 @@
-//! The world: rapier2d bodies for walls, robots and boxes, stepped with explicit
-//! floor friction and wheel forces, plus LiDAR ray casts.
+//! The world: walls, robots and boxes, stepped with explicit floor friction and
+//! wheel forces, plus LiDAR ray casts, on one of two engines.
 //!
-//! The public API is f64 and SI; rapier runs in f32 inside. Top-down: the engine's
-//! gravity is zero, and the floor acts through forces this module adds every step.
-use crate::config::WorldConfig;
+//! This module holds everything the engines share: the robots' commands, wheel
+//! biases and drive integrals, the boxes' sizes and delivery state, the random
+//! streams, the wheel forces (`drive`), the floor friction and the LiDAR noise. The
+//! engine ([`crate::rapier`] or [`crate::fast`], chosen by
+//! `world.physics.engine`) holds the bodies, solves the contacts and casts the
+//! rays. The public API is f64 and SI. Top-down: neither engine has gravity; the
+//! floor acts through forces computed here before every step.
+use crate::config::{PhysicsEngine, WorldConfig};
 use crate::drive::{self, command_to_wheels};
+use crate::fast::FastWorld;
 use crate::lidar::beam_offsets;
 use crate::noise::{self, SimRng};
+use crate::rapier::RapierWorld;
 use crate::snapshot::{BoxShot, RobotShot, Snapshot};
 use rand::SeedableRng;
-use rapier2d::prelude::*;
 
 /// A pose in the world frame: position (m) and heading (rad, CCW from +x).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -39,8 +45,6 @@ pub struct BoxId(pub usize);
 
 #[derive(Clone, Debug)]
 struct Robot {
-    body: RigidBodyHandle,
-    collider: ColliderHandle,
     /// Commanded wheel speeds (m/s), held until changed.
     wheels: (f64, f64),
     /// Per-episode wheel bias factors.
@@ -51,8 +55,6 @@ struct Robot {
 
 #[derive(Clone, Debug)]
 struct BoxBody {
-    body: RigidBodyHandle,
-    collider: ColliderHandle,
     size: f64,
     mass: f64,
     /// Delivered: no longer simulated or seen.
@@ -61,21 +63,35 @@ struct BoxBody {
     last_pose: Pose,
 }
 
+/// The engine holding the bodies. Dispatch is one `match` per call.
+#[derive(Clone)]
+enum Engine {
+    Rapier(Box<RapierWorld>),
+    Fast(Box<FastWorld>),
+}
+
+/// Calls the same method on whichever engine this world runs.
+macro_rules! on_engine {
+    ($self:expr, $e:ident => $call:expr) => {
+        match &$self.engine {
+            Engine::Rapier($e) => $call,
+            Engine::Fast($e) => $call,
+        }
+    };
+    (mut $self:expr, $e:ident => $call:expr) => {
+        match &mut $self.engine {
+            Engine::Rapier($e) => $call,
+            Engine::Fast($e) => $call,
+        }
+    };
+}
+
 /// The physical world. `Clone` is the cheap episode reset: prepare a world once,
 /// clone it per episode, `reseed` the clone.
+#[derive(Clone)]
 pub struct World {
     cfg: WorldConfig,
-    params: IntegrationParameters,
-    pipeline: PhysicsPipeline,
-    islands: IslandManager,
-    broad_phase: BroadPhaseBvh,
-    narrow_phase: NarrowPhase,
-    bodies: RigidBodySet,
-    colliders: ColliderSet,
-    impulse_joints: ImpulseJointSet,
-    multibody_joints: MultibodyJointSet,
-    soft_bodies: SoftBodySet,
-    ccd: CCDSolver,
+    engine: Engine,
     robots: Vec<Robot>,
     boxes: Vec<BoxBody>,
     beams: Vec<f64>,
@@ -85,45 +101,6 @@ pub struct World {
     lidar_rng: SimRng,
     time: f64,
     steps: u64,
-    /// Bodies were added, moved or removed since the last step: the ray-cast
-    /// structures must be refreshed before the next scan.
-    dirty: bool,
-}
-
-impl Clone for World {
-    fn clone(&self) -> World {
-        World {
-            cfg: self.cfg.clone(),
-            params: self.params,
-            // The pipeline holds only scratch buffers (not Clone); a fresh one gives
-            // the same results.
-            pipeline: new_pipeline(),
-            islands: self.islands.clone(),
-            broad_phase: self.broad_phase.clone(),
-            narrow_phase: self.narrow_phase.clone(),
-            bodies: self.bodies.clone(),
-            colliders: self.colliders.clone(),
-            impulse_joints: self.impulse_joints.clone(),
-            multibody_joints: self.multibody_joints.clone(),
-            soft_bodies: self.soft_bodies.clone(),
-            ccd: self.ccd.clone(),
-            robots: self.robots.clone(),
-            boxes: self.boxes.clone(),
-            beams: self.beams.clone(),
-            rng: self.rng.clone(),
-            lidar_rng: self.lidar_rng.clone(),
-            time: self.time,
-            steps: self.steps,
-            dirty: self.dirty,
-        }
-    }
-}
-
-fn new_pipeline() -> PhysicsPipeline {
-    let mut p = PhysicsPipeline::new();
-    // Benchmark counters cost time every step; we never read them.
-    p.counters.disable();
-    p
 }
 
 /// Stream `stream` of the episode seed `seed`.
@@ -133,8 +110,42 @@ fn episode_stream(seed: u64, stream: u64) -> SimRng {
     r
 }
 
-fn v2(x: f64, y: f64) -> Vector {
-    Vector::new(x as f32, y as f32)
+/// The four walls as boxes (centre x, centre y, half-extent x, half-extent y): their
+/// inner faces are the arena edges; the corners overlap.
+pub(crate) fn wall_boxes(cfg: &WorldConfig) -> [(f64, f64, f64, f64); 4] {
+    let a = &cfg.arena;
+    let (hw, hh, t) = (a.width / 2.0, a.height / 2.0, a.wall_thickness);
+    [
+        (0.0, hh + t / 2.0, hw + t, t / 2.0),
+        (0.0, -hh - t / 2.0, hw + t, t / 2.0),
+        (hw + t / 2.0, 0.0, t / 2.0, hh + t),
+        (-hw - t / 2.0, 0.0, t / 2.0, hh + t),
+    ]
+}
+
+/// Coulomb floor friction on a box moving at (vx, vy) spinning at ω: force against
+/// the motion and torque against the spin, each capped at what stops the box within
+/// this step (so friction alone cannot reverse it). The torque is exactly 0 at ω = 0.
+fn box_floor_friction(
+    cfg: &WorldConfig,
+    mass: f64,
+    size: f64,
+    (vx, vy, omega): (f64, f64, f64),
+) -> (f64, f64, f64) {
+    let dt = cfg.physics.dt;
+    let bc = &cfg.boxes;
+    let speed = (vx * vx + vy * vy).sqrt();
+    let f_max = bc.floor_friction * mass * cfg.physics.gravity;
+    let (mut fx, mut fy) = (0.0, 0.0);
+    if speed > 0.0 {
+        let f = f_max.min(mass * speed / dt);
+        fx = -f * vx / speed;
+        fy = -f * vy / speed;
+    }
+    let inertia = mass * size * size / 6.0;
+    let t_max = f_max * bc.spin_friction_arm * size;
+    let torque = -omega.signum() * t_max.min(inertia * omega.abs() / dt);
+    (fx, fy, if omega == 0.0 { 0.0 } else { torque })
 }
 
 impl World {
@@ -144,30 +155,18 @@ impl World {
         Ok(World::new(cfg))
     }
 
-    /// A world with walls and the nest, no robots or boxes. `cfg` should have passed
-    /// [`WorldConfig::validate`] (see [`World::try_new`]); values are used as given.
-    /// Ids passed to the other methods must come from this world (else they panic).
+    /// A world with walls and the nest, no robots or boxes, on the engine
+    /// `cfg.physics.engine`. `cfg` should have passed [`WorldConfig::validate`] (see
+    /// [`World::try_new`]); values are used as given. Ids passed to the other
+    /// methods must come from this world (else they panic).
     pub fn new(cfg: &WorldConfig) -> World {
-        let params = IntegrationParameters {
-            dt: cfg.physics.dt as f32,
-            // Objects are ~0.1 m: scale rapier's tolerances (slop 0.5 mm instead of 5 mm).
-            length_unit: 0.1,
-            num_solver_iterations: cfg.physics.solver_iterations.max(1),
-            ..IntegrationParameters::default()
+        let engine = match cfg.physics.engine {
+            PhysicsEngine::Rapier => Engine::Rapier(Box::new(RapierWorld::new(cfg))),
+            PhysicsEngine::Fast => Engine::Fast(Box::new(FastWorld::new(cfg))),
         };
-        let mut w = World {
+        World {
             cfg: cfg.clone(),
-            params,
-            pipeline: new_pipeline(),
-            islands: IslandManager::new(),
-            broad_phase: BroadPhaseBvh::new(),
-            narrow_phase: NarrowPhase::new(),
-            bodies: RigidBodySet::new(),
-            colliders: ColliderSet::new(),
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints: MultibodyJointSet::new(),
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
+            engine,
             robots: Vec::new(),
             boxes: Vec::new(),
             beams: beam_offsets(&cfg.lidar),
@@ -175,51 +174,24 @@ impl World {
             lidar_rng: episode_stream(0, 1),
             time: 0.0,
             steps: 0,
-            dirty: true,
-        };
-        let a = &cfg.arena;
-        let (hw, hh, t) = (a.width / 2.0, a.height / 2.0, a.wall_thickness);
-        // Four walls whose inner faces are the arena edges; the corners overlap.
-        let walls = [
-            (0.0, hh + t / 2.0, hw + t, t / 2.0),
-            (0.0, -hh - t / 2.0, hw + t, t / 2.0),
-            (hw + t / 2.0, 0.0, t / 2.0, hh + t),
-            (-hw - t / 2.0, 0.0, t / 2.0, hh + t),
-        ];
-        for (x, y, ex, ey) in walls {
-            let c = ColliderBuilder::cuboid(ex as f32, ey as f32)
-                .translation(v2(x, y))
-                .friction(cfg.physics.contact_friction as f32)
-                .restitution(cfg.physics.restitution as f32)
-                .build();
-            w.colliders.insert(c);
         }
-        w
+    }
+
+    /// The engine this world runs on.
+    pub fn engine(&self) -> PhysicsEngine {
+        match self.engine {
+            Engine::Rapier(_) => PhysicsEngine::Rapier,
+            Engine::Fast(_) => PhysicsEngine::Fast,
+        }
     }
 
     /// Add a robot at `pose`, at rest with zero wheel command. Its wheel bias is drawn
     /// from the current random stream (`reseed` redraws all biases).
     pub fn add_robot(&mut self, pose: Pose) -> RobotId {
-        let rc = &self.cfg.robot;
-        let body = RigidBodyBuilder::dynamic()
-            .translation(v2(pose.x, pose.y))
-            .rotation(pose.theta as f32)
-            .can_sleep(false)
-            .build();
-        let body = self.bodies.insert(body);
-        let col = ColliderBuilder::ball(rc.radius as f32)
-            .mass(rc.mass as f32)
-            .friction(self.cfg.physics.contact_friction as f32)
-            .restitution(self.cfg.physics.restitution as f32)
-            .build();
-        let collider = self
-            .colliders
-            .insert_with_parent(col, body, &mut self.bodies);
+        let (r, m) = (self.cfg.robot.radius, self.cfg.robot.mass);
+        on_engine!(mut self, e => e.add_robot(pose, r, m));
         let bias = noise::wheel_bias(&self.cfg.noise.actuator, &mut self.rng);
-        self.dirty = true;
         self.robots.push(Robot {
-            body,
-            collider,
             wheels: (0.0, 0.0),
             bias,
             integral: drive::DriveIntegral::default(),
@@ -234,24 +206,8 @@ impl World {
         let ok = |v: f64| v.is_finite() && v > 0.0;
         let size = if ok(size) { size } else { self.cfg.boxes.size };
         let mass = if ok(mass) { mass } else { self.cfg.boxes.mass };
-        let body = RigidBodyBuilder::dynamic()
-            .translation(v2(pose.x, pose.y))
-            .rotation(pose.theta as f32)
-            .can_sleep(false)
-            .build();
-        let body = self.bodies.insert(body);
-        let col = ColliderBuilder::cuboid((size / 2.0) as f32, (size / 2.0) as f32)
-            .mass(mass as f32)
-            .friction(self.cfg.physics.contact_friction as f32)
-            .restitution(self.cfg.physics.restitution as f32)
-            .build();
-        let collider = self
-            .colliders
-            .insert_with_parent(col, body, &mut self.bodies);
-        self.dirty = true;
+        on_engine!(mut self, e => e.add_box(pose, size, mass));
         self.boxes.push(BoxBody {
-            body,
-            collider,
             size,
             mass,
             removed: false,
@@ -260,26 +216,15 @@ impl World {
         BoxId(self.boxes.len() - 1)
     }
 
-    fn teleport(&mut self, h: RigidBodyHandle, pose: Pose) {
-        if let Some(b) = self.bodies.get_mut(h) {
-            b.set_position(Pose2::new(v2(pose.x, pose.y), pose.theta as f32), true);
-            b.set_linvel(Vector::ZERO, true);
-            b.set_angvel(0.0, true);
-        }
-        self.dirty = true;
-    }
-
     /// Teleport a robot, with zero velocity.
     pub fn set_robot_pose(&mut self, id: RobotId, pose: Pose) {
-        let h = self.robots[id.0].body;
         self.robots[id.0].integral = drive::DriveIntegral::default();
-        self.teleport(h, pose);
+        on_engine!(mut self, e => e.set_robot_pose(id.0, pose));
     }
 
     /// Teleport a box, with zero velocity.
     pub fn set_box_pose(&mut self, id: BoxId, pose: Pose) {
-        let h = self.boxes[id.0].body;
-        self.teleport(h, pose);
+        on_engine!(mut self, e => e.set_box_pose(id.0, pose));
         self.boxes[id.0].last_pose = pose;
     }
 
@@ -317,85 +262,32 @@ impl World {
 
     /// Advance one physics step of `dt` seconds.
     pub fn step(&mut self) {
-        // Same collision state whether or not a scan came first after a teleport.
-        self.refresh_queries();
+        if let Engine::Rapier(e) = &mut self.engine {
+            // Same collision state whether or not a scan came first after a teleport.
+            e.refresh_queries();
+        }
         let dt = self.cfg.physics.dt;
-        let g = self.cfg.physics.gravity;
-        let rc = self.cfg.robot.clone();
+        let rc = &self.cfg.robot;
         let an = &self.cfg.noise.actuator;
-        for r in &mut self.robots {
-            let (vl, vr) = noise::noisy_wheels(an, r.wheels, r.bias, &mut self.rng);
-            let Some(b) = self.bodies.get_mut(r.body) else {
+        for (i, r) in self.robots.iter_mut().enumerate() {
+            let wheels = noise::noisy_wheels(an, r.wheels, r.bias, &mut self.rng);
+            let Some(state) = on_engine!(self, e => e.robot_state(i)) else {
                 continue;
             };
-            let v = b.linvel();
-            let (vx, vy) = (v.x as f64, v.y as f64);
-            let omega = b.angvel() as f64;
-            let theta = b.rotation().angle() as f64;
-            // Torque first, to predict the spin over this step: the body frame for
-            // the forces is the heading at mid-step, which is the direction of the
-            // exact chord of equation (1).
-            let (_, w_t) = drive::wheels_to_twist(vl, vr, rc.wheel_base);
-            let tau = rc.drive_time_constant.max(dt);
-            let w_pred = omega + (w_t - omega) * (dt / tau);
-            let phi = theta + 0.5 * w_pred * dt;
-            let (s, c) = phi.sin_cos();
-            let v_fwd = vx * c + vy * s;
-            let v_lat = -vx * s + vy * c;
-            let f = drive::wheel_forces(&rc, dt, vl, vr, v_fwd, v_lat, omega, &mut r.integral);
-            let fx = f.forward * c - f.lateral * s;
-            let fy = f.forward * s + f.lateral * c;
-            // add_force accumulates across steps in rapier 0.36: reset first.
-            b.reset_forces(false);
-            b.reset_torques(false);
-            b.add_force(v2(fx, fy), true);
-            b.add_torque(f.torque as f32, true);
+            let (fx, fy, t) = drive::body_forces(rc, dt, wheels, state, &mut r.integral);
+            on_engine!(mut self, e => e.set_robot_force(i, fx, fy, t));
         }
-        let bc = &self.cfg.boxes;
-        for bx in &self.boxes {
+        for (k, bx) in self.boxes.iter().enumerate() {
             if bx.removed {
                 continue;
             }
-            let Some(b) = self.bodies.get_mut(bx.body) else {
+            let Some((vx, vy, omega, _)) = on_engine!(self, e => e.box_state(k)) else {
                 continue;
             };
-            let v = b.linvel();
-            let (vx, vy) = (v.x as f64, v.y as f64);
-            let speed = (vx * vx + vy * vy).sqrt();
-            let omega = b.angvel() as f64;
-            // Coulomb floor friction against the motion, never more than what stops
-            // the box within this step (so friction alone cannot reverse it).
-            let f_max = bc.floor_friction * bx.mass * g;
-            let (mut fx, mut fy) = (0.0, 0.0);
-            if speed > 0.0 {
-                let f = f_max.min(bx.mass * speed / dt);
-                fx = -f * vx / speed;
-                fy = -f * vy / speed;
-            }
-            let inertia = bx.mass * bx.size * bx.size / 6.0;
-            let t_max = f_max * bc.spin_friction_arm * bx.size;
-            let torque = -omega.signum() * t_max.min(inertia * omega.abs() / dt);
-            b.reset_forces(false);
-            b.reset_torques(false);
-            b.add_force(v2(fx, fy), true);
-            b.add_torque(if omega == 0.0 { 0.0 } else { torque as f32 }, true);
+            let (fx, fy, t) = box_floor_friction(&self.cfg, bx.mass, bx.size, (vx, vy, omega));
+            on_engine!(mut self, e => e.set_box_force(k, fx, fy, t));
         }
-        self.pipeline.step(
-            Vector::ZERO,
-            &self.params,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &(),
-        );
-        self.dirty = false;
+        on_engine!(mut self, e => e.step());
         self.steps += 1;
         self.time = self.steps as f64 * dt;
     }
@@ -415,56 +307,13 @@ impl World {
         self.steps
     }
 
-    /// Bring the ray-cast structures up to date after bodies were added, moved or
-    /// removed without a step (rapier updates them only inside a step).
-    fn refresh_queries(&mut self) {
-        if !self.dirty {
-            return;
-        }
-        CollisionPipeline::new().step(
-            self.params.prediction_distance(),
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &(),
-            &(),
-        );
-        self.dirty = false;
-    }
-
     /// Exact distances (m) along each beam of robot `id`, from its centre, to the
     /// nearest wall, robot or box (never itself, never the nest, never a delivered
     /// box); `range_max` when nothing is within range. `out` gets one value per beam
     /// (extra entries untouched).
     pub fn scan_exact(&mut self, id: RobotId, out: &mut [f64]) {
-        self.refresh_queries();
-        let r = &self.robots[id.0];
-        let Some(b) = self.bodies.get(r.body) else {
-            return;
-        };
-        let origin = b.translation();
-        let theta = b.rotation().angle() as f64;
         let range = self.cfg.lidar.range_max;
-        let enabled = |_h: ColliderHandle, c: &Collider| c.is_enabled();
-        let filter = QueryFilter::default()
-            .exclude_collider(r.collider)
-            .predicate(&enabled);
-        let qp = self.broad_phase.as_query_pipeline(
-            self.narrow_phase.query_dispatcher(),
-            &self.bodies,
-            &self.colliders,
-            filter,
-        );
-        for (o, &off) in out.iter_mut().zip(&self.beams) {
-            let (s, c) = (theta + off).sin_cos();
-            let ray = Ray::new(origin, v2(c, s));
-            *o = match qp.cast_ray(&ray, range as f32, true) {
-                Some((_, toi)) => (toi as f64).min(range),
-                None => range,
-            };
-        }
+        on_engine!(mut self, e => e.scan_exact(id.0, &self.beams, range, out));
     }
 
     /// One LiDAR scan of robot `id`: [`World::scan_exact`] plus the beam-mixture noise
@@ -485,30 +334,14 @@ impl World {
         self.beams.len()
     }
 
-    fn pose_of(&self, h: RigidBodyHandle) -> Pose {
-        match self.bodies.get(h) {
-            Some(b) => {
-                let t = b.translation();
-                Pose::new(t.x as f64, t.y as f64, b.rotation().angle() as f64)
-            }
-            None => Pose::new(f64::NAN, f64::NAN, f64::NAN),
-        }
-    }
-
     /// A robot's pose.
     pub fn robot_pose(&self, id: RobotId) -> Pose {
-        self.pose_of(self.robots[id.0].body)
+        on_engine!(self, e => e.robot_pose(id.0))
     }
 
     /// A robot's world-frame velocity: (vx, vy) (m/s) and spin ω (rad/s).
     pub fn robot_velocity(&self, id: RobotId) -> (f64, f64, f64) {
-        match self.bodies.get(self.robots[id.0].body) {
-            Some(b) => {
-                let v = b.linvel();
-                (v.x as f64, v.y as f64, b.angvel() as f64)
-            }
-            None => (0.0, 0.0, 0.0),
-        }
+        on_engine!(self, e => e.robot_velocity(id.0))
     }
 
     /// A box's pose (its last pose if it was removed).
@@ -517,19 +350,16 @@ impl World {
         if bx.removed {
             bx.last_pose
         } else {
-            self.pose_of(bx.body)
+            on_engine!(self, e => e.box_pose(id.0))
         }
     }
 
     /// A box's world-frame velocity: (vx, vy) (m/s) and spin ω (rad/s).
     pub fn box_velocity(&self, id: BoxId) -> (f64, f64, f64) {
-        let bx = &self.boxes[id.0];
-        match self.bodies.get(bx.body) {
-            Some(b) if !bx.removed => {
-                let v = b.linvel();
-                (v.x as f64, v.y as f64, b.angvel() as f64)
-            }
-            _ => (0.0, 0.0, 0.0),
+        if self.boxes[id.0].removed {
+            (0.0, 0.0, 0.0)
+        } else {
+            on_engine!(self, e => e.box_velocity(id.0))
         }
     }
 
@@ -560,13 +390,7 @@ impl World {
         let bx = &mut self.boxes[id.0];
         bx.removed = true;
         bx.last_pose = pose;
-        if let Some(b) = self.bodies.get_mut(bx.body) {
-            b.set_enabled(false);
-        }
-        if let Some(c) = self.colliders.get_mut(bx.collider) {
-            c.set_enabled(false);
-        }
-        self.dirty = true;
+        on_engine!(mut self, e => e.remove_box(id.0));
     }
 
     /// Whether a box was removed.

@@ -1,10 +1,9 @@
 //! Smoke test: a world builds, a robot drives forward, a scan sees the wall.
 mod common;
-use forage_sim::{Pose, World};
+use forage_sim::{PhysicsEngine, Pose, World};
 
-#[test]
-fn robot_drives_forward_and_sees_wall() {
-    let cfg = common::quiet();
+fn robot_drives_forward_and_sees_wall(e: PhysicsEngine) {
+    let cfg = common::quiet_on(e);
     let mut w = World::new(&cfg);
     let r = w.add_robot(Pose::new(0.0, 0.0, 0.0));
     w.set_command(r, 0.2, 0.0);
@@ -20,3 +19,5 @@ fn robot_drives_forward_and_sees_wall() {
     // Beam 6 points straight ahead at the east wall (x = 2.5).
     assert!((scan[6] - (2.5 - p.x)).abs() < 1e-3, "scan = {scan:?}");
 }
+
+on_both_engines!(robot_drives_forward_and_sees_wall);

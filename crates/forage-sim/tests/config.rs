@@ -109,3 +109,21 @@ fn validate_alone_names_the_field() {
     let e = c.validate().unwrap_err();
     assert_eq!(e.field(), Some("world.boxes.floor_friction"));
 }
+
+#[test]
+fn engine_is_chosen_in_the_config() {
+    use forage_sim::PhysicsEngine;
+    assert_eq!(WorldConfig::default().physics.engine, PhysicsEngine::Rapier);
+    let c = WorldConfig::from_toml_str("[world.physics]\nengine = \"fast\"\n", "x.toml").unwrap();
+    assert_eq!(c.physics.engine, PhysicsEngine::Fast);
+    assert_eq!(forage_sim::World::new(&c).engine(), PhysicsEngine::Fast);
+    assert_eq!(
+        WorldConfig::from_toml_str(&c.to_toml_string(), "x.toml").unwrap(),
+        c
+    );
+    let m = err("[world.physics]\nengine = \"box2d\"\n").to_string();
+    assert!(
+        m.starts_with("scene.toml: ") && m.contains("fast") && m.contains("rapier"),
+        "names the choices: {m}"
+    );
+}

@@ -1,11 +1,12 @@
 //! Same seed → bit-identical trajectories; another seed differs (noise on); a clone
 //! of a prepared world behaves exactly like the original.
+mod common;
 use forage_sim::noise::SimRng;
-use forage_sim::{BoxId, Pose, RobotId, World, WorldConfig};
+use forage_sim::{BoxId, PhysicsEngine, Pose, RobotId, World};
 use rand::{RngExt, SeedableRng};
 
-fn prepared() -> World {
-    let cfg = WorldConfig::default();
+fn prepared(e: PhysicsEngine) -> World {
+    let cfg = common::on(e);
     let mut w = World::new(&cfg);
     for i in 0..3 {
         w.add_robot(Pose::new(-0.2 + 0.2 * i as f64, 0.0, 1.0));
@@ -44,17 +45,17 @@ fn trace(mut w: World, seed: u64) -> Vec<u64> {
     out
 }
 
-#[test]
-fn same_seed_identical_other_seed_differs() {
-    let base = prepared();
+fn same_seed_identical_other_seed_differs(e: PhysicsEngine) {
+    let base = prepared(e);
     let a = trace(base.clone(), 42);
     let b = trace(base.clone(), 42);
     assert_eq!(a, b, "same seed must give bit-identical trajectories");
     let c = trace(base.clone(), 43);
     assert_ne!(a, c, "another seed must differ with noise on");
     // A freshly built world and a clone of a used one give the same episode.
-    assert_eq!(trace(prepared(), 42), a);
-    let mut used = prepared();
+    assert_eq!(trace(prepared(e), 42), a);
+    let mut used = prepared(e);
+    used.set_command(RobotId(0), 0.2, 0.0);
     for _ in 0..10 {
         used.step();
     }
@@ -68,8 +69,8 @@ fn same_seed_identical_other_seed_differs() {
 }
 
 /// Poses over an episode where each robot scans every `scan_every` steps (0: never).
-fn motion(scan_every: usize) -> Vec<u64> {
-    let mut w = prepared();
+fn motion(e: PhysicsEngine, scan_every: usize) -> Vec<u64> {
+    let mut w = prepared(e);
     w.reseed(8);
     let mut out = Vec::new();
     let mut scan = [0.0; 13];
@@ -93,11 +94,31 @@ fn motion(scan_every: usize) -> Vec<u64> {
     out
 }
 
-#[test]
-fn scanning_never_changes_motion() {
+fn scanning_never_changes_motion(e: PhysicsEngine) {
     // LiDAR noise has its own stream, and a scan right after a reset refreshes the
     // collision state exactly as the next step would.
-    let never = motion(0);
-    assert_eq!(motion(1), never);
-    assert_eq!(motion(4), never);
+    let never = motion(e, 0);
+    assert_eq!(motion(e, 1), never);
+    assert_eq!(motion(e, 4), never);
 }
+
+/// The fast engine is bit-identical across threads: worlds stepped on two threads
+/// at once give the trace of one stepped alone.
+fn same_trace_on_other_threads(e: PhysicsEngine) {
+    let alone = trace(prepared(e), 42);
+    let traces: Vec<Vec<u64>> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..2)
+            .map(|_| s.spawn(move || trace(prepared(e), 42)))
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for t in traces {
+        assert_eq!(t, alone);
+    }
+}
+
+on_both_engines!(
+    same_seed_identical_other_seed_differs,
+    scanning_never_changes_motion,
+    same_trace_on_other_threads,
+);

@@ -9,7 +9,7 @@
 //! over 5 s, i.e. 0.5 % of a 1 m path (rapier runs in f32; observed errors are
 //! 0.02–2.5 mm and 0.01–1.5 mrad).
 mod common;
-use forage_sim::{drive, Pose, World};
+use forage_sim::{drive, PhysicsEngine, Pose, World};
 
 const T0: f64 = 1.5;
 const T: f64 = 5.0;
@@ -37,8 +37,8 @@ fn equation_1(p: Pose, v: f64, w: f64, dt: f64) -> Pose {
 }
 
 /// Simulated vs equation (1); returns (position error m, heading error rad).
-fn compare(vl: f64, vr: f64, start: Pose) -> (f64, f64) {
-    let cfg = common::quiet();
+fn compare(e: PhysicsEngine, vl: f64, vr: f64, start: Pose) -> (f64, f64) {
+    let cfg = common::quiet_on(e);
     let mut w = World::new(&cfg);
     let r = w.add_robot(start);
     w.set_wheel_speeds(r, vl, vr);
@@ -56,46 +56,41 @@ fn compare(vl: f64, vr: f64, start: Pose) -> (f64, f64) {
     let want = equation_1(p0, v, om, n as f64 * w.dt());
     let e_pos = (p1.x - want.x).hypot(p1.y - want.y);
     let e_ang = common::ang_diff(p1.theta, want.theta).abs();
-    eprintln!("vl={vl} vr={vr}: sim {p1:?} eq(1) {want:?}: {e_pos:.2e} m, {e_ang:.2e} rad");
+    eprintln!("{e:?} vl={vl} vr={vr}: sim {p1:?} eq(1) {want:?}: {e_pos:.2e} m, {e_ang:.2e} rad");
     (e_pos, e_ang)
 }
 
-fn check(vl: f64, vr: f64, start: Pose) {
-    let (e_pos, e_ang) = compare(vl, vr, start);
+fn check(e: PhysicsEngine, vl: f64, vr: f64, start: Pose) {
+    let (e_pos, e_ang) = compare(e, vl, vr, start);
     assert!(e_pos < POS_TOL, "position error {e_pos} m ≥ {POS_TOL} m");
     assert!(e_ang < ANG_TOL, "heading error {e_ang} rad ≥ {ANG_TOL} rad");
 }
 
-#[test]
-fn straight_line() {
+fn straight_line(e: PhysicsEngine) {
     // 0.25 m/s for 5 s from (−1.5, −0.5) heading 30°: stays inside the arena.
-    check(0.25, 0.25, Pose::new(-1.5, -0.5, 30f64.to_radians()));
+    check(e, 0.25, 0.25, Pose::new(-1.5, -0.5, 30f64.to_radians()));
 }
 
-#[test]
-fn spin_in_place() {
-    check(-0.2, 0.2, Pose::new(0.3, -0.2, 1.0));
-    check(0.3, -0.3, Pose::new(0.0, 0.0, -2.0));
+fn spin_in_place(e: PhysicsEngine) {
+    check(e, -0.2, 0.2, Pose::new(0.3, -0.2, 1.0));
+    check(e, 0.3, -0.3, Pose::new(0.0, 0.0, -2.0));
 }
 
-#[test]
-fn pivot_on_one_wheel() {
+fn pivot_on_one_wheel(e: PhysicsEngine) {
     // v_l = 0: rotation about the left wheel (R = b/2).
-    check(0.0, 0.2, Pose::new(0.5, 0.5, 0.0));
-    check(0.15, 0.0, Pose::new(-0.5, 0.5, 2.0));
+    check(e, 0.0, 0.2, Pose::new(0.5, 0.5, 0.0));
+    check(e, 0.15, 0.0, Pose::new(-0.5, 0.5, 2.0));
 }
 
-#[test]
-fn general_arc() {
+fn general_arc(e: PhysicsEngine) {
     // R = (b/2)(vr+vl)/(vr−vl) = 0.08·0.4/0.1 = 0.32 m.
-    check(0.15, 0.25, Pose::new(0.0, 0.0, 0.5));
-    check(0.3, 0.1, Pose::new(0.2, -0.3, -1.0));
+    check(e, 0.15, 0.25, Pose::new(0.0, 0.0, 0.5));
+    check(e, 0.3, 0.1, Pose::new(0.2, -0.3, -1.0));
 }
 
-#[test]
-fn transient_is_short() {
+fn transient_is_short(e: PhysicsEngine) {
     // After T0 the speed must be the commanded one (the comparison above relies on it).
-    let cfg = common::quiet();
+    let cfg = common::quiet_on(e);
     let mut w = World::new(&cfg);
     let r = w.add_robot(Pose::new(0.0, 0.0, 0.0));
     w.set_wheel_speeds(r, 0.3, 0.3);
@@ -108,3 +103,11 @@ fn transient_is_short() {
         "{vx} {vy} {om}"
     );
 }
+
+on_both_engines!(
+    straight_line,
+    spin_in_place,
+    pivot_on_one_wheel,
+    general_arc,
+    transient_is_short
+);

@@ -1,6 +1,8 @@
 //! LiDAR against analytic distances (noise off), beam sides, range limit.
 mod common;
-use forage_sim::{Pose, World, PAPER_LIDAR_ANGLES_DEG};
+use forage_sim::noise::SimRng;
+use forage_sim::{PhysicsEngine, Pose, World, PAPER_LIDAR_ANGLES_DEG};
+use rand::{RngExt, SeedableRng};
 use std::f64::consts::FRAC_PI_4;
 
 const TOL: f64 = 1e-4; // m; rapier is f32 (~1e-7 relative), so 0.1 mm is generous
@@ -30,9 +32,8 @@ fn scan_of(w: &mut World, r: forage_sim::RobotId) -> [f64; 13] {
     s
 }
 
-#[test]
-fn walls_match_analytic_distances() {
-    let cfg = common::quiet();
+fn walls_match_analytic_distances(e: PhysicsEngine) {
+    let cfg = common::quiet_on(e);
     for pose in [
         Pose::new(0.0, 0.0, 0.0),
         Pose::new(1.2, -0.7, 2.3),
@@ -53,9 +54,8 @@ fn walls_match_analytic_distances() {
     }
 }
 
-#[test]
-fn box_distance_axis_aligned_and_rotated() {
-    let cfg = common::quiet();
+fn box_distance_axis_aligned_and_rotated(e: PhysicsEngine) {
+    let cfg = common::quiet_on(e);
     let mut w = World::new(&cfg);
     let r = w.add_robot(Pose::new(0.0, 0.0, 0.0));
     let b = w.add_box(Pose::new(1.0, 0.0, 0.0), 0.2, 1.0);
@@ -70,9 +70,8 @@ fn box_distance_axis_aligned_and_rotated() {
     assert!((s[1] - 2.5).abs() < TOL);
 }
 
-#[test]
-fn other_robot_distance_and_never_self() {
-    let cfg = common::quiet();
+fn other_robot_distance_and_never_self(e: PhysicsEngine) {
+    let cfg = common::quiet_on(e);
     let mut w = World::new(&cfg);
     let r = w.add_robot(Pose::new(0.0, 0.0, 0.0));
     let _other = w.add_robot(Pose::new(0.0, 1.0, 0.0));
@@ -83,9 +82,8 @@ fn other_robot_distance_and_never_self() {
     assert!(s.iter().all(|&d| d > 0.5), "{s:?}");
 }
 
-#[test]
-fn beam0_left_beam12_right() {
-    let cfg = common::quiet();
+fn beam0_left_beam12_right(e: PhysicsEngine) {
+    let cfg = common::quiet_on(e);
     for heading in [0.0, 1.0, -2.5] {
         let mut w = World::new(&cfg);
         let r = w.add_robot(Pose::new(0.0, 0.0, heading));
@@ -126,9 +124,8 @@ fn beam0_left_beam12_right() {
     }
 }
 
-#[test]
-fn beyond_range_reads_max() {
-    let mut cfg = common::quiet();
+fn beyond_range_reads_max(e: PhysicsEngine) {
+    let mut cfg = common::quiet_on(e);
     cfg.arena.width = 10.0;
     cfg.arena.height = 10.0;
     let mut w = World::new(&cfg);
@@ -144,9 +141,8 @@ fn beyond_range_reads_max() {
     assert!((s[6] - 3.5).abs() < TOL, "{}", s[6]);
 }
 
-#[test]
-fn removed_box_is_not_seen() {
-    let cfg = common::quiet();
+fn removed_box_is_not_seen(e: PhysicsEngine) {
+    let cfg = common::quiet_on(e);
     let mut w = World::new(&cfg);
     let r = w.add_robot(Pose::new(0.0, 0.0, 0.0));
     let b = w.add_box(Pose::new(1.0, 0.0, 0.0), 0.2, 1.0);
@@ -158,4 +154,85 @@ fn removed_box_is_not_seen() {
     let s = scan_of(&mut w, r);
     assert!((s[6] - 2.5).abs() < TOL, "{}", s[6]);
     assert!(w.snapshot().boxes[0].delivered);
+}
+
+on_both_engines!(
+    walls_match_analytic_distances,
+    box_distance_axis_aligned_and_rotated,
+    other_robot_distance_and_never_self,
+    beam0_left_beam12_right,
+    beyond_range_reads_max,
+    removed_box_is_not_seen
+);
+
+/// Noise-free scans of every robot agree between the engines on random scenes:
+/// robots and boxes anywhere (touching, overlapping, against walls), boxes at any
+/// rotation, one of them delivered.
+#[test]
+fn engines_agree_on_random_scenes() {
+    let mut rng = SimRng::seed_from_u64(16);
+    let mut worst = 0.0f64;
+    let mut compared = 0;
+    for scene in 0..300 {
+        let n_robots = rng.random_range(1..=10usize);
+        let n_boxes = rng.random_range(0..=3usize);
+        let robots: Vec<Pose> = (0..n_robots)
+            .map(|_| {
+                Pose::new(
+                    rng.random_range(-2.4..2.4),
+                    rng.random_range(-2.4..2.4),
+                    rng.random_range(-3.2..3.2),
+                )
+            })
+            .collect();
+        let boxes: Vec<(Pose, f64)> = (0..n_boxes)
+            .map(|_| {
+                (
+                    Pose::new(
+                        rng.random_range(-2.2..2.2),
+                        rng.random_range(-2.2..2.2),
+                        rng.random_range(-3.2..3.2),
+                    ),
+                    rng.random_range(0.1..0.4),
+                )
+            })
+            .collect();
+        let remove = n_boxes > 0 && rng.random_bool(0.3);
+        let scans: Vec<Vec<[f64; 13]>> = [PhysicsEngine::Rapier, PhysicsEngine::Fast]
+            .into_iter()
+            .map(|e| {
+                let mut w = World::new(&common::quiet_on(e));
+                for p in &robots {
+                    w.add_robot(*p);
+                }
+                for (p, size) in &boxes {
+                    w.add_box(*p, *size, 1.0);
+                }
+                if remove {
+                    w.remove_box(forage_sim::BoxId(0));
+                }
+                (0..n_robots)
+                    .map(|i| {
+                        let mut s = [f64::NAN; 13];
+                        w.scan_exact(forage_sim::RobotId(i), &mut s);
+                        s
+                    })
+                    .collect()
+            })
+            .collect();
+        for (i, (a, b)) in scans[0].iter().zip(&scans[1]).enumerate() {
+            for k in 0..13 {
+                let d = (a[k] - b[k]).abs();
+                worst = worst.max(d);
+                compared += 1;
+                assert!(
+                    d < TOL,
+                    "scene {scene} robot {i} beam {k}: rapier {} fast {} ({robots:?}, {boxes:?})",
+                    a[k],
+                    b[k]
+                );
+            }
+        }
+    }
+    eprintln!("{compared} beams, largest difference {worst:.2e} m");
 }

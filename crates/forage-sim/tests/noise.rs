@@ -1,7 +1,7 @@
 //! Noise statistics match the models; noise off is exact.
 mod common;
 use forage_sim::noise::{lidar_reading, noisy_wheels, wheel_bias, SimRng};
-use forage_sim::{LidarNoiseConfig, Pose, World, WorldConfig};
+use forage_sim::{LidarNoiseConfig, PhysicsEngine, Pose, World, WorldConfig};
 use rand::SeedableRng;
 
 const N: usize = 200_000;
@@ -62,9 +62,8 @@ fn lidar_mixture_statistics() {
     );
 }
 
-#[test]
-fn world_scans_follow_the_model_and_noise_off_is_exact() {
-    let mut cfg = WorldConfig::default();
+fn world_scans_follow_the_model_and_noise_off_is_exact(e: PhysicsEngine) {
+    let mut cfg = common::on(e);
     cfg.noise.actuator.enabled = false;
     let mut w = World::new(&cfg);
     let r = w.add_robot(Pose::new(0.0, 0.0, 0.0));
@@ -90,7 +89,7 @@ fn world_scans_follow_the_model_and_noise_off_is_exact() {
     let mean = sum6 / n as f64;
     assert!((mean - want).abs() < 0.02, "beam 6 mean {mean} vs {want}");
 
-    let mut quiet = World::new(&common::quiet());
+    let mut quiet = World::new(&common::quiet_on(e));
     let r = quiet.add_robot(Pose::new(0.0, 0.0, 0.0));
     quiet.reseed(3);
     for _ in 0..100 {
@@ -136,10 +135,9 @@ fn wheel_noise_statistics() {
     assert_eq!(wheel_bias(&cfg, &mut rng), (0.0, 0.0));
 }
 
-#[test]
-fn actuator_noise_perturbs_motion_only_when_on() {
+fn actuator_noise_perturbs_motion_only_when_on(e: PhysicsEngine) {
     let run = |on: bool, seed: u64| {
-        let mut cfg = common::quiet();
+        let mut cfg = common::quiet_on(e);
         cfg.noise.actuator.enabled = on;
         let mut w = World::new(&cfg);
         let r = w.add_robot(Pose::new(-1.0, 0.0, 0.0));
@@ -162,3 +160,8 @@ fn actuator_noise_perturbs_motion_only_when_on() {
         "bias should curve the path: {on:?}"
     );
 }
+
+on_both_engines!(
+    world_scans_follow_the_model_and_noise_off_is_exact,
+    actuator_noise_perturbs_motion_only_when_on,
+);

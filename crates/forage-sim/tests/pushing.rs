@@ -1,11 +1,11 @@
 //! Pushing: a robot moves a box, heavier boxes move less, a box left alone stops.
 mod common;
-use forage_sim::{Pose, World};
+use forage_sim::{PhysicsEngine, Pose, World};
 
 /// A robot 0.2 m behind a box drives forward at `v` for `secs`; returns (world,
 /// box displacement along x).
-fn push(mass: f64, v: f64, secs: f64) -> (World, f64) {
-    push_with(common::quiet(), mass, v, secs)
+fn push(e: PhysicsEngine, mass: f64, v: f64, secs: f64) -> (World, f64) {
+    push_with(common::quiet_on(e), mass, v, secs)
 }
 
 fn push_with(cfg: forage_sim::WorldConfig, mass: f64, v: f64, secs: f64) -> (World, f64) {
@@ -20,9 +20,8 @@ fn push_with(cfg: forage_sim::WorldConfig, mass: f64, v: f64, secs: f64) -> (Wor
     (w, d)
 }
 
-#[test]
-fn robot_driving_into_box_moves_it() {
-    let (w, d) = push(1.0, 0.3, 4.0);
+fn robot_driving_into_box_moves_it(e: PhysicsEngine) {
+    let (w, d) = push(e, 1.0, 0.3, 4.0);
     eprintln!("1 kg box pushed {d:.3} m in 4 s");
     // The robot reaches the box after ~0.7 s; the box must then move a good part of
     // what the robot would cover free (0.3 m/s × 3.3 s ≈ 1 m), and stay on course.
@@ -30,20 +29,19 @@ fn robot_driving_into_box_moves_it() {
     assert!(w.box_pose(forage_sim::BoxId(0)).y.abs() < 0.05);
 }
 
-#[test]
-fn lone_pusher_keeps_its_speed_within_its_force_limit() {
+fn lone_pusher_keeps_its_speed_within_its_force_limit(e: PhysicsEngine) {
     // 1 kg box: floor friction 2.45 N < 3 N of drive force. The PI wheel loop holds
     // the commanded 0.15 m/s under that load; a proportional loop alone cannot even
     // start the box (0.65 kg × 0.15 m/s / 0.05 s = 1.95 N < 2.45 N).
     let secs = 6.0;
-    let (w, d) = push(1.0, 0.15, secs);
+    let (w, d) = push(e, 1.0, 0.15, secs);
     let (vx, _, _) = w.box_velocity(forage_sim::BoxId(0));
     eprintln!("PI: box moved {d:.3} m, speed {vx:.3} m/s");
     assert!(
         vx > 0.135 && vx < 0.16,
         "box speed {vx} m/s, commanded 0.15"
     );
-    let mut p_only = common::quiet();
+    let mut p_only = common::quiet_on(e);
     p_only.robot.drive_integral_time = 0.0;
     let (w, d_p) = push_with(p_only, 1.0, 0.15, secs);
     let (vx_p, _, _) = w.box_velocity(forage_sim::BoxId(0));
@@ -51,10 +49,9 @@ fn lone_pusher_keeps_its_speed_within_its_force_limit() {
     assert!(vx_p < 0.05 && d_p < 0.5 * d, "P-only {d_p} m vs PI {d} m");
 }
 
-#[test]
-fn heavier_box_moves_less() {
-    let (_, d_light) = push(0.5, 0.3, 4.0);
-    let (_, d_heavy) = push(2.0, 0.3, 4.0);
+fn heavier_box_moves_less(e: PhysicsEngine) {
+    let (_, d_light) = push(e, 0.5, 0.3, 4.0);
+    let (_, d_heavy) = push(e, 2.0, 0.3, 4.0);
     eprintln!("0.5 kg: {d_light:.3} m, 2 kg: {d_heavy:.3} m");
     assert!(d_light > 0.3, "the light box should move: {d_light}");
     assert!(
@@ -63,9 +60,8 @@ fn heavier_box_moves_less() {
     );
 }
 
-#[test]
-fn pushed_box_comes_to_rest() {
-    let (mut w, _) = push(1.0, 0.3, 3.0);
+fn pushed_box_comes_to_rest(e: PhysicsEngine) {
+    let (mut w, _) = push(e, 1.0, 0.3, 3.0);
     let b = forage_sim::BoxId(0);
     let r = forage_sim::RobotId(0);
     assert!(
@@ -92,10 +88,9 @@ fn pushed_box_comes_to_rest() {
     assert!((p1.x - p0.x).hypot(p1.y - p0.y) < 1e-5 && (p1.theta - p0.theta).abs() < 1e-5);
 }
 
-#[test]
-fn spinning_box_stops() {
+fn spinning_box_stops(e: PhysicsEngine) {
     // A robot hits a box off-centre: the box turns, and its spin dies out alone.
-    let cfg = common::quiet();
+    let cfg = common::quiet_on(e);
     let mut w = World::new(&cfg);
     let r = w.add_robot(Pose::new(-1.0, 0.08, 0.0));
     let b = w.add_box(Pose::new(-0.6, 0.0, 0.0), 0.2, 0.5);
@@ -120,6 +115,34 @@ fn spinning_box_stops() {
     assert!(om.abs() < 1e-6, "spin {om}");
 }
 
+/// `n` robots side by side behind a 0.4 m, 2 kg box drive at 0.15 m/s for 6 s;
+/// the box's displacement along x.
+fn team_push(e: PhysicsEngine, n: usize) -> f64 {
+    let cfg = common::quiet_on(e);
+    let mut w = World::new(&cfg);
+    let b = w.add_box(Pose::new(-0.5, 0.0, 0.0), 0.4, 2.0);
+    for k in 0..n {
+        let y = if n == 1 { 0.0 } else { -0.11 + 0.22 * k as f64 };
+        let r = w.add_robot(Pose::new(-0.85, y, 0.0));
+        w.set_wheel_speeds(r, 0.15, 0.15);
+    }
+    for _ in 0..360 {
+        w.step();
+    }
+    w.box_pose(b).x + 0.5
+}
+
+fn two_robots_push_what_one_cannot(e: PhysicsEngine) {
+    // Floor friction 0.25 × 2 kg × g = 4.9 N: more than one robot's 3 N, less
+    // than two robots' 6 N. One robot only makes the box creep (explicit friction,
+    // see the model notes); two push it at nearly their commanded speed.
+    let one = team_push(e, 1);
+    let two = team_push(e, 2);
+    eprintln!("{e:?}: one robot {one:.3} m, two {two:.3} m in 6 s");
+    assert!(two > 0.6, "two robots moved the box only {two} m");
+    assert!(one < 0.25 * two, "one robot {one} m vs two {two} m");
+}
+
 /// A robot pushing a 1 kg box at walking pace, commanded to turn hard (its
 /// target behind it), heading change after `secs`.
 fn turn_while_pushing(cfg: forage_sim::WorldConfig, secs: f64) -> f64 {
@@ -136,17 +159,26 @@ fn turn_while_pushing(cfg: forage_sim::WorldConfig, secs: f64) -> f64 {
     t.sin().atan2(t.cos()).abs()
 }
 
-#[test]
-fn robot_pushing_a_box_can_still_turn_away() {
+fn robot_pushing_a_box_can_still_turn_away(e: PhysicsEngine) {
     // The bug this guards against: with robot–box friction 0.3 a robot in this
     // state stayed locked on the box face (heading within 0.15 rad for 6 s) and
     // drove the box into the wall while its target lay behind it.
-    let turned = turn_while_pushing(common::quiet(), 2.0);
+    let turned = turn_while_pushing(common::quiet_on(e), 2.0);
     eprintln!("turned {turned:.2} rad in 2 s");
     assert!(turned > 1.0, "robot turned only {turned} rad while pushing");
-    let mut sticky = common::quiet();
+    let mut sticky = common::quiet_on(e);
     sticky.physics.contact_friction = 0.3;
     let locked = turn_while_pushing(sticky, 2.0);
     eprintln!("with friction 0.3: turned {locked:.2} rad in 2 s");
     assert!(locked < 0.3, "friction 0.3 should lock the turn: {locked}");
 }
+
+on_both_engines!(
+    two_robots_push_what_one_cannot,
+    robot_driving_into_box_moves_it,
+    lone_pusher_keeps_its_speed_within_its_force_limit,
+    heavier_box_moves_less,
+    pushed_box_comes_to_rest,
+    spinning_box_stops,
+    robot_pushing_a_box_can_still_turn_away
+);

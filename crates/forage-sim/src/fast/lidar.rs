@@ -1,0 +1,89 @@
+//! Analytic ray casts: a beam from a robot's centre against the other robots
+//! (circles), the boxes not yet delivered (oriented squares) and the walls.
+//!
+//! Shapes are solid, as in rapier's casts with `solid = true`: a ray starting
+//! inside a shape hits it at distance 0.
+use super::{Body, Shape};
+
+/// Distance along the unit ray (ox, oy) + t·(dx, dy) to the first wall, from
+/// inside the arena [−hw, hw] × [−hh, hh]: where the ray leaves that rectangle,
+/// which is a point on the wall boxes' inner faces (their corners overlap, so no
+/// ray escapes between them). `None` if the origin is not strictly inside.
+#[inline]
+pub(super) fn walls(hw: f64, hh: f64, ox: f64, oy: f64, dx: f64, dy: f64) -> Option<f64> {
+    if !(ox.abs() < hw && oy.abs() < hh) {
+        return None;
+    }
+    let mut t = f64::INFINITY;
+    if dx > 0.0 {
+        t = t.min((hw - ox) / dx);
+    } else if dx < 0.0 {
+        t = t.min((-hw - ox) / dx);
+    }
+    if dy > 0.0 {
+        t = t.min((hh - oy) / dy);
+    } else if dy < 0.0 {
+        t = t.min((-hh - oy) / dy);
+    }
+    Some(t)
+}
+
+/// Ray against an axis-aligned box centred (cx, cy) with half extents (ex, ey):
+/// entry distance (0 from inside), or ∞.
+#[inline]
+pub(super) fn aabb(
+    (cx, cy): (f64, f64),
+    (ex, ey): (f64, f64),
+    (ox, oy): (f64, f64),
+    (dx, dy): (f64, f64),
+) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+    for (o, d, c, e) in [(ox, dx, cx, ex), (oy, dy, cy, ey)] {
+        let (a, b) = (c - e - o, c + e - o);
+        if d == 0.0 {
+            if a > 0.0 || b < 0.0 {
+                return f64::INFINITY;
+            }
+        } else {
+            let inv = 1.0 / d;
+            let (t0, t1) = (a * inv, b * inv);
+            let (t0, t1) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+            lo = lo.max(t0);
+            hi = hi.min(t1);
+            if lo > hi {
+                return f64::INFINITY;
+            }
+        }
+    }
+    lo
+}
+
+/// Ray against a body's shape: entry distance (0 from inside), or ∞.
+#[inline]
+pub(super) fn body(b: &Body, ox: f64, oy: f64, dx: f64, dy: f64) -> f64 {
+    let (mx, my) = (ox - b.x, oy - b.y);
+    match b.shape {
+        Shape::Disc(r) => {
+            let p = mx * dx + my * dy;
+            let c = mx * mx + my * my - r * r;
+            if c <= 0.0 {
+                return 0.0;
+            }
+            if p > 0.0 {
+                return f64::INFINITY;
+            }
+            let disc = p * p - c;
+            if disc < 0.0 {
+                return f64::INFINITY;
+            }
+            -p - disc.sqrt()
+        }
+        Shape::Square(h) => {
+            // Into the square's frame, then a slab test.
+            let (c, s) = (b.c, b.s);
+            let (lx, ly) = (c * mx + s * my, -s * mx + c * my);
+            let (ldx, ldy) = (c * dx + s * dy, -s * dx + c * dy);
+            aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy))
+        }
+    }
+}

@@ -1,0 +1,652 @@
+//! The fast engine: rigid-body physics and ray casts specialised for this scene
+//! (discs, oriented squares, four static walls), with the same model as the
+//! rapier engine.
+//!
+//! *Why hand-written:* rapier2d is general (broad phase, islands, sleeping, handles,
+//! a query pipeline) and pays for it on a scene of four bodies: 4.8 µs per physics
+//! step for 3 robots + 1 box + 4 walls and ~280 ns per LiDAR ray, 89 % of an
+//! episode (docs/PERFORMANCE.md, 2026-12-13). Here a step is a few hundred ns and a
+//! ray a few ns: every pair is tested directly and every shape is analytic.
+//!
+//! The solver follows rapier 0.36's (itself Box2D v3's "soft step"): per step,
+//! contacts are found once at the start ([`contact`]) and warm-started from the
+//! previous step's impulses by feature id; then `physics.solver_iterations`
+//! substeps each integrate the velocities (the explicit forces set by
+//! [`crate::World`]), apply the warm start, solve the contacts with a soft
+//! (spring–damper) bias, integrate the positions and relax without bias; after the
+//! substeps a restitution pass. The softness, the largest corrective speed and the
+//! speculative margin are rapier's defaults at `length_unit = 0.1` (what the rapier
+//! engine runs with): contacts 30 Hz (60 Hz against walls), damping ratio 10, at
+//! most 0.3 m/s of push-out, contacts from 2 mm apart. Friction is Coulomb,
+//! `physics.contact_friction` for every pair (rapier averages two equal
+//! coefficients); restitution `physics.restitution`, for new contacts only (as
+//! rapier does). Everything is f64 (rapier: f32); no allocation once the contact
+//! lists have grown to the scene; one thread, a fixed order: deterministic.
+pub(crate) mod contact;
+pub(crate) mod lidar;
+
+use crate::config::WorldConfig;
+use crate::world::Pose;
+use contact::{Manifold, Walls};
+
+/// Contact softness (rapier's defaults): natural frequency (Hz), damping ratio.
+const CONTACT_HZ: f64 = 30.0;
+const STATIC_CONTACT_HZ: f64 = 60.0;
+const CONTACT_DAMPING: f64 = 10.0;
+/// rapier's `normalized_max_corrective_velocity` × `length_unit` (m/s).
+const MAX_CORRECTIVE_VELOCITY: f64 = 0.3;
+/// rapier's `normalized_prediction_distance` × `length_unit` (m): contacts are
+/// made this far apart (speculative), so approach within a step is limited.
+const MARGIN: f64 = 0.002;
+/// Wall ids follow the body ids in contact keys.
+const WALL: u32 = 1 << 15;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Shape {
+    /// Radius (m).
+    Disc(f64),
+    /// Half side (m).
+    Square(f64),
+}
+
+/// One rigid body, its forces for this step and the solver's scratch.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Body {
+    pub x: f64,
+    pub y: f64,
+    /// Heading (rad), kept in (−π, π].
+    pub th: f64,
+    /// cos θ, sin θ at the start of the step (collision and rays).
+    pub c: f64,
+    pub s: f64,
+    pub vx: f64,
+    pub vy: f64,
+    pub w: f64,
+    inv_m: f64,
+    inv_i: f64,
+    pub shape: Shape,
+    /// Radius of the bounding circle (m).
+    pub bound: f64,
+    pub enabled: bool,
+    fx: f64,
+    fy: f64,
+    torque: f64,
+    /// Pose at the start of the step, and the rotation since (cos, sin), for the
+    /// separations inside the substeps.
+    x0: f64,
+    y0: f64,
+    th0: f64,
+    qc: f64,
+    qs: f64,
+}
+
+/// A contact point prepared for the solver.
+#[derive(Clone, Copy, Debug, Default)]
+struct Contact {
+    key: u64,
+    a: u32,
+    /// `WALL` and above: a wall (static).
+    b: u32,
+    nx: f64,
+    ny: f64,
+    /// Anchors from each centre at the start of the step.
+    rax: f64,
+    ray: f64,
+    rbx: f64,
+    rby: f64,
+    /// Separation minus the anchors' offset along the normal, so the current
+    /// separation is `base + n·((dp_b + R rb) − (dp_a + R ra))`.
+    base: f64,
+    normal_mass: f64,
+    tangent_mass: f64,
+    normal_impulse: f64,
+    tangent_impulse: f64,
+    max_normal_impulse: f64,
+    /// restitution × approach speed for a new bouncy contact (else 0).
+    restitution_seed: f64,
+    is_static: bool,
+}
+
+/// Spring–damper softness for a substep `h` (Box2D v3's `b2MakeSoft`; rapier's
+/// `erp_inv_dt` and `cfm_factor` are the same numbers).
+#[derive(Clone, Copy, Debug)]
+struct Soft {
+    bias_rate: f64,
+    mass_scale: f64,
+    impulse_scale: f64,
+}
+
+impl Soft {
+    fn new(hz: f64, zeta: f64, h: f64) -> Soft {
+        let omega = std::f64::consts::TAU * hz;
+        let a1 = 2.0 * zeta + h * omega;
+        let a2 = h * omega * a1;
+        let a3 = 1.0 / (1.0 + a2);
+        Soft {
+            bias_rate: omega / a1,
+            mass_scale: a2 * a3,
+            impulse_scale: a3,
+        }
+    }
+}
+
+/// The specialised world: bodies in insertion order (robots and boxes mixed).
+#[derive(Debug)]
+pub(crate) struct FastWorld {
+    bodies: Vec<Body>,
+    robots: Vec<u32>,
+    boxes: Vec<u32>,
+    walls: Walls,
+    contacts: Vec<Contact>,
+    /// Last step's contacts, for warm starting.
+    old: Vec<Contact>,
+    /// Beam directions (cos, sin) relative to the heading.
+    beams: Vec<(f64, f64)>,
+    dt: f64,
+    substeps: usize,
+    friction: f64,
+    restitution: f64,
+    soft: Soft,
+    soft_static: Soft,
+}
+
+impl Clone for FastWorld {
+    fn clone(&self) -> FastWorld {
+        // Keep the contact lists' capacity, so a reset episode does not allocate
+        // while its contacts appear.
+        let mut contacts = Vec::with_capacity(self.contacts.capacity());
+        contacts.extend_from_slice(&self.contacts);
+        let mut old = Vec::with_capacity(self.old.capacity());
+        old.extend_from_slice(&self.old);
+        FastWorld {
+            bodies: self.bodies.clone(),
+            robots: self.robots.clone(),
+            boxes: self.boxes.clone(),
+            walls: self.walls,
+            contacts,
+            old,
+            beams: self.beams.clone(),
+            dt: self.dt,
+            substeps: self.substeps,
+            friction: self.friction,
+            restitution: self.restitution,
+            soft: self.soft,
+            soft_static: self.soft_static,
+        }
+    }
+}
+
+/// An angle in (−π, π], like rapier's `Rotation::angle`.
+fn wrap(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > PI || a <= -PI {
+        let w = a - TAU * (a / TAU).round();
+        if w <= -PI {
+            w + TAU
+        } else {
+            w
+        }
+    } else {
+        a
+    }
+}
+
+impl FastWorld {
+    /// Walls only.
+    pub(crate) fn new(cfg: &WorldConfig) -> FastWorld {
+        let substeps = cfg.physics.solver_iterations.max(1);
+        let h = cfg.physics.dt / substeps as f64;
+        FastWorld {
+            bodies: Vec::new(),
+            robots: Vec::new(),
+            boxes: Vec::new(),
+            walls: Walls {
+                hw: cfg.arena.width / 2.0,
+                hh: cfg.arena.height / 2.0,
+            },
+            contacts: Vec::new(),
+            old: Vec::new(),
+            beams: crate::lidar::beam_offsets(&cfg.lidar)
+                .iter()
+                .map(|a| (a.cos(), a.sin()))
+                .collect(),
+            dt: cfg.physics.dt,
+            substeps,
+            friction: cfg.physics.contact_friction,
+            restitution: cfg.physics.restitution,
+            soft: Soft::new(CONTACT_HZ, CONTACT_DAMPING, h),
+            soft_static: Soft::new(STATIC_CONTACT_HZ, CONTACT_DAMPING, h),
+        }
+    }
+
+    fn add(&mut self, pose: Pose, shape: Shape, mass: f64, inertia: f64, bound: f64) -> u32 {
+        let th = wrap(pose.theta);
+        let (s, c) = th.sin_cos();
+        self.bodies.push(Body {
+            x: pose.x,
+            y: pose.y,
+            th,
+            c,
+            s,
+            vx: 0.0,
+            vy: 0.0,
+            w: 0.0,
+            inv_m: 1.0 / mass,
+            inv_i: 1.0 / inertia,
+            shape,
+            bound,
+            enabled: true,
+            fx: 0.0,
+            fy: 0.0,
+            torque: 0.0,
+            x0: pose.x,
+            y0: pose.y,
+            th0: th,
+            qc: 1.0,
+            qs: 0.0,
+        });
+        // Room for every pair's contacts: the step never allocates.
+        let n = self.bodies.len();
+        let cap = 4 * (n * (n - 1) / 2 + 2 * n) + 8;
+        self.contacts
+            .reserve(cap.saturating_sub(self.contacts.len()));
+        self.old.reserve(cap.saturating_sub(self.old.len()));
+        (n - 1) as u32
+    }
+
+    pub(crate) fn add_robot(&mut self, pose: Pose, radius: f64, mass: f64) {
+        let i = self.add(
+            pose,
+            Shape::Disc(radius),
+            mass,
+            0.5 * mass * radius * radius,
+            radius,
+        );
+        self.robots.push(i);
+    }
+
+    pub(crate) fn add_box(&mut self, pose: Pose, size: f64, mass: f64) {
+        let h = size / 2.0;
+        let i = self.add(
+            pose,
+            Shape::Square(h),
+            mass,
+            mass * size * size / 6.0,
+            h * std::f64::consts::SQRT_2,
+        );
+        self.boxes.push(i);
+    }
+
+    fn teleport(&mut self, i: u32, pose: Pose) {
+        let b = &mut self.bodies[i as usize];
+        b.x = pose.x;
+        b.y = pose.y;
+        b.th = wrap(pose.theta);
+        (b.s, b.c) = b.th.sin_cos();
+        b.vx = 0.0;
+        b.vy = 0.0;
+        b.w = 0.0;
+        // The contacts of the old place do not describe the new one.
+        self.old.clear();
+    }
+
+    pub(crate) fn set_robot_pose(&mut self, i: usize, pose: Pose) {
+        self.teleport(self.robots[i], pose);
+    }
+
+    pub(crate) fn set_box_pose(&mut self, k: usize, pose: Pose) {
+        self.teleport(self.boxes[k], pose);
+    }
+
+    fn state(&self, i: u32) -> Option<(f64, f64, f64, f64)> {
+        let b = &self.bodies[i as usize];
+        Some((b.vx, b.vy, b.w, b.th))
+    }
+
+    pub(crate) fn robot_state(&self, i: usize) -> Option<(f64, f64, f64, f64)> {
+        self.state(self.robots[i])
+    }
+
+    pub(crate) fn box_state(&self, k: usize) -> Option<(f64, f64, f64, f64)> {
+        self.state(self.boxes[k])
+    }
+
+    fn set_force(&mut self, i: u32, fx: f64, fy: f64, torque: f64) {
+        let b = &mut self.bodies[i as usize];
+        b.fx = fx;
+        b.fy = fy;
+        b.torque = torque;
+    }
+
+    pub(crate) fn set_robot_force(&mut self, i: usize, fx: f64, fy: f64, torque: f64) {
+        self.set_force(self.robots[i], fx, fy, torque);
+    }
+
+    pub(crate) fn set_box_force(&mut self, k: usize, fx: f64, fy: f64, torque: f64) {
+        self.set_force(self.boxes[k], fx, fy, torque);
+    }
+
+    fn pose_of(&self, i: u32) -> Pose {
+        let b = &self.bodies[i as usize];
+        Pose::new(b.x, b.y, b.th)
+    }
+
+    pub(crate) fn robot_pose(&self, i: usize) -> Pose {
+        self.pose_of(self.robots[i])
+    }
+
+    pub(crate) fn box_pose(&self, k: usize) -> Pose {
+        self.pose_of(self.boxes[k])
+    }
+
+    fn velocity(&self, i: u32) -> (f64, f64, f64) {
+        let b = &self.bodies[i as usize];
+        (b.vx, b.vy, b.w)
+    }
+
+    pub(crate) fn robot_velocity(&self, i: usize) -> (f64, f64, f64) {
+        self.velocity(self.robots[i])
+    }
+
+    pub(crate) fn box_velocity(&self, k: usize) -> (f64, f64, f64) {
+        self.velocity(self.boxes[k])
+    }
+
+    pub(crate) fn remove_box(&mut self, k: usize) {
+        let b = &mut self.bodies[self.boxes[k] as usize];
+        b.enabled = false;
+        b.vx = 0.0;
+        b.vy = 0.0;
+        b.w = 0.0;
+    }
+
+    /// Exact beam distances from robot `i`'s centre (see [`crate::World::scan_exact`]):
+    /// the nearest other enabled body or wall along each beam, capped at `range`.
+    /// `_beams` are the same offsets as `self.beams` (precomputed as unit vectors).
+    pub(crate) fn scan_exact(&mut self, i: usize, _beams: &[f64], range: f64, out: &mut [f64]) {
+        let own = self.robots[i] as usize;
+        let me = &self.bodies[own];
+        let (ox, oy, c, s) = (me.x, me.y, me.c, me.s);
+        let Walls { hw, hh } = self.walls;
+        for (o, &(bc, bs)) in out.iter_mut().zip(&self.beams) {
+            let (dx, dy) = (c * bc - s * bs, s * bc + c * bs);
+            let mut t = match lidar::walls(hw, hh, ox, oy, dx, dy) {
+                Some(t) => t,
+                None => self.wall_boxes_ray(ox, oy, dx, dy),
+            };
+            for (j, b) in self.bodies.iter().enumerate() {
+                if j != own && b.enabled {
+                    t = t.min(lidar::body(b, ox, oy, dx, dy));
+                }
+            }
+            *o = t.min(range);
+        }
+    }
+
+    /// The general wall test for an origin outside the arena's interior.
+    fn wall_boxes_ray(&self, ox: f64, oy: f64, dx: f64, dy: f64) -> f64 {
+        let Walls { hw, hh } = self.walls;
+        // Any thickness ≥ the largest range is the same for the rays: 1e3 m.
+        let t = 1e3;
+        [
+            (0.0, hh + t / 2.0, hw + t, t / 2.0),
+            (0.0, -hh - t / 2.0, hw + t, t / 2.0),
+            (hw + t / 2.0, 0.0, t / 2.0, hh + t),
+            (-hw - t / 2.0, 0.0, t / 2.0, hh + t),
+        ]
+        .into_iter()
+        .map(|(cx, cy, ex, ey)| lidar::aabb((cx, cy), (ex, ey), (ox, oy), (dx, dy)))
+        .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Find this step's contacts at the current poses; warm-start them from last
+    /// step's by key. Keys ascend in generation order, so one merge pass matches.
+    fn collide(&mut self) {
+        std::mem::swap(&mut self.contacts, &mut self.old);
+        self.contacts.clear();
+        let n = self.bodies.len();
+        let mut cursor = 0;
+        for i in 0..n {
+            if !self.bodies[i].enabled {
+                continue;
+            }
+            for j in i + 1..=n + 3 {
+                let mut m = Manifold::default();
+                let (a, b) = if j < n {
+                    if !self.bodies[j].enabled {
+                        continue;
+                    }
+                    contact::body_body(&self.bodies[i], &self.bodies[j], MARGIN, &mut m);
+                    if m.flipped {
+                        (j as u32, i as u32)
+                    } else {
+                        (i as u32, j as u32)
+                    }
+                } else {
+                    let k = j - n;
+                    contact::body_wall(&self.bodies[i], &self.walls, k, MARGIN, &mut m);
+                    (i as u32, WALL + k as u32)
+                };
+                let hi = if j < n {
+                    j as u64
+                } else {
+                    (WALL as usize + j - n) as u64
+                };
+                let pair = ((i as u64) << 48) | (hi << 32);
+                for p in &m.pts[..m.n] {
+                    let key = pair | p.feature as u64;
+                    let mut c = self.prepare(a, b, p);
+                    c.key = key;
+                    while cursor < self.old.len() && self.old[cursor].key < key {
+                        cursor += 1;
+                    }
+                    if cursor < self.old.len() && self.old[cursor].key == key {
+                        c.normal_impulse = self.old[cursor].normal_impulse;
+                        c.tangent_impulse = self.old[cursor].tangent_impulse;
+                    } else if self.restitution > 0.0 {
+                        c.restitution_seed = self.restitution * self.approach(&c).min(0.0);
+                    }
+                    self.contacts.push(c);
+                }
+            }
+        }
+    }
+
+    /// Anchors and effective masses of one point.
+    fn prepare(&self, a: u32, b: u32, p: &contact::Point) -> Contact {
+        let ba = &self.bodies[a as usize];
+        let (rax, ray) = (p.px - ba.x, p.py - ba.y);
+        let (mut rbx, mut rby, mut mb, mut ib) = (0.0, 0.0, 0.0, 0.0);
+        let is_static = b >= WALL;
+        if !is_static {
+            let bb = &self.bodies[b as usize];
+            (rbx, rby, mb, ib) = (p.px - bb.x, p.py - bb.y, bb.inv_m, bb.inv_i);
+        }
+        let (nx, ny) = (p.nx, p.ny);
+        let (tx, ty) = (ny, -nx);
+        let rna = rax * ny - ray * nx;
+        let rnb = rbx * ny - rby * nx;
+        let kn = ba.inv_m + mb + ba.inv_i * rna * rna + ib * rnb * rnb;
+        let rta = rax * ty - ray * tx;
+        let rtb = rbx * ty - rby * tx;
+        let kt = ba.inv_m + mb + ba.inv_i * rta * rta + ib * rtb * rtb;
+        Contact {
+            key: 0,
+            a,
+            b,
+            nx,
+            ny,
+            rax,
+            ray,
+            rbx,
+            rby,
+            base: p.sep - ((rbx - rax) * nx + (rby - ray) * ny),
+            normal_mass: if kn > 0.0 { 1.0 / kn } else { 0.0 },
+            tangent_mass: if kt > 0.0 { 1.0 / kt } else { 0.0 },
+            normal_impulse: 0.0,
+            tangent_impulse: 0.0,
+            max_normal_impulse: 0.0,
+            restitution_seed: 0.0,
+            is_static,
+        }
+    }
+
+    /// Relative normal velocity of a contact's bodies (negative: approaching).
+    fn approach(&self, c: &Contact) -> f64 {
+        let a = &self.bodies[c.a as usize];
+        let (mut vbx, mut vby) = (0.0, 0.0);
+        if !c.is_static {
+            let b = &self.bodies[c.b as usize];
+            vbx = b.vx - b.w * c.rby;
+            vby = b.vy + b.w * c.rbx;
+        }
+        let vax = a.vx - a.w * c.ray;
+        let vay = a.vy + a.w * c.rax;
+        (vbx - vax) * c.nx + (vby - vay) * c.ny
+    }
+
+    /// Advance one step of `dt`.
+    pub(crate) fn step(&mut self) {
+        for b in &mut self.bodies {
+            (b.x0, b.y0, b.th0, b.qc, b.qs) = (b.x, b.y, b.th, 1.0, 0.0);
+        }
+        self.collide();
+        let h = self.dt / self.substeps as f64;
+        for _ in 0..self.substeps {
+            for b in self.bodies.iter_mut().filter(|b| b.enabled) {
+                b.vx += h * b.fx * b.inv_m;
+                b.vy += h * b.fy * b.inv_m;
+                b.w += h * b.torque * b.inv_i;
+            }
+            self.warm_start();
+            self.solve(h, true);
+            for b in self.bodies.iter_mut().filter(|b| b.enabled) {
+                b.x += h * b.vx;
+                b.y += h * b.vy;
+                b.th += h * b.w;
+                // The small rotation since the step start: cos/sin to O(dθ⁴), far
+                // below the solver's tolerance, for the separation updates only.
+                let d = b.th - b.th0;
+                let d2 = d * d;
+                b.qc = 1.0 - 0.5 * d2 * (1.0 - d2 / 12.0);
+                b.qs = d * (1.0 - d2 / 6.0);
+            }
+            self.solve(h, false);
+        }
+        if self.restitution > 0.0 {
+            self.apply_restitution();
+        }
+        for b in &mut self.bodies {
+            b.th = wrap(b.th);
+            (b.s, b.c) = b.th.sin_cos();
+        }
+    }
+
+    fn warm_start(&mut self) {
+        for c in &self.contacts {
+            let (px, py) = (
+                c.normal_impulse * c.nx + c.tangent_impulse * c.ny,
+                c.normal_impulse * c.ny - c.tangent_impulse * c.nx,
+            );
+            apply(&mut self.bodies, c, px, py);
+        }
+    }
+
+    /// One pass over the contacts: the normal impulse (with the soft bias when
+    /// `use_bias`, else only the speculative part), then Coulomb friction.
+    fn solve(&mut self, h: f64, use_bias: bool) {
+        let inv_h = 1.0 / h;
+        let mu = self.friction;
+        for ci in 0..self.contacts.len() {
+            let c = self.contacts[ci];
+            let a = &self.bodies[c.a as usize];
+            let (ax, ay, aw, adx, ady, aqc, aqs) =
+                (a.vx, a.vy, a.w, a.x - a.x0, a.y - a.y0, a.qc, a.qs);
+            let (bx, by, bw, bdx, bdy, bqc, bqs) = if c.is_static {
+                (0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+            } else {
+                let b = &self.bodies[c.b as usize];
+                (b.vx, b.vy, b.w, b.x - b.x0, b.y - b.y0, b.qc, b.qs)
+            };
+            // Current separation from the bodies' motion since the step start.
+            let (pax, pay) = (aqc * c.rax - aqs * c.ray, aqs * c.rax + aqc * c.ray);
+            let (pbx, pby) = (bqc * c.rbx - bqs * c.rby, bqs * c.rbx + bqc * c.rby);
+            let sep =
+                c.base + ((bdx + pbx) - (adx + pax)) * c.nx + ((bdy + pby) - (ady + pay)) * c.ny;
+            let (mut bias, mut mass_scale, mut impulse_scale) = (0.0, 1.0, 0.0);
+            if sep > 0.0 {
+                bias = sep * inv_h;
+            } else if use_bias {
+                let soft = if c.is_static {
+                    self.soft_static
+                } else {
+                    self.soft
+                };
+                bias = (soft.bias_rate * sep).max(-MAX_CORRECTIVE_VELOCITY);
+                mass_scale = soft.mass_scale;
+                impulse_scale = soft.impulse_scale;
+            }
+            let dvx = (bx - bw * c.rby) - (ax - aw * c.ray);
+            let dvy = (by + bw * c.rbx) - (ay + aw * c.rax);
+            let vn = dvx * c.nx + dvy * c.ny;
+            let imp = -c.normal_mass * mass_scale * (vn + bias) - impulse_scale * c.normal_impulse;
+            let total = (c.normal_impulse + imp).max(0.0);
+            let dn = total - c.normal_impulse;
+            let cm = &mut self.contacts[ci];
+            cm.normal_impulse = total;
+            cm.max_normal_impulse = cm.max_normal_impulse.max(dn);
+            apply(&mut self.bodies, &c, dn * c.nx, dn * c.ny);
+            let c = self.contacts[ci];
+            let a = &self.bodies[c.a as usize];
+            let (ax, ay, aw) = (a.vx, a.vy, a.w);
+            let (bx, by, bw) = if c.is_static {
+                (0.0, 0.0, 0.0)
+            } else {
+                let b = &self.bodies[c.b as usize];
+                (b.vx, b.vy, b.w)
+            };
+            // Friction, bounded by this pass's normal impulse.
+            let (tx, ty) = (c.ny, -c.nx);
+            let dvx = (bx - bw * c.rby) - (ax - aw * c.ray);
+            let dvy = (by + bw * c.rbx) - (ay + aw * c.rax);
+            let vt = dvx * tx + dvy * ty;
+            let lim = mu * c.normal_impulse;
+            let t_total = (c.tangent_impulse - c.tangent_mass * vt).clamp(-lim, lim);
+            let dt_imp = t_total - c.tangent_impulse;
+            self.contacts[ci].tangent_impulse = t_total;
+            apply(&mut self.bodies, &c, dt_imp * tx, dt_imp * ty);
+        }
+    }
+
+    /// After the substeps: new bouncy contacts leave at `restitution` × their
+    /// approach speed (only where the solver pushed).
+    fn apply_restitution(&mut self) {
+        for ci in 0..self.contacts.len() {
+            let c = self.contacts[ci];
+            if c.restitution_seed >= 0.0 || c.max_normal_impulse <= 0.0 {
+                continue;
+            }
+            let vn = self.approach(&c);
+            let imp = -c.normal_mass * (vn + c.restitution_seed);
+            let total = (c.normal_impulse + imp).max(0.0);
+            let dn = total - c.normal_impulse;
+            self.contacts[ci].normal_impulse = total;
+            apply(&mut self.bodies, &c, dn * c.nx, dn * c.ny);
+        }
+    }
+}
+
+/// Apply impulse (px, py) at the contact: −P on body a, +P on body b.
+#[inline]
+fn apply(bodies: &mut [Body], c: &Contact, px: f64, py: f64) {
+    let a = &mut bodies[c.a as usize];
+    a.vx -= a.inv_m * px;
+    a.vy -= a.inv_m * py;
+    a.w -= a.inv_i * (c.rax * py - c.ray * px);
+    if !c.is_static {
+        let b = &mut bodies[c.b as usize];
+        b.vx += b.inv_m * px;
+        b.vy += b.inv_m * py;
+        b.w += b.inv_i * (c.rbx * py - c.rby * px);
+    }
+}

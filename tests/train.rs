@@ -25,6 +25,8 @@ fn tiny() -> (Config, TrainOptions) {
         final_episodes: 3,
         randomize: None,
         init: None,
+        // Keep the optimiser state, which the test below counts.
+        keep_checkpoints: true,
     };
     (c, o)
 }
@@ -98,12 +100,20 @@ fn resume_and_thread_count_give_the_same_run() {
     let (c, o) = tiny();
     // A: uninterrupted, one thread.
     let la = run(&a, &c, &o, false, 1);
-    // B: one iteration, "killed", then resumed to the end, two threads.
-    let first = TrainOptions {
-        iterations: 1,
-        ..o.clone()
-    };
-    run(&b, &c, &first, false, 2);
+    // B: killed after its first iteration (a run that *finishes* at 1 would
+    // validate there, issue #22), then resumed to the end, two threads.
+    let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap()
+            .install(|| {
+                train(&c, &o, &b, false, &mut |_, it| {
+                    assert!(it < 1, "killed after iteration {it}");
+                })
+            })
+    }));
+    assert!(killed.is_err());
     let lb = run(&b, &c, &o, true, 2);
     assert_eq!(la.len(), 3);
     assert_eq!(strip_wall(&la), strip_wall(&lb));

@@ -60,7 +60,8 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = cma().episodes)]
     pub episodes: usize,
     /// Validate the CMA-ES mean and the best candidate every N iterations on
-    /// held-out episodes; best.json is the best validated policy (0 = off).
+    /// held-out episodes; best.json is the best validated policy (0 = off). A
+    /// run with fewer iterations than N validates once, at its last iteration.
     #[arg(long, default_value_t = cma().validate_every)]
     pub validate_every: usize,
     /// Episodes per validation.
@@ -90,9 +91,18 @@ pub struct TrainArgs {
     /// reports its best training session. Default 5 (CMA-ES), 1 (PPO).
     #[arg(long)]
     pub sessions: Option<usize>,
-    /// Continue a killed run in --out from its last checkpoint.
+    /// Continue a killed run in --out from its last checkpoint (a finished
+    /// run: nothing to do; more --iterations extend it only if it was trained
+    /// with --keep-checkpoints).
     #[arg(long)]
     pub resume: bool,
+    /// CMA-ES: keep the optimiser state files (checkpoint-*.cma,
+    /// eigenbasis-*.cma; ~280 MB per session at the paper's network) when a
+    /// session finishes. Without them a finished run cannot be extended with
+    /// --resume --iterations N, only re-used as it is. A killed run keeps its
+    /// state either way. (PPO's one small checkpoint is always kept.)
+    #[arg(long)]
+    pub keep_checkpoints: bool,
     /// Training algorithm. --cma, --popsize, --sigma0 and --episodes are
     /// CMA-ES only; the flags marked PPO are PPO only; the others apply to both.
     #[arg(long, value_enum, default_value_t = Algo::Cmaes)]
@@ -151,6 +161,7 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         final_episodes: a.final_episodes,
         randomize: a.randomize.clone(),
         init: a.init.as_ref().map(|p| p.display().to_string()),
+        keep_checkpoints: a.keep_checkpoints,
     };
     let sessions = a.sessions.unwrap_or(DEFAULT_SESSIONS);
     let total = (sessions * a.iterations) as u64;

@@ -73,7 +73,9 @@ pub struct TrainOptions {
     /// Every this many iterations, the distribution mean and the iteration's best
     /// candidate are scored on `validate_episodes` held-out episodes, and
     /// `best.json` is the best validated policy (0 = never; then `best.json` is
-    /// the best 3-episode candidate, which selection on noise flatters).
+    /// the best 3-episode candidate, which selection on noise flatters). A run
+    /// that reaches its last iteration without any validation (fewer iterations
+    /// than this) validates once there, so it still ships a validated policy.
     pub validate_every: usize,
     /// Episodes of each validation (seeds of their own domain, never used for
     /// training updates or for `forage eval`).
@@ -95,6 +97,13 @@ pub struct TrainOptions {
     /// initialisation (fine-tuning, e.g. a robust policy from the paper's).
     #[serde(default)]
     pub init: Option<String>,
+    /// Keep the optimiser state (`checkpoint-*.cma`, `eigenbasis-*.cma`) when the
+    /// run finishes, so that `--resume` with more `--iterations` can extend it.
+    /// Off by default: at the paper's network that is ~280 MB per run folder,
+    /// and a finished run needs none of it (resuming it is a no-op without it).
+    /// A choice of this invocation, not of the run: not stored in `train.json`.
+    #[serde(skip)]
+    pub keep_checkpoints: bool,
 }
 
 fn default_finalists() -> usize {
@@ -121,6 +130,7 @@ impl Default for TrainOptions {
             final_episodes: default_final_episodes(),
             randomize: None,
             init: None,
+            keep_checkpoints: false,
         }
     }
 }
@@ -158,6 +168,10 @@ struct Progress {
     /// The finalist that won the re-validation, once the run has finished.
     #[serde(default)]
     final_pick: Option<FinalScore>,
+    /// The run finished and its optimiser state files were deleted
+    /// (`TrainOptions::keep_checkpoints` off): it can no longer be extended.
+    #[serde(default)]
+    checkpoints_removed: bool,
     log: Vec<LogRow>,
 }
 
@@ -264,6 +278,9 @@ pub fn train(
     resume: bool,
     on_iter: OnIteration,
 ) -> anyhow::Result<Vec<LogRow>> {
+    if opts.iterations == 0 {
+        bail!("--iterations 0: a run needs at least one iteration to have a policy to ship");
+    }
     let run = RunDir {
         dir: out.to_path_buf(),
     };
@@ -279,13 +296,31 @@ pub fn train(
         .with_context(|| format!("{}/train.json", out.display()))?;
         let same = TrainOptions {
             iterations: opts.iterations,
+            keep_checkpoints: opts.keep_checkpoints,
             ..stored.clone()
         } == *opts;
         check_resumable(out, same, &stored, cfg)?;
-        let prog: Progress = serde_json::from_str(&std::fs::read_to_string(&prog_path)?)
-            .with_context(|| format!("{}: corrupt checkpoint", prog_path.display()))?;
-        let ckpt = run.path(&prog.cma_file);
-        let es = CmaEs::load(&ckpt).with_context(|| format!("{}", ckpt.display()))?;
+        let prog: Progress = serde_json::from_str(
+            &std::fs::read_to_string(&prog_path)
+                .with_context(|| format!("cannot read {}", prog_path.display()))?,
+        )
+        .with_context(|| format!("{}: corrupt checkpoint", prog_path.display()))?;
+        if prog.checkpoints_removed {
+            if prog.iterations_done >= opts.iterations {
+                // Finished: every file of the run is in place; nothing to do.
+                return Ok(prog.log);
+            }
+            bail!(
+                "{}: cannot extend the run to {} iterations: it finished at {} and its \
+                 optimiser state was deleted then (train with --keep-checkpoints to be \
+                 able to extend a finished run)",
+                out.display(),
+                opts.iterations,
+                prog.iterations_done
+            );
+        }
+        // CmaError names the file already.
+        let es = CmaEs::load(run.path(&prog.cma_file))?;
         (es, prog)
     } else {
         if resume {
@@ -330,6 +365,7 @@ pub fn train(
             best_validation: None,
             finalists: Vec::new(),
             final_pick: None,
+            checkpoints_removed: false,
             log: Vec::new(),
         };
         (es, prog)
@@ -362,7 +398,11 @@ pub fn train(
             policy_file(&sizes, &cands[bi], cfg, opts, it, br).save(run.path("best.json"))?;
         }
         let (mut val_success, mut val_return) = (f64::NAN, f64::NAN);
-        if opts.validate_every > 0 && it % opts.validate_every == 0 {
+        // A run shorter than one validation period still validates once, at its
+        // last iteration, so it ships a validated best.json like any other run
+        // (docs/DESIGN-DECISIONS.md, "A run that ends before its first validation").
+        let last_chance = it == opts.iterations && prog.best_validation.is_none();
+        if opts.validate_every > 0 && (it % opts.validate_every == 0 || last_chance) {
             let vseeds: Vec<u64> = (0..opts.validate_episodes as u64)
                 .map(|e| episode_seed(SeedDomain::Validation, opts.seed, 0, e))
                 .collect();
@@ -425,7 +465,29 @@ pub fn train(
         write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
     }
     draw_curve(&run, &prog.log, prog.best_marker())?;
+    if !opts.keep_checkpoints {
+        // The record first, then the files: a kill in between leaves files that
+        // nothing names (harmless), never a record naming missing files.
+        prog.checkpoints_removed = true;
+        write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
+        remove_optimiser_files(&run.dir);
+    }
     Ok(prog.log)
+}
+
+/// Delete every optimiser state file (`checkpoint-*.cma`, `eigenbasis-*.cma`)
+/// of a finished run folder.
+fn remove_optimiser_files(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let optimiser = name.starts_with("checkpoint-") || name.starts_with("eigenbasis-");
+        if optimiser && name.ends_with(".cma") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 /// Delete the eigenbasis files of a run folder other than `keep` (once the
@@ -578,6 +640,7 @@ mod tests {
             best_validation: None,
             finalists: Vec::new(),
             final_pick: None,
+            checkpoints_removed: false,
             log: Vec::new(),
         }
     }

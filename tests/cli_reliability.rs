@@ -1,0 +1,138 @@
+//! Defects found by using the binary as a new user would (issue #22): each test
+//! runs `forage` itself and checks what a user sees.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A fresh scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("forage-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Run the binary with `args` (and `stdin` as its input).
+fn forage(args: &[&str], stdin: &str) -> Output {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_forage"))
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("forage runs");
+    // A command that refuses its input may exit before reading it all.
+    let _ = child.stdin.take().unwrap().write_all(stdin.as_bytes());
+    child.wait_with_output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A training run small enough for a test: by default 2 sessions of 2
+/// iterations, fewer than the default --validate-every (10). `extra` flags
+/// replace these defaults.
+fn tiny_train(out: &Path, extra: &[&str]) -> Output {
+    let out = out.display().to_string();
+    let mut args = vec!["train", "--seed", "99"];
+    for (flag, default) in [("--iterations", "2"), ("--sessions", "2")] {
+        if !extra.contains(&flag) {
+            args.extend([flag, default]);
+        }
+    }
+    args.extend([
+        "--episodes",
+        "1",
+        "--popsize",
+        "4",
+        "--steps",
+        "20",
+        "--hidden",
+        "4",
+        "--validate-episodes",
+        "2",
+        "--final-episodes",
+        "2",
+        "--threads",
+        "1",
+        "--out",
+        &out,
+    ]);
+    args.extend_from_slice(extra);
+    forage(&args, "")
+}
+
+#[test]
+fn a_run_shorter_than_one_validation_period_still_ships_a_policy() {
+    let dir = scratch("short-train");
+    let out = dir.join("run");
+    let o = tiny_train(&out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["best.json", "session-1/best.json", "session-2/best.json"] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    // The shipped policy is a validated one (the extra last-iteration validation).
+    let best: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
+    assert_eq!(best["metadata"]["iteration"], 2, "{best}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The optimiser state files under `dir` (any depth), sorted.
+fn cma_files(dir: &Path) -> Vec<String> {
+    let mut found = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                todo.push(p);
+            } else if p.extension().is_some_and(|x| x == "cma") {
+                found.push(p.strip_prefix(dir).unwrap().display().to_string());
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+#[test]
+fn a_finished_run_deletes_its_optimiser_state_unless_asked_to_keep_it() {
+    let dir = scratch("checkpoints");
+    let (plain, kept) = (dir.join("plain"), dir.join("kept"));
+    let o = tiny_train(&plain, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(cma_files(&plain), Vec::<String>::new());
+    // Resuming the finished run is a no-op that succeeds…
+    let o = tiny_train(&plain, &["--resume"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // …but it cannot be extended any more, and says why.
+    let o = tiny_train(&plain, &["--resume", "--iterations", "3"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("--keep-checkpoints") && e.contains("session-1"),
+        "{e}"
+    );
+
+    let o = tiny_train(&kept, &["--keep-checkpoints"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let files = cma_files(&kept);
+    for k in 1..=2 {
+        let ck = |prefix: &str| {
+            files
+                .iter()
+                .any(|f| f.starts_with(&format!("session-{k}/{prefix}")))
+        };
+        assert!(ck("checkpoint-") && ck("eigenbasis-"), "{files:?}");
+    }
+    // Kept state extends the run.
+    let o = tiny_train(&kept, &["--resume", "--iterations", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let log = std::fs::read_to_string(kept.join("session-1/log.csv")).unwrap();
+    assert_eq!(log.lines().count(), 4, "{log}");
+    // That resume did not ask to keep them: now they are gone too.
+    assert_eq!(cma_files(&kept), Vec::<String>::new());
+    let _ = std::fs::remove_dir_all(&dir);
+}

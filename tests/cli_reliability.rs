@@ -136,3 +136,108 @@ fn a_finished_run_deletes_its_optimiser_state_unless_asked_to_keep_it() {
     assert_eq!(cma_files(&kept), Vec::<String>::new());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// How often `needle` occurs in `hay`.
+fn count(hay: &str, needle: &str) -> usize {
+    hay.matches(needle).count()
+}
+
+#[test]
+fn a_missing_file_is_reported_once_with_its_os_error() {
+    let dir = scratch("missing");
+    let gone = |name: &str| dir.join(name).display().to_string();
+    let (policy, config, rules) = (gone("no.json"), gone("no.toml"), gone("no.fll"));
+    for args in [
+        vec!["eval", "--policy", &policy, "--episodes", "1"],
+        vec!["eval", "--config", &config, "--episodes", "1"],
+        vec!["fuzzy", "eval", "--rules", &rules],
+        vec![
+            "train",
+            "--init",
+            &policy,
+            "--iterations",
+            "1",
+            "--sessions",
+            "1",
+        ],
+    ] {
+        let out = dir.join("run").display().to_string();
+        let mut a = args.clone();
+        if a[0] == "train" {
+            a.extend(["--out", &out]);
+        }
+        let o = forage(&a, "");
+        let e = stderr(&o);
+        assert!(!o.status.success(), "{args:?}");
+        assert_eq!(count(&e, "No such file or directory"), 1, "{args:?}: {e}");
+        assert!(
+            e.contains("no."),
+            "{args:?}: the message names the file: {e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_missing_optimiser_checkpoint_is_reported_once() {
+    let dir = scratch("missing-cma");
+    let out = dir.join("run");
+    let o = tiny_train(&out, &["--sessions", "1", "--keep-checkpoints"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in std::fs::read_dir(&out).unwrap().flatten() {
+        if f.file_name().to_string_lossy().starts_with("checkpoint-") {
+            std::fs::remove_file(f.path()).unwrap();
+        }
+    }
+    let o = tiny_train(&out, &["--sessions", "1", "--resume", "--iterations", "3"]);
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert_eq!(count(&e, "No such file or directory"), 1, "{e}");
+    assert_eq!(count(&e, "checkpoint-00002.cma"), 1, "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every error type of the crates: a message either includes the lower error's
+/// text or exposes it as `source()`, never both (`{:#}` prints both).
+#[test]
+fn no_error_repeats_its_source() {
+    use std::error::Error;
+    let io = || std::io::Error::from(std::io::ErrorKind::NotFound);
+    let json = || serde_json::from_str::<serde_json::Value>("{").unwrap_err();
+    let policy_io = forage::policy::PolicyError::Io {
+        path: "p.json".into(),
+        error: io(),
+    };
+    let errors: Vec<Box<dyn Error>> = vec![
+        Box::new(forage::policy::PolicyError::Io {
+            path: "p.json".into(),
+            error: io(),
+        }),
+        Box::new(forage::policy::PolicyError::Json {
+            path: "p.json".into(),
+            error: json(),
+        }),
+        Box::new(forage::learn::cmaes::CmaError::Io {
+            path: "c.cma".into(),
+            error: io(),
+        }),
+        Box::new(forage_env::EnvError::Policy(policy_io)),
+        Box::new(forage_env::EnvError::Read {
+            what: "cannot read config".into(),
+            path: "c.toml".into(),
+            error: io(),
+        }),
+        Box::new(forage::config::Config::from_toml_str("x = ", "c.toml").unwrap_err()),
+        Box::new(forage_env::EnvError::Invalid("x".into()).context("c.toml")),
+    ];
+    for e in &errors {
+        let mut level: &dyn Error = e.as_ref();
+        while let Some(s) = level.source() {
+            assert!(
+                !level.to_string().contains(&s.to_string()),
+                "{e:?}: `{level}` repeats its source `{s}`"
+            );
+            level = s;
+        }
+    }
+}

@@ -94,9 +94,9 @@ pub struct CheckpointBench {
 /// `dir`, removed afterwards).
 pub fn bench_checkpoint(n: usize, dir: &Path) -> Result<CheckpointBench, CmaError> {
     let es = CmaEs::new(vec![0.0; n], 0.1, CmaOptions::default())?;
-    let io = |source| CmaError::Io {
+    let io = |error| CmaError::Io {
         path: dir.to_path_buf(),
-        source,
+        error,
     };
     std::fs::create_dir_all(dir).map_err(io)?;
     let (inline, ck, basis) = (

@@ -20,23 +20,27 @@ pub const POLICY_FORMAT: &str = "forage-policy";
 pub const POLICY_VERSION: u32 = 1;
 
 /// Why a policy file could not be read or written.
+///
+/// Each message is complete on its own: a wrapped lower-level error is part of
+/// the text and not also a `source()`, so printing the chain (`{:#}`) never
+/// says a thing twice (issue #22).
 #[derive(Debug, thiserror::Error)]
 pub enum PolicyError {
     /// The file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
+        /// The OS error (in the message, deliberately not a `source()`).
+        error: std::io::Error,
     },
     /// The file is not valid JSON or misses a field.
-    #[error("{path}: not a valid policy file: {source}")]
+    #[error("{path}: not a valid policy file: {error}")]
     Json {
         /// The file.
         path: PathBuf,
-        /// The parser's error (with line and column).
-        source: serde_json::Error,
+        /// The parser's error (with line and column; in the message, not a `source()`).
+        error: serde_json::Error,
     },
     /// A field has a wrong value.
     #[error("{path}: field `{field}`: {message}")]
@@ -281,9 +285,9 @@ impl PolicyFile {
 
     /// Parses and validates a policy from JSON text; `path` labels errors.
     pub fn from_json(text: &str, path: &Path) -> Result<PolicyFile, PolicyError> {
-        let raw: RawPolicy = serde_json::from_str(text).map_err(|source| PolicyError::Json {
+        let raw: RawPolicy = serde_json::from_str(text).map_err(|error| PolicyError::Json {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let params = finite_numbers(path, "params", &raw.params)?;
         let obs_norm = match raw.obs_norm {
@@ -309,9 +313,9 @@ impl PolicyFile {
     /// Reads and validates a policy file.
     pub fn load(path: impl AsRef<Path>) -> Result<PolicyFile, PolicyError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| PolicyError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         PolicyFile::from_json(&text, path)
     }
@@ -319,9 +323,9 @@ impl PolicyFile {
     /// Pretty JSON text (validated first, so nothing invalid is ever written).
     pub fn to_json(&self) -> Result<String, PolicyError> {
         self.validate(Path::new(""))?;
-        serde_json::to_string_pretty(self).map_err(|source| PolicyError::Json {
+        serde_json::to_string_pretty(self).map_err(|error| PolicyError::Json {
             path: PathBuf::new(),
-            source,
+            error,
         })
     }
 
@@ -337,9 +341,9 @@ impl PolicyFile {
             },
             other => other,
         })?;
-        write_atomic(path, text.as_bytes()).map_err(|source| PolicyError::Io {
+        write_atomic(path, text.as_bytes()).map_err(|error| PolicyError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })
     }
 

@@ -132,11 +132,11 @@ pub(super) fn write_arrays_atomic(
         drop(f);
         std::fs::rename(&tmp, path)
     };
-    write().map_err(|source| {
+    write().map_err(|error| {
         let _ = std::fs::remove_file(&tmp);
         CmaError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         }
     })
 }
@@ -149,9 +149,9 @@ pub(super) struct Reader {
 
 impl Reader {
     pub(super) fn open(path: &Path) -> Result<(Reader, Vec<u8>), CmaError> {
-        let f = std::fs::File::open(path).map_err(|source| CmaError::Io {
+        let f = std::fs::File::open(path).map_err(|error| CmaError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let mut rd = Reader {
             path: path.to_path_buf(),
@@ -164,10 +164,10 @@ impl Reader {
                 Ok(0) => return Err(rd.bad("no header line".into())),
                 Ok(_) if byte[0] == b'\n' => break,
                 Ok(_) => line.push(byte[0]),
-                Err(source) => {
+                Err(error) => {
                     return Err(CmaError::Io {
                         path: path.to_path_buf(),
-                        source,
+                        error,
                     })
                 }
             }

@@ -80,12 +80,13 @@ pub enum CmaError {
     #[error("CMA-ES: {0}")]
     Invalid(String),
     /// The checkpoint file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
+        /// The OS error (in the message, deliberately not a `source()`: printing
+        /// the chain with `{:#}` would repeat it).
+        error: std::io::Error,
     },
     /// The checkpoint file is malformed.
     #[error("{path}: not a valid CMA-ES checkpoint: {message}")]

@@ -241,3 +241,92 @@ fn no_error_repeats_its_source() {
         }
     }
 }
+
+/// The shipped rule base.
+fn paper_rules() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("rules/paper.fll")).unwrap()
+}
+
+const HEADER: &str = "left,front,right,dist,ang\n";
+
+#[test]
+fn an_empty_rule_file_names_the_file_and_what_is_missing() {
+    let dir = scratch("empty-fll");
+    let empty = dir.join("empty.fll");
+    std::fs::write(&empty, "").unwrap();
+    let p = empty.display().to_string();
+    let o = forage(
+        &["fuzzy", "eval", "--rules", &p],
+        &format!("{HEADER}1,1,1,1,0\n"),
+    );
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert!(e.contains(&p), "{e}");
+    for missing in ["no input variables", "no output variables", "no rules"] {
+        assert!(e.contains(missing), "{e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_truncated_rule_file_is_refused_not_evaluated() {
+    let dir = scratch("cut-fll");
+    let text = paper_rules();
+    let file = dir.join("cut.fll");
+    let p = file.display().to_string();
+    // Inside the vtrans output (the cut), and at two thirds of the lines
+    // (inside vrot): both before the rule block.
+    let in_vtrans = text.find("  term: low Constant").unwrap();
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let two_thirds: usize = lines[..lines.len() * 2 / 3].iter().map(|l| l.len()).sum();
+    for cut in [in_vtrans, two_thirds] {
+        assert!(!text[..cut].contains("RuleBlock:"));
+        std::fs::write(&file, &text[..cut]).unwrap();
+        let o = forage(
+            &["fuzzy", "eval", "--rules", &p],
+            &format!("{HEADER}1,1,1,1,0\n"),
+        );
+        let e = stderr(&o);
+        assert!(
+            !o.status.success(),
+            "evaluated: {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+        assert!(e.contains(&p) && e.contains("no rules"), "{e}");
+        // The controller loader refuses it too, naming the file.
+        let o = forage(&["eval", "--rules", &p, "--episodes", "1"], "");
+        let e = stderr(&o);
+        assert!(!o.status.success());
+        assert!(e.contains(&p) && e.contains("no rules"), "{e}");
+    }
+    // An output that no rule sets: drop the vtrans rules from the full file.
+    let no_vtrans: String = text
+        .lines()
+        .filter(|l| !(l.contains("rule:") && l.contains("then vtrans")))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&file, no_vtrans).unwrap();
+    let o = forage(
+        &["fuzzy", "eval", "--rules", &p],
+        &format!("{HEADER}1,1,1,1,0\n"),
+    );
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert!(
+        e.contains(&p) && e.contains("no rule sets output variable 'vtrans'"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_shipped_rules_still_load_and_evaluate() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("rules/paper.fll");
+    let o = forage(
+        &["fuzzy", "eval", "--rules", &p.display().to_string()],
+        &format!("{HEADER}1,1,1,1,0\n"),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.lines().count(), 2, "{out}");
+}

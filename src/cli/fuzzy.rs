@@ -62,11 +62,21 @@ pub fn load_engine(path: &Path) -> Result<Engine> {
     Engine::from_fll(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
 }
 
+/// [`load_engine`], then refuse an engine that cannot compute its outputs (no
+/// rules, an output no rule sets…), naming the file and what is missing.
+pub fn load_ready_engine(path: &Path) -> Result<Engine> {
+    let engine = load_engine(path)?;
+    engine
+        .check_ready()
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    Ok(engine)
+}
+
 /// Run `forage fuzzy`.
 pub fn run(a: FuzzyArgs) -> Result<()> {
     match a.command {
         FuzzyCommand::Eval(a) => {
-            let engine = load_engine(&a.rules)?;
+            let engine = load_ready_engine(&a.rules)?;
             if a.explain {
                 for k in 0..engine.n_rules() {
                     eprintln!("rule{}: {}", k + 1, engine.rule_text(k).unwrap_or_default());

@@ -373,7 +373,63 @@ pub enum EvalError {
     },
 }
 
+/// Why an engine is not a usable rule base ([`Engine::check_ready`]): every
+/// problem found, each saying what is missing.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("not a usable rule base: {}", .problems.join("; "))]
+pub struct NotReady {
+    /// One entry per problem, e.g. "no rules (no `RuleBlock:` section)".
+    pub problems: Vec<String>,
+}
+
 impl Engine {
+    /// Check that the engine can compute its outputs, like fuzzylite's
+    /// `Engine::isReady`: it needs input and output variables, every output needs
+    /// terms, and it needs rules (a rule block without rules is reported). Beyond
+    /// fuzzylite, an output that no rule concludes is reported too: it could only
+    /// ever give its default. A parse accepts such engines (a file may be read
+    /// to be inspected or rewritten); code about to evaluate one should call this.
+    pub fn check_ready(&self) -> Result<(), NotReady> {
+        let mut problems = Vec::new();
+        if self.inputs.is_empty() {
+            problems.push("no input variables (no `InputVariable:` section)".to_string());
+        }
+        if self.outputs.is_empty() {
+            problems.push("no output variables (no `OutputVariable:` section)".to_string());
+        }
+        for o in &self.outputs {
+            if o.var.terms.is_empty() {
+                problems.push(format!("output variable '{}' has no terms", o.var.name));
+            }
+        }
+        if self.blocks.is_empty() {
+            problems.push("no rules (no `RuleBlock:` section)".to_string());
+        }
+        for (i, b) in self.blocks.iter().enumerate() {
+            if b.rules.is_empty() {
+                problems.push(format!("rule block {} ('{}') has no rules", i + 1, b.name));
+            }
+        }
+        if self.n_rules() > 0 {
+            for (k, o) in self.outputs.iter().enumerate() {
+                let set = self
+                    .rules()
+                    .any(|(_, r)| r.conclusions.iter().any(|c| c.output == k));
+                if !set {
+                    problems.push(format!(
+                        "no rule sets output variable '{}' (it could only give its default)",
+                        o.var.name
+                    ));
+                }
+            }
+        }
+        if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(NotReady { problems })
+        }
+    }
+
     /// The engine's name.
     pub fn name(&self) -> &str {
         &self.name

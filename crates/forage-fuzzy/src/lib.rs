@@ -73,8 +73,8 @@ pub mod ops;
 pub mod term;
 
 pub use engine::{
-    Conclusion, Defuzzifier, Engine, EvalError, InputVariable, Node, OutputVariable, Rule,
-    RuleBlock, Scratch, WeightedType,
+    Conclusion, Defuzzifier, Engine, EvalError, InputVariable, Node, NotReady, OutputVariable,
+    Rule, RuleBlock, Scratch, WeightedType,
 };
 pub use fll::FllError;
 pub use ops::{Hedge, SNorm, TNorm};

@@ -30,6 +30,9 @@ impl Controller {
     /// Bind an engine; it must have the inputs `left front right dist ang` and the
     /// outputs `vtrans vrot` (any extra variables are left at 0).
     pub fn new(engine: Engine) -> Result<Controller, EnvError> {
+        engine
+            .check_ready()
+            .map_err(|e| EnvError::Invalid(e.to_string()))?;
         let mut input_idx = [0; 5];
         for (slot, name) in input_idx.iter_mut().zip(INPUTS) {
             *slot = engine.input_index(name).ok_or_else(|| {
@@ -58,6 +61,12 @@ impl Controller {
     /// Parse FLL text (`origin` names it in errors) and bind it.
     pub fn from_fll(text: &str, origin: &str) -> Result<Controller, EnvError> {
         let engine = Engine::from_fll(text).map_err(|e| EnvError::Rules {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        // Checked here as well as in `new` so the message is "file: not a usable
+        // rule base: …" rather than a controller binding error.
+        engine.check_ready().map_err(|e| EnvError::Rules {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;

@@ -330,3 +330,23 @@ fn the_shipped_rules_still_load_and_evaluate() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert_eq!(out.lines().count(), 2, "{out}");
 }
+
+#[test]
+fn a_nan_input_is_refused_with_its_row_and_column_unless_allowed() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("rules/paper.fll")
+        .display()
+        .to_string();
+    let rows = format!("{HEADER}1,1,1,1,0\n1,1,1,nan,0\n");
+    let o = forage(&["fuzzy", "eval", "--rules", &p], &rows);
+    let e = stderr(&o);
+    assert!(
+        !o.status.success(),
+        "evaluated: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(e.contains("row 2") && e.contains("column 'dist'"), "{e}");
+    let o = forage(&["fuzzy", "eval", "--rules", &p, "--allow-nan"], &rows);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 3);
+}

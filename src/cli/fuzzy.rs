@@ -33,9 +33,14 @@ pub struct EvalArgs {
     /// rules' texts go to stderr.
     #[arg(long)]
     pub explain: bool,
-    /// Reject NaN or out-of-range inputs instead of evaluating them.
+    /// Also reject inputs outside their variable's range instead of evaluating them.
     #[arg(long)]
     pub strict: bool,
+    /// Evaluate NaN and infinite inputs as fuzzylite does (no rule fires on
+    /// them, so an output silently takes its default) instead of rejecting the
+    /// row: for conformance work against fuzzylite. Not with --strict.
+    #[arg(long, conflicts_with = "strict")]
+    pub allow_nan: bool,
 }
 
 /// Arguments of `forage fuzzy plot`.
@@ -85,7 +90,12 @@ pub fn run(a: FuzzyArgs) -> Result<()> {
             let stdin = std::io::stdin();
             let stdout = std::io::stdout();
             let mut out = BufWriter::new(stdout.lock());
-            eval_csv(&engine, stdin.lock(), &mut out, a.explain, a.strict)?;
+            let opts = CsvOptions {
+                explain: a.explain,
+                strict: a.strict,
+                allow_nan: a.allow_nan,
+            };
+            eval_csv(&engine, stdin.lock(), &mut out, &opts)?;
             out.flush()?;
             Ok(())
         }
@@ -105,15 +115,30 @@ fn fields(line: &str) -> Vec<&str> {
     line.split(',').map(str::trim).collect()
 }
 
+/// How [`eval_csv`] treats its rows.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CsvOptions {
+    /// Add each rule's firing strength as columns rule1..ruleN.
+    pub explain: bool,
+    /// Reject inputs outside their variable's range ([`Engine::process_strict`]).
+    pub strict: bool,
+    /// Evaluate NaN and infinite inputs (fuzzylite's behaviour) instead of rejecting them.
+    pub allow_nan: bool,
+}
+
 /// Evaluate every CSV row of `input` and write the result CSV to `out`. Errors name the
 /// row (1 = first data row), its line and the column.
 pub fn eval_csv(
     engine: &Engine,
     input: impl BufRead,
     mut out: impl Write,
-    explain: bool,
-    strict: bool,
+    opts: &CsvOptions,
 ) -> Result<()> {
+    let &CsvOptions {
+        explain,
+        strict,
+        allow_nan,
+    } = opts;
     let mut lines = input.lines().enumerate();
     let header = loop {
         match lines.next() {
@@ -184,6 +209,17 @@ pub fn eval_csv(
                     names[c]
                 )
             })?;
+            // fuzzylite evaluates a NaN to "no rule fires" and prints the default
+            // output: a silent wrong answer, so it is opt-in here.
+            if !allow_nan && !row_vals[c].is_finite() {
+                bail!(
+                    "row {row} (line {}), column '{}': '{v}' is not a finite number \
+                     (a NaN or infinite input gives fuzzylite's silent default output; \
+                     pass --allow-nan to evaluate it anyway)",
+                    ln + 1,
+                    names[c]
+                );
+            }
         }
         for (i, &c) in col_of_input.iter().enumerate() {
             x[i] = row_vals[c];
@@ -241,9 +277,20 @@ RuleBlock:
 ";
 
     fn run_csv(input: &str, explain: bool, strict: bool) -> Result<String> {
+        run_with(
+            input,
+            &CsvOptions {
+                explain,
+                strict,
+                allow_nan: false,
+            },
+        )
+    }
+
+    fn run_with(input: &str, opts: &CsvOptions) -> Result<String> {
         let e = Engine::from_fll(FLL).unwrap();
         let mut out = Vec::new();
-        eval_csv(&e, input.as_bytes(), &mut out, explain, strict)?;
+        eval_csv(&e, input.as_bytes(), &mut out, opts)?;
         Ok(String::from_utf8(out).unwrap())
     }
 
@@ -289,5 +336,28 @@ RuleBlock:
             .unwrap_err()
             .to_string();
         assert!(e.contains("NaN"), "{e}");
+    }
+
+    #[test]
+    fn non_finite_inputs_are_rejected_unless_allowed() {
+        for (input, row, col) in [
+            ("a,b\n0.5,0.5\nnan,0.2\n", "row 2", "column 'a'"),
+            ("a,b\n0.5,NaN\n", "row 1", "column 'b'"),
+            ("b,a\ninf,0.2\n", "row 1", "column 'b'"),
+            ("a,b\n-inf,0.2\n", "row 1", "column 'a'"),
+        ] {
+            let e = run_csv(input, false, false).unwrap_err().to_string();
+            assert!(
+                e.contains(row) && e.contains(col) && e.contains("--allow-nan"),
+                "{input:?}: {e}"
+            );
+        }
+        // fuzzylite's behaviour on request: no rule fires, y is its default 0.
+        let allow = CsvOptions {
+            allow_nan: true,
+            ..CsvOptions::default()
+        };
+        let out = run_with("a,b\nnan,0.2\n", &allow).unwrap();
+        assert_eq!(out.lines().nth(1), Some("NaN,0.2,0"), "{out}");
     }
 }

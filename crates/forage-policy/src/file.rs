@@ -224,7 +224,13 @@ impl PolicyFile {
                 ));
             }
         }
-        let expected = Mlp::count_params(sizes);
+        let Some(expected) = Mlp::checked_count_params(sizes) else {
+            return Err(invalid(
+                path,
+                "arch.sizes",
+                format!("layer sizes {sizes:?} need more parameters than memory can address"),
+            ));
+        };
         if self.params.len() != expected {
             return Err(invalid(
                 path,

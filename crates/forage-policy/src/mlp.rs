@@ -205,6 +205,14 @@ impl Mlp {
         sizes.windows(2).map(|w| w[1] * w[0] + w[1]).sum()
     }
 
+    /// [`Mlp::count_params`], or `None` when the count does not fit a `usize`
+    /// (sizes read from a file: a wrapped count could match a short `params`).
+    pub fn checked_count_params(sizes: &[usize]) -> Option<usize> {
+        sizes.windows(2).try_fold(0usize, |n, w| {
+            n.checked_add(w[1].checked_mul(w[0])?.checked_add(w[1])?)
+        })
+    }
+
     /// Re-initialises the parameters from `seed`: Glorot-uniform weights
     /// (U(±√(6/(fan_in+fan_out))), the standard choice for tanh), zero biases,
     /// and the last layer's weights scaled by 0.01 so the initial actions are

@@ -30,6 +30,10 @@ pub struct FormationConfig {
     /// formation stops advancing, so it cannot run away from robots blocked behind
     /// the box.
     pub leash: f64,
+    /// Fit the U to the swarm and the box where the configured `alpha` and
+    /// `radius_min` cannot hold it (see [`FormationConfig::fitted`]); `false`
+    /// keeps the configured values for every swarm and box.
+    pub fit: bool,
 }
 
 impl Default for FormationConfig {
@@ -43,6 +47,7 @@ impl Default for FormationConfig {
             max_turn_rate: 0.6,
             max_scale_rate: 0.1,
             leash: 0.3,
+            fit: true,
         }
     }
 }
@@ -103,6 +108,94 @@ impl FormationConfig {
             "a rate ≥ 0 m/s",
         )?;
         f("leash", self.leash, self.leash > 0.0, "a distance > 0 m")
+    }
+}
+
+/// Free gap (m) the fitted U keeps between neighbouring robots at its smallest
+/// radius: a quarter of the paper's robot diameter, so that robots chasing
+/// neighbouring slots do not jostle (the paper's 3-robot U has 0.083 m).
+pub const NEIGHBOUR_GAP: f64 = 0.05;
+
+/// How much wider than the box side the U's mouth (the free gap between its two
+/// edge robots) may be (m) before the box slips out sideways. A narrower mouth
+/// is kept: a box too wide to enter the U is pushed by the robots behind it
+/// (the paper's U with a 40 cm box: 78 % for the scripted baseline, 57 % with
+/// the mouth widened to the box).
+pub const MOUTH_TOLERANCE: f64 = 0.02;
+
+/// Free gaps (m) of a U with opening `alpha` and radius `c` for `n` robots of
+/// radius `r`: (between neighbouring robots, between the two edge robots).
+pub fn u_gaps(alpha: f64, c: f64, n: usize, r: f64) -> (f64, f64) {
+    let beta = (std::f64::consts::TAU - alpha) / n.max(1) as f64;
+    let edge = alpha / 2.0 + beta / 2.0;
+    let neighbour = 2.0 * c * (beta / 2.0).sin() - 2.0 * r;
+    let mouth = 2.0 * c * edge.sin() - 2.0 * r;
+    (neighbour, mouth)
+}
+
+impl FormationConfig {
+    /// Whether the configured U, at its smallest radius, holds a box of side `s`
+    /// with `n` robots of radius `r`: neighbours at least [`NEIGHBOUR_GAP`]
+    /// apart, and the mouth no wider than the box (within [`MOUTH_TOLERANCE`]);
+    /// for two robots, a pair side by side behind the box.
+    pub fn holds(&self, n: usize, r: f64, s: f64) -> bool {
+        let (neighbour, mouth) = u_gaps(self.alpha, self.radius_min, n, r);
+        if n == 2 {
+            let beta = std::f64::consts::TAU - self.alpha;
+            let behind = self.alpha / 2.0 + beta / 2.0 >= std::f64::consts::FRAC_PI_2;
+            // Two robots push only as a pair: side by side, the gap between them
+            // too narrow to matter (the paper's U has them 135° apart, a box
+            // pushed by one of them at a time: the scripted baseline 0 %).
+            return behind
+                && (NEIGHBOUR_GAP - 1e-9..=NEIGHBOUR_GAP + MOUTH_TOLERANCE).contains(&mouth);
+        }
+        n < 2 || (neighbour >= NEIGHBOUR_GAP - 1e-9 && mouth <= s + MOUTH_TOLERANCE)
+    }
+
+    /// The U for `n` robots of radius `r` and a box of side `s`: the configured
+    /// one where it [holds](FormationConfig::holds) the box (the paper's 3
+    /// robots and 20 cm box are unchanged), otherwise the smallest radius and
+    /// its opening at which it does. The mouth is then the box's width: the
+    /// edge robots flank the box, the others spread evenly behind it; two
+    /// robots stand side by side behind the box, [`NEIGHBOUR_GAP`] apart.
+    /// `radius` and `radius_max` move with `radius_min`, so the policy's range
+    /// of scales keeps its width.
+    pub fn fitted(&self, n: usize, r: f64, s: f64) -> FormationConfig {
+        if !self.fit || n < 2 || self.holds(n, r, s) {
+            return self.clone();
+        }
+        let pi = std::f64::consts::PI;
+        // Centre distance of the edge robots: the box fits between them.
+        let w = s + 2.0 * r;
+        let (c, alpha) = if n == 2 {
+            let c = (w / 2.0).max((2.0 * r + NEIGHBOUR_GAP) / 2.0);
+            let edge = pi - ((2.0 * r + NEIGHBOUR_GAP) / (2.0 * c)).min(1.0).asin();
+            let beta = 2.0 * pi - 2.0 * edge;
+            (c, 2.0 * edge - beta)
+        } else {
+            // Grow the radius from the narrowest U whose mouth spans the box
+            // (edge robots beside its centre) in 1 mm steps until neighbours
+            // have their gap; the edge angle keeps the mouth at the box width.
+            let mut c = w / 2.0;
+            loop {
+                let edge = (w / (2.0 * c)).min(1.0).asin();
+                let beta = (2.0 * pi - 2.0 * edge) / (n - 1) as f64;
+                let alpha = 2.0 * edge - beta;
+                let (neighbour, _) = u_gaps(alpha, c, n, r);
+                if neighbour >= NEIGHBOUR_GAP || c > 10.0 {
+                    break (c, alpha);
+                }
+                c += 0.001;
+            }
+        };
+        let shift = c - self.radius_min;
+        FormationConfig {
+            alpha,
+            radius_min: c,
+            radius_max: self.radius_max + shift,
+            radius: self.radius + shift,
+            ..self.clone()
+        }
     }
 }
 

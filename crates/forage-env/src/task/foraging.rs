@@ -284,6 +284,14 @@ impl Foraging {
         task: &TaskConfig,
         controller: Controller,
     ) -> Foraging {
+        // The U fitted to this swarm and box once; everything below (spawns,
+        // limits, the observation's radius scale) uses the fitted values.
+        let mut fitted = swarm.clone();
+        fitted.formation =
+            swarm
+                .formation
+                .fitted(swarm.robots, world.robot.radius, world.boxes.size);
+        let swarm = &fitted;
         let mut prepared = World::new(world);
         let robots: Vec<_> = (0..swarm.robots)
             .map(|_| prepared.add_robot(Pose::new(0.0, 0.0, 0.0)))

@@ -75,3 +75,52 @@ fn config_validation_names_the_field() {
     let e = c.validate().unwrap_err().to_string();
     assert!(e.contains("swarm.formation.radius_min"), "{e}");
 }
+
+#[test]
+fn the_paper_u_is_kept_where_it_holds_the_box() {
+    let c = FormationConfig::default();
+    assert!(c.holds(3, 0.1, 0.2));
+    assert_eq!(c.fitted(3, 0.1, 0.2), c);
+    let off = FormationConfig {
+        fit: false,
+        ..FormationConfig::default()
+    };
+    assert_eq!(off.fitted(10, 0.1, 0.1), off);
+}
+
+#[test]
+fn fitted_u_never_overlaps_and_its_mouth_fits_the_box() {
+    let r = 0.1;
+    for n in 2..=20 {
+        for s in [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4] {
+            let f = FormationConfig::default().fitted(n, r, s);
+            f.validate().unwrap();
+            assert!(f.holds(n, r, s), "n = {n}, s = {s}: {f:?}");
+            // Slots (and so the spawns, at the initial radius) never overlap:
+            // every pair of robots, not only neighbours, is 2r + gap apart.
+            for radius in [f.radius_min, f.radius, f.radius_max] {
+                let u = Formation::new(Pose::new(0.3, -0.2, 0.7), radius, f.alpha, n);
+                let slots = u.slots();
+                for i in 0..n {
+                    for j in i + 1..n {
+                        let d = (slots[i].0 - slots[j].0).hypot(slots[i].1 - slots[j].1);
+                        assert!(
+                            d >= 2.0 * r + NEIGHBOUR_GAP - 1e-6,
+                            "n = {n}, s = {s}, C = {radius}: slots {i} and {j} {d} m apart"
+                        );
+                    }
+                }
+            }
+            // The mouth is no wider than the box; two robots stand behind it.
+            let (_, mouth) = u_gaps(f.alpha, f.radius_min, n, r);
+            if n == 2 {
+                assert!(mouth < s, "n = 2, s = {s}: gap {mouth}");
+            } else {
+                assert!(
+                    mouth <= s + MOUTH_TOLERANCE,
+                    "n = {n}, s = {s}: mouth {mouth}"
+                );
+            }
+        }
+    }
+}

@@ -1,7 +1,9 @@
 //! Throughput measurements behind `forage bench`.
 //!
 //! A report is a list of [`Section`]s (`sim`, `fuzzy`, `policy`, `cmaes`,
-//! `episodes`, `split`), each a list of named figures. Every figure is the median
+//! `episodes`, `split`, then `engines` and `split-fast`), each a list of named
+//! figures. `sim`, `episodes` and `split` run the default engine (rapier);
+//! `engines` measures both engines side by side on the same scenes and seeds. Every figure is the median
 //! over several repeats (with the smallest and largest repeat), measured on one
 //! thread unless its section says "all cores".
 use crate::driver::{Driver, MlpDriver};
@@ -11,7 +13,7 @@ use crate::swarm::{range_bearing, Controller};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
 use forage_learn::{bench_checkpoint, bench_generation, CmaMode};
 use forage_policy::{BatchWorkspace, Mlp, Scratch};
-use forage_sim::{Pose, RobotId, World, WorldConfig};
+use forage_sim::{PhysicsEngine, Pose, RobotId, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -121,7 +123,13 @@ fn stats(mut xs: Vec<f64>) -> (f64, f64, f64) {
 
 /// The paper's scene: 3 robots in the nest, one 0.2 m 1 kg box, default noise.
 fn paper_world() -> World {
-    let cfg = WorldConfig::default();
+    paper_world_on(PhysicsEngine::default())
+}
+
+/// [`paper_world`] on engine `engine`.
+fn paper_world_on(engine: PhysicsEngine) -> World {
+    let mut cfg = WorldConfig::default();
+    cfg.physics.engine = engine;
     let mut w = World::new(&cfg);
     for i in 0..3 {
         let a = i as f64 * std::f64::consts::TAU / 3.0;
@@ -507,8 +515,133 @@ fn bench_driver() -> MlpDriver {
 
 /// The default environment (the paper's setting).
 fn bench_env() -> Foraging {
-    let cfg = crate::config::Config::default();
+    bench_env_on(PhysicsEngine::default())
+}
+
+/// The paper's setting on engine `engine`.
+fn bench_env_on(engine: PhysicsEngine) -> Foraging {
+    let mut cfg = crate::config::Config::default();
+    cfg.world.physics.engine = engine;
     Foraging::new(&cfg.world, &cfg.swarm, &cfg.task).expect("the default config is valid")
+}
+
+/// Per-repeat samples of one engine in [`bench_engines`].
+#[derive(Default)]
+struct EngineSamples {
+    step_us: Vec<f64>,
+    scan_us: Vec<f64>,
+    macro_per_s: Vec<f64>,
+}
+
+/// Both engines side by side: the physics step and the LiDAR scan on the paper's
+/// scene, and whole episodes of the paper's setting with the policy in the loop
+/// (the `episodes` driver), one thread. Repeats alternate between the engines so
+/// drifting load hits both alike; each ratio is the median of the per-repeat
+/// ratios (rapier time / fast time).
+fn bench_engines(opts: &BenchOptions) -> Section {
+    let engines = [PhysicsEngine::Rapier, PhysicsEngine::Fast];
+    let n_steps = opts.scale(20_000);
+    let n_scans = opts.scale(100_000);
+    let episodes = if opts.quick { 1 } else { 2 };
+    let driver = bench_driver();
+    let mut samples: [EngineSamples; 2] = Default::default();
+    on_threads(1, || {
+        for rep in 0..opts.repeats {
+            for (k, &e) in engines.iter().enumerate() {
+                let base = paper_world_on(e);
+                let mut rng = forage_sim::noise::SimRng::seed_from_u64(rep as u64);
+                let mut w = base.clone();
+                let t = Instant::now();
+                for s in 0..n_steps {
+                    if s % 40 == 0 {
+                        drive(&mut w, &mut rng);
+                    }
+                    w.step();
+                }
+                black_box(w.robot_pose(RobotId(0)));
+                samples[k]
+                    .step_us
+                    .push(1e6 * t.elapsed().as_secs_f64() / n_steps as f64);
+                let mut out = [0.0; 13];
+                let t = Instant::now();
+                for s in 0..n_scans {
+                    w.scan(RobotId(s % 3), &mut out);
+                    black_box(&out);
+                }
+                samples[k]
+                    .scan_us
+                    .push(1e6 * t.elapsed().as_secs_f64() / n_scans as f64);
+                let mut env = bench_env_on(e);
+                let mut d = driver.clone();
+                let t = Instant::now();
+                let mut steps = 0;
+                for i in 0..episodes {
+                    let seed = episode_seed(SeedDomain::Train, 96, rep as u64, i as u64);
+                    steps += run_episode(&mut env, &mut d, seed, None).steps;
+                }
+                samples[k]
+                    .macro_per_s
+                    .push(steps as f64 / t.elapsed().as_secs_f64());
+            }
+        }
+    });
+    let [rapier, fast] = samples;
+    let ratio = |slow: &[f64], quick: &[f64], invert: bool| -> Vec<f64> {
+        slow.iter()
+            .zip(quick)
+            .map(|(a, b)| if invert { b / a } else { a / b })
+            .collect()
+    };
+    let macro_s = crate::config::Config::default().task.macro_step;
+    let n_r = crate::config::Config::default().swarm.robots as f64;
+    let mut figures = Vec::new();
+    for (name, unit, r, f, invert) in [
+        ("physics step", "µs", &rapier.step_us, &fast.step_us, false),
+        (
+            "LiDAR scan (13 beams)",
+            "µs",
+            &rapier.scan_us,
+            &fast.scan_us,
+            false,
+        ),
+        (
+            "whole episodes: macro steps/s",
+            "steps/s",
+            &rapier.macro_per_s,
+            &fast.macro_per_s,
+            true,
+        ),
+    ] {
+        figures.push(figure(&format!("{name}, rapier"), unit, r.clone()));
+        figures.push(figure(&format!("{name}, fast"), unit, f.clone()));
+        figures.push(figure(
+            &format!("{name}: fast speed-up"),
+            "×",
+            ratio(r, f, invert),
+        ));
+    }
+    for (name, v) in [("rapier", &rapier.macro_per_s), ("fast", &fast.macro_per_s)] {
+        let ms: Vec<f64> = v.iter().map(|s| 700.0 * 1e3 / s).collect();
+        figures.push(figure(&format!("700-step episode, {name}"), "ms", ms));
+    }
+    for (name, v) in [("rapier", &rapier.macro_per_s), ("fast", &fast.macro_per_s)] {
+        let rs: Vec<f64> = v.iter().map(|s| s * macro_s * n_r).collect();
+        figures.push(figure(
+            &format!("robot-seconds per wall-second, {name}"),
+            "robot·s/s",
+            rs,
+        ));
+    }
+    Section {
+        name: "engines".to_string(),
+        setup: format!(
+            "rapier vs fast, same scenes and seeds, 1 thread: {n_steps} physics steps and \
+             {n_scans} scans of the 3-robot + 1-box scene, {episodes} episode(s) of \
+             Config::default() with the `episodes` policy per repeat; speed-up = rapier \
+             time / fast time, median of per-repeat ratios"
+        ),
+        figures,
+    }
 }
 
 /// Full episodes of the default task under a fixed random policy: one thread,
@@ -621,8 +754,8 @@ fn bench_episodes(opts: &BenchOptions, cma: &CmaFigures) -> Section {
 /// uninstrumented episode of the same seed. Scans of all robots run before their
 /// fuzzy evaluations (commands only act at the next physics step, so the order
 /// does not change the simulation).
-fn bench_split(opts: &BenchOptions) -> Section {
-    let mut env = bench_env();
+fn bench_split(opts: &BenchOptions, engine: PhysicsEngine) -> Section {
+    let mut env = bench_env_on(engine);
     let mut driver = bench_driver();
     let mut ctrl = Controller::paper();
     let steps = crate::config::Config::default().task.max_steps;
@@ -755,10 +888,14 @@ fn bench_split(opts: &BenchOptions) -> Section {
         figures.push(derived(&format!("share: {n}"), "%", p, p, p));
     }
     Section {
-        name: "split".to_string(),
+        name: match engine {
+            PhysicsEngine::Rapier => "split".to_string(),
+            e => format!("split-{}", e.name()),
+        },
         setup: format!(
-            "one macro step = {ppm} physics steps, control every {every} steps ({:.0} Hz); \
-             instrumented replica of an episode ({steps} steps), 1 thread",
+            "{} engine; one macro step = {ppm} physics steps, control every {every} steps \
+             ({:.0} Hz); instrumented replica of an episode ({steps} steps), 1 thread",
+            engine.name(),
             cfg.swarm.control_hz
         ),
         figures,
@@ -779,12 +916,23 @@ pub fn run_all(opts: &BenchOptions) -> BenchReport {
     let policy = bench_policy(opts);
     let cma = bench_cmaes(opts);
     let ep = bench_episodes(opts, &cma);
-    let split = bench_split(opts);
+    let split = bench_split(opts, PhysicsEngine::Rapier);
+    let engines = bench_engines(opts);
+    let split_fast = bench_split(opts, PhysicsEngine::Fast);
     BenchReport {
         cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
         quick: opts.quick,
         load_average,
-        sections: vec![sim, fuzzy, policy, cma.section, ep, split],
+        sections: vec![
+            sim,
+            fuzzy,
+            policy,
+            cma.section,
+            ep,
+            split,
+            engines,
+            split_fast,
+        ],
     }
 }
 

@@ -26,7 +26,16 @@ fn quick_report_has_every_section_with_positive_figures() {
     let names: Vec<&str> = report.sections.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(
         names,
-        ["sim", "fuzzy", "policy", "cmaes", "episodes", "split"]
+        [
+            "sim",
+            "fuzzy",
+            "policy",
+            "cmaes",
+            "episodes",
+            "split",
+            "engines",
+            "split-fast"
+        ]
     );
     for sec in &report.sections {
         assert!(!sec.figures.is_empty(), "section {} is empty", sec.name);
@@ -49,5 +58,5 @@ fn quick_report_has_every_section_with_positive_figures() {
     // The JSON form parses back with every section.
     let json = serde_json::to_string(&report).unwrap();
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert_eq!(v["sections"].as_array().map(|a| a.len()), Some(6));
+    assert_eq!(v["sections"].as_array().map(|a| a.len()), Some(8));
 }

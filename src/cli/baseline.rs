@@ -14,7 +14,11 @@ pub struct BaselineArgs {
 /// Run `forage baseline`.
 pub fn run(a: BaselineArgs) -> anyhow::Result<()> {
     let cfg = a.episodes.setting.config()?;
-    let header = ["scripted baseline  (hand-written formation driver, no learning)".to_string()];
+    let mut header =
+        vec!["scripted baseline  (hand-written formation driver, no learning)".to_string()];
+    if cfg.world.physics.engine != forage_sim::PhysicsEngine::default() {
+        header.push(super::eval::setting_line(&cfg));
+    }
     evaluate(
         &a.episodes,
         &cfg,

@@ -31,6 +31,28 @@ pub struct SettingArgs {
     /// Override the rule base (FLL file).
     #[arg(long)]
     pub rules: Option<PathBuf>,
+    /// Override the world engine (`world.physics.engine`): rapier (the reference)
+    /// or fast (forage-sim's own engine for this scene, same model).
+    #[arg(long, value_enum)]
+    pub engine: Option<EngineArg>,
+}
+
+/// `--engine` values.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EngineArg {
+    /// rapier2d, the reference engine.
+    Rapier,
+    /// forage-sim's engine for discs, squares and four walls.
+    Fast,
+}
+
+impl From<EngineArg> for forage_sim::PhysicsEngine {
+    fn from(e: EngineArg) -> forage_sim::PhysicsEngine {
+        match e {
+            EngineArg::Rapier => forage_sim::PhysicsEngine::Rapier,
+            EngineArg::Fast => forage_sim::PhysicsEngine::Fast,
+        }
+    }
 }
 
 impl SettingArgs {
@@ -39,6 +61,9 @@ impl SettingArgs {
         let mut c = Config::load_or_default(self.config.as_deref())?;
         if let Some(r) = &self.rules {
             c.swarm.rules = r.display().to_string();
+        }
+        if let Some(e) = self.engine {
+            c.world.physics.engine = e.into();
         }
         Ok(self.overrides().apply(&c, "--")?)
     }

@@ -93,20 +93,32 @@ pub fn print_summary(s: &Summary, wall: f64) {
     println!("wall time          {wall:.1} s");
 }
 
+/// The `setting` line of eval's and baseline's reports (the engine only when it
+/// is not the default, so the default report reads as before).
+pub(crate) fn setting_line(cfg: &crate::config::Config) -> String {
+    let engine = cfg.world.physics.engine;
+    format!(
+        "setting            {} robots, box {} m / {} kg, {} box(es), {} steps{}",
+        cfg.swarm.robots,
+        cfg.world.boxes.size,
+        cfg.world.boxes.mass,
+        cfg.task.boxes,
+        cfg.task.max_steps,
+        if engine == forage_sim::PhysicsEngine::default() {
+            String::new()
+        } else {
+            format!(", {} engine", engine.name())
+        }
+    )
+}
+
 /// Run `forage eval`.
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let cfg = a.episodes.setting.config()?;
     let driver = MlpDriver::load(&a.policy)?;
     let header = [
         format!("policy             {}", a.policy.display()),
-        format!(
-            "setting            {} robots, box {} m / {} kg, {} box(es), {} steps",
-            cfg.swarm.robots,
-            cfg.world.boxes.size,
-            cfg.world.boxes.mass,
-            cfg.task.boxes,
-            cfg.task.max_steps
-        ),
+        setting_line(&cfg),
     ];
     evaluate(&a.episodes, &cfg, &driver, "eval", &header)
 }

@@ -56,7 +56,8 @@ pub(crate) struct Body {
     pub y: f64,
     /// Heading (rad), kept in (−π, π].
     pub th: f64,
-    /// cos θ, sin θ at the start of the step (collision and rays).
+    /// cos θ, sin θ at the start of the step; kept for squares only (discs need
+    /// no orientation in contacts, and a scan computes its own).
     pub c: f64,
     pub s: f64,
     pub vx: f64,
@@ -366,7 +367,8 @@ impl FastWorld {
     pub(crate) fn scan_exact(&mut self, i: usize, _beams: &[f64], range: f64, out: &mut [f64]) {
         let own = self.robots[i] as usize;
         let me = &self.bodies[own];
-        let (ox, oy, c, s) = (me.x, me.y, me.c, me.s);
+        let (ox, oy) = (me.x, me.y);
+        let (s, c) = me.th.sin_cos();
         let Walls { hw, hh } = self.walls;
         for (o, &(bc, bs)) in out.iter_mut().zip(&self.beams) {
             let (dx, dy) = (c * bc - s * bs, s * bc + c * bs);
@@ -406,17 +408,26 @@ impl FastWorld {
         self.contacts.clear();
         let n = self.bodies.len();
         let mut cursor = 0;
+        let mut manifold = Manifold::default();
         for i in 0..n {
             if !self.bodies[i].enabled {
                 continue;
             }
-            for j in i + 1..=n + 3 {
-                let mut m = Manifold::default();
+            // A body clear of every wall by its bounding radius skips the wall tests.
+            let bi = &self.bodies[i];
+            let reach = bi.bound + MARGIN;
+            let near_wall =
+                bi.x.abs() + reach > self.walls.hw || bi.y.abs() + reach > self.walls.hh;
+            let last = if near_wall { n + 3 } else { n - 1 };
+            for j in i + 1..=last {
+                let m = &mut manifold;
+                m.n = 0;
+                m.flipped = false;
                 let (a, b) = if j < n {
                     if !self.bodies[j].enabled {
                         continue;
                     }
-                    contact::body_body(&self.bodies[i], &self.bodies[j], MARGIN, &mut m);
+                    contact::body_body(&self.bodies[i], &self.bodies[j], MARGIN, m);
                     if m.flipped {
                         (j as u32, i as u32)
                     } else {
@@ -424,7 +435,7 @@ impl FastWorld {
                     }
                 } else {
                     let k = j - n;
-                    contact::body_wall(&self.bodies[i], &self.walls, k, MARGIN, &mut m);
+                    contact::body_wall(&self.bodies[i], &self.walls, k, MARGIN, m);
                     (i as u32, WALL + k as u32)
                 };
                 let hi = if j < n {
@@ -433,7 +444,7 @@ impl FastWorld {
                     (WALL as usize + j - n) as u64
                 };
                 let pair = ((i as u64) << 48) | (hi << 32);
-                for p in &m.pts[..m.n] {
+                for p in &manifold.pts[..manifold.n] {
                     let key = pair | p.feature as u64;
                     let mut c = self.prepare(a, b, p);
                     c.key = key;
@@ -538,7 +549,10 @@ impl FastWorld {
         }
         for b in &mut self.bodies {
             b.th = wrap(b.th);
-            (b.s, b.c) = b.th.sin_cos();
+            // Discs need no orientation in contacts; a scan takes its own sin_cos.
+            if let Shape::Square(_) = b.shape {
+                (b.s, b.c) = b.th.sin_cos();
+            }
         }
     }
 
@@ -557,64 +571,69 @@ impl FastWorld {
     fn solve(&mut self, h: f64, use_bias: bool) {
         let inv_h = 1.0 / h;
         let mu = self.friction;
-        for ci in 0..self.contacts.len() {
-            let c = self.contacts[ci];
-            let a = &self.bodies[c.a as usize];
-            let (ax, ay, aw, adx, ady, aqc, aqs) =
-                (a.vx, a.vy, a.w, a.x - a.x0, a.y - a.y0, a.qc, a.qs);
-            let (bx, by, bw, bdx, bdy, bqc, bqs) = if c.is_static {
-                (0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+        let (soft_dyn, soft_static) = (self.soft, self.soft_static);
+        let bodies = &mut self.bodies;
+        for c in self.contacts.iter_mut() {
+            let a = &bodies[c.a as usize];
+            let (mut ax, mut ay, mut aw) = (a.vx, a.vy, a.w);
+            let (am, ai) = (a.inv_m, a.inv_i);
+            // The anchors rotated by each body's turn since the step start.
+            let (pax, pay) = (a.qc * c.rax - a.qs * c.ray, a.qs * c.rax + a.qc * c.ray);
+            let (mut dx, mut dy) = (-(a.x - a.x0) - pax, -(a.y - a.y0) - pay);
+            let (mut bx, mut by, mut bw, mut bm, mut bi) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            if c.is_static {
+                dx += c.rbx;
+                dy += c.rby;
             } else {
-                let b = &self.bodies[c.b as usize];
-                (b.vx, b.vy, b.w, b.x - b.x0, b.y - b.y0, b.qc, b.qs)
-            };
+                let b = &bodies[c.b as usize];
+                (bx, by, bw, bm, bi) = (b.vx, b.vy, b.w, b.inv_m, b.inv_i);
+                dx += (b.x - b.x0) + b.qc * c.rbx - b.qs * c.rby;
+                dy += (b.y - b.y0) + b.qs * c.rbx + b.qc * c.rby;
+            }
             // Current separation from the bodies' motion since the step start.
-            let (pax, pay) = (aqc * c.rax - aqs * c.ray, aqs * c.rax + aqc * c.ray);
-            let (pbx, pby) = (bqc * c.rbx - bqs * c.rby, bqs * c.rbx + bqc * c.rby);
-            let sep =
-                c.base + ((bdx + pbx) - (adx + pax)) * c.nx + ((bdy + pby) - (ady + pay)) * c.ny;
+            let sep = c.base + dx * c.nx + dy * c.ny;
             let (mut bias, mut mass_scale, mut impulse_scale) = (0.0, 1.0, 0.0);
             if sep > 0.0 {
                 bias = sep * inv_h;
             } else if use_bias {
-                let soft = if c.is_static {
-                    self.soft_static
-                } else {
-                    self.soft
-                };
+                let soft = if c.is_static { soft_static } else { soft_dyn };
                 bias = (soft.bias_rate * sep).max(-MAX_CORRECTIVE_VELOCITY);
                 mass_scale = soft.mass_scale;
                 impulse_scale = soft.impulse_scale;
             }
-            let dvx = (bx - bw * c.rby) - (ax - aw * c.ray);
-            let dvy = (by + bw * c.rbx) - (ay + aw * c.rax);
-            let vn = dvx * c.nx + dvy * c.ny;
+            let vn = ((bx - bw * c.rby) - (ax - aw * c.ray)) * c.nx
+                + ((by + bw * c.rbx) - (ay + aw * c.rax)) * c.ny;
             let imp = -c.normal_mass * mass_scale * (vn + bias) - impulse_scale * c.normal_impulse;
             let total = (c.normal_impulse + imp).max(0.0);
             let dn = total - c.normal_impulse;
-            let cm = &mut self.contacts[ci];
-            cm.normal_impulse = total;
-            cm.max_normal_impulse = cm.max_normal_impulse.max(dn);
-            apply(&mut self.bodies, &c, dn * c.nx, dn * c.ny);
-            let c = self.contacts[ci];
-            let a = &self.bodies[c.a as usize];
-            let (ax, ay, aw) = (a.vx, a.vy, a.w);
-            let (bx, by, bw) = if c.is_static {
-                (0.0, 0.0, 0.0)
-            } else {
-                let b = &self.bodies[c.b as usize];
-                (b.vx, b.vy, b.w)
-            };
+            c.normal_impulse = total;
+            c.max_normal_impulse = c.max_normal_impulse.max(dn);
+            let (px, py) = (dn * c.nx, dn * c.ny);
+            ax -= am * px;
+            ay -= am * py;
+            aw -= ai * (c.rax * py - c.ray * px);
+            bx += bm * px;
+            by += bm * py;
+            bw += bi * (c.rbx * py - c.rby * px);
             // Friction, bounded by this pass's normal impulse.
             let (tx, ty) = (c.ny, -c.nx);
-            let dvx = (bx - bw * c.rby) - (ax - aw * c.ray);
-            let dvy = (by + bw * c.rbx) - (ay + aw * c.rax);
-            let vt = dvx * tx + dvy * ty;
+            let vt = ((bx - bw * c.rby) - (ax - aw * c.ray)) * tx
+                + ((by + bw * c.rbx) - (ay + aw * c.rax)) * ty;
             let lim = mu * c.normal_impulse;
             let t_total = (c.tangent_impulse - c.tangent_mass * vt).clamp(-lim, lim);
             let dt_imp = t_total - c.tangent_impulse;
-            self.contacts[ci].tangent_impulse = t_total;
-            apply(&mut self.bodies, &c, dt_imp * tx, dt_imp * ty);
+            c.tangent_impulse = t_total;
+            let (px, py) = (dt_imp * tx, dt_imp * ty);
+            let a = &mut bodies[c.a as usize];
+            a.vx = ax - am * px;
+            a.vy = ay - am * py;
+            a.w = aw - ai * (c.rax * py - c.ray * px);
+            if !c.is_static {
+                let b = &mut bodies[c.b as usize];
+                b.vx = bx + bm * px;
+                b.vy = by + bm * py;
+                b.w = bw + bi * (c.rbx * py - c.rby * px);
+            }
         }
     }
 

@@ -58,32 +58,33 @@ pub(super) fn aabb(
     lo
 }
 
-/// Ray against a body's shape: entry distance (0 from inside), or ∞.
+/// Lower each `out[k]` to the entry distance of ray (ox, oy) + t·dirs[k] into the
+/// body's shape (0 from inside), where it hits.
 #[inline]
-pub(super) fn body(b: &Body, ox: f64, oy: f64, dx: f64, dy: f64) -> f64 {
+pub(super) fn body_all(b: &Body, ox: f64, oy: f64, dirs: &[(f64, f64)], out: &mut [f64]) {
     let (mx, my) = (ox - b.x, oy - b.y);
     match b.shape {
         Shape::Disc(r) => {
-            let p = mx * dx + my * dy;
             let c = mx * mx + my * my - r * r;
             if c <= 0.0 {
-                return 0.0;
+                out.iter_mut().for_each(|o| *o = 0.0);
+                return;
             }
-            if p > 0.0 {
-                return f64::INFINITY;
+            for (o, &(dx, dy)) in out.iter_mut().zip(dirs) {
+                let p = mx * dx + my * dy;
+                let disc = p * p - c;
+                if p < 0.0 && disc >= 0.0 {
+                    *o = o.min(-p - disc.sqrt());
+                }
             }
-            let disc = p * p - c;
-            if disc < 0.0 {
-                return f64::INFINITY;
-            }
-            -p - disc.sqrt()
         }
         Shape::Square(h) => {
-            // Into the square's frame, then a slab test.
             let (c, s) = (b.c, b.s);
             let (lx, ly) = (c * mx + s * my, -s * mx + c * my);
-            let (ldx, ldy) = (c * dx + s * dy, -s * dx + c * dy);
-            aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy))
+            for (o, &(dx, dy)) in out.iter_mut().zip(dirs) {
+                let (ldx, ldy) = (c * dx + s * dy, -s * dx + c * dy);
+                *o = o.min(aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy)));
+            }
         }
     }
 }

@@ -38,6 +38,8 @@ const MAX_CORRECTIVE_VELOCITY: f64 = 0.3;
 /// rapier's `normalized_prediction_distance` × `length_unit` (m): contacts are
 /// made this far apart (speculative), so approach within a step is limited.
 const MARGIN: f64 = 0.002;
+/// Beams a scan handles (the config holds exactly 13).
+const MAX_BEAMS: usize = 32;
 /// Wall ids follow the body ids in contact keys.
 const WALL: u32 = 1 << 15;
 
@@ -370,18 +372,23 @@ impl FastWorld {
         let (ox, oy) = (me.x, me.y);
         let (s, c) = me.th.sin_cos();
         let Walls { hw, hh } = self.walls;
-        for (o, &(bc, bs)) in out.iter_mut().zip(&self.beams) {
-            let (dx, dy) = (c * bc - s * bs, s * bc + c * bs);
-            let mut t = match lidar::walls(hw, hh, ox, oy, dx, dy) {
+        let n = out.len().min(self.beams.len()).min(MAX_BEAMS);
+        let mut dirs = [(0.0, 0.0); MAX_BEAMS];
+        for ((d, o), &(bc, bs)) in dirs.iter_mut().zip(out.iter_mut()).zip(&self.beams).take(n) {
+            *d = (c * bc - s * bs, s * bc + c * bs);
+            *o = match lidar::walls(hw, hh, ox, oy, d.0, d.1) {
                 Some(t) => t,
-                None => self.wall_boxes_ray(ox, oy, dx, dy),
+                None => self.wall_boxes_ray(ox, oy, d.0, d.1),
             };
-            for (j, b) in self.bodies.iter().enumerate() {
-                if j != own && b.enabled {
-                    t = t.min(lidar::body(b, ox, oy, dx, dy));
-                }
+        }
+        // Body by body over all beams: each shape's per-scan terms once.
+        for (j, b) in self.bodies.iter().enumerate() {
+            if j != own && b.enabled {
+                lidar::body_all(b, ox, oy, &dirs[..n], &mut out[..n]);
             }
-            *o = t.min(range);
+        }
+        for o in &mut out[..n] {
+            *o = o.min(range);
         }
     }
 

@@ -2,10 +2,12 @@
 use crate::ops::{apply_hedges, bound, is_gt, Hedge, SNorm, TNorm};
 use crate::term::{same, Term};
 
-/// What input and output variables share (fuzzylite's `Variable`); the wrappers add
-/// what only one side has and document what the shared settings mean for it.
+/// What input and output variables share (fuzzylite's `Variable`): name,
+/// description, enabled, range and terms. [`InputVariable`] and
+/// [`OutputVariable`] add what only one side has and dereference to this, so
+/// `v.name()`, `v.range()`, `v.terms()` work on both.
 #[derive(Clone, Debug)]
-pub(crate) struct Variable {
+pub struct Variable {
     pub(crate) name: String,
     pub(crate) description: String,
     pub(crate) enabled: bool,
@@ -40,8 +42,35 @@ impl Variable {
             terms: Vec::new(),
         }
     }
+    /// The variable's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Free-text description ("" if none).
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+    /// Whether the variable takes part: a disabled input makes every
+    /// proposition on it 0; a disabled output keeps its previous value (NaN at
+    /// first).
+    pub fn enabled(&self) -> bool {
+        self.enabled
+    }
+    /// The range `(min, max)`; `(-inf, inf)` unless given.
+    pub fn range(&self) -> (f64, f64) {
+        (self.min, self.max)
+    }
+    /// Whether values are clamped to the range: an input before fuzzification,
+    /// an output's crisp value after defuzzification.
+    pub fn lock_range(&self) -> bool {
+        self.lock_range
+    }
+    /// The terms in declaration order (an output's: its consequents).
+    pub fn terms(&self) -> &[Term] {
+        &self.terms
+    }
     /// Index of a term by name.
-    pub(crate) fn term_index(&self, name: &str) -> Option<usize> {
+    pub fn term_index(&self, name: &str) -> Option<usize> {
         self.terms.iter().position(|t| t.name == name)
     }
 }
@@ -52,34 +81,10 @@ pub struct InputVariable {
     pub(crate) var: Variable,
 }
 
-impl InputVariable {
-    /// The variable's name.
-    pub fn name(&self) -> &str {
-        &self.var.name
-    }
-    /// Free-text description ("" if none).
-    pub fn description(&self) -> &str {
-        &self.var.description
-    }
-    /// Disabled inputs make every proposition on them 0.
-    pub fn enabled(&self) -> bool {
-        self.var.enabled
-    }
-    /// The range `(min, max)`; `(-inf, inf)` unless given.
-    pub fn range(&self) -> (f64, f64) {
-        (self.var.min, self.var.max)
-    }
-    /// Whether values are clamped to the range before fuzzification.
-    pub fn lock_range(&self) -> bool {
-        self.var.lock_range
-    }
-    /// The terms in declaration order.
-    pub fn terms(&self) -> &[Term] {
-        &self.var.terms
-    }
-    /// Index of a term by name.
-    pub fn term_index(&self, name: &str) -> Option<usize> {
-        self.var.term_index(name)
+impl std::ops::Deref for InputVariable {
+    type Target = Variable;
+    fn deref(&self) -> &Variable {
+        &self.var
     }
 }
 
@@ -123,27 +128,14 @@ impl PartialEq for OutputVariable {
     }
 }
 
+impl std::ops::Deref for OutputVariable {
+    type Target = Variable;
+    fn deref(&self) -> &Variable {
+        &self.var
+    }
+}
+
 impl OutputVariable {
-    /// The variable's name.
-    pub fn name(&self) -> &str {
-        &self.var.name
-    }
-    /// Free-text description ("" if none).
-    pub fn description(&self) -> &str {
-        &self.var.description
-    }
-    /// A disabled output keeps its previous value (NaN at first).
-    pub fn enabled(&self) -> bool {
-        self.var.enabled
-    }
-    /// The range `(min, max)`.
-    pub fn range(&self) -> (f64, f64) {
-        (self.var.min, self.var.max)
-    }
-    /// Whether the crisp output is clamped to the range.
-    pub fn lock_range(&self) -> bool {
-        self.var.lock_range
-    }
     /// Aggregation S-norm (parsed; unused by the weighted defuzzifiers, as in fuzzylite ≥ 6).
     pub fn aggregation(&self) -> Option<SNorm> {
         self.aggregation
@@ -159,14 +151,6 @@ impl OutputVariable {
     /// Whether the previous value replaces the default when no rule fires.
     pub fn lock_previous(&self) -> bool {
         self.lock_previous
-    }
-    /// The consequent terms in declaration order.
-    pub fn terms(&self) -> &[Term] {
-        &self.var.terms
-    }
-    /// Index of a term by name.
-    pub fn term_index(&self, name: &str) -> Option<usize> {
-        self.var.term_index(name)
     }
 }
 

@@ -74,7 +74,7 @@ pub mod term;
 
 pub use engine::{
     Conclusion, Defuzzifier, Engine, EvalError, InputVariable, Node, NotReady, OutputVariable,
-    Rule, RuleBlock, Scratch, WeightedType,
+    Rule, RuleBlock, Scratch, Variable, WeightedType,
 };
 pub use fll::FllError;
 pub use ops::{Hedge, SNorm, TNorm};

@@ -63,15 +63,24 @@ pub struct RobotConfig {
     /// Largest wheel ground speed (m/s). Not in the paper; 0.3 m/s is typical of
     /// small swarm robots (e-puck 0.13, Kilobot 0.01, foot-bot 0.3 m/s).
     pub max_wheel_speed: f64,
-    /// Largest total forward traction of the two wheels (N); each wheel gives at most
-    /// half. ≈ motor/traction limit of a 0.65 kg robot (μ ≈ 0.47 on 6.4 N weight).
-    /// With the default box friction one robot can push a 1 kg box (2.45 N of floor
-    /// friction) at its commanded speed but not a 2 kg one (4.9 N): heavy boxes
-    /// need cooperation.
+    /// Largest total forward force of the two wheels (N); each wheel gives at most
+    /// half. Bounded by the wheels' grip (`grip` × mass × gravity, checked): the
+    /// default 5.7 N is that bound for the paper's 0.65 kg robot on rubber wheels
+    /// (μ 0.9), a motor strong enough to spin its wheels. One robot pushes a
+    /// 1 kg box (2.45 N of floor friction) at its commanded speed and a 2 kg box
+    /// (4.9 N) slowly; three in a U push 2 kg at a good pace (issue #15: with the
+    /// earlier 3 N, one robot could not move more than 1.22 kg at all, and the
+    /// scripted baseline fell from 85 % at 1 kg to 28 % at 2 kg, where the paper's
+    /// success rises with mass).
     pub max_drive_force: f64,
-    /// Largest sideways force the wheels resist slip with (N) (μ ≈ 0.8 on 6.4 N):
-    /// the non-holonomic constraint holds unless something pushes harder.
+    /// Largest sideways force the wheels resist slip with (N), also bounded by
+    /// the grip: the non-holonomic constraint holds unless something pushes harder.
     pub max_lateral_force: f64,
+    /// Wheel–floor friction coefficient: rubber on a hard floor is 0.8–1.0. The
+    /// wheels cannot push or hold harder than `grip` × mass × gravity (5.74 N for
+    /// 0.65 kg at 0.9), so `max_drive_force` and `max_lateral_force` above that
+    /// are refused: a robot's traction comes from its weight.
+    pub grip: f64,
     /// Time constant of the wheel speed controller (s): the force drives the speed
     /// error to zero with this time constant (never faster than one physics step).
     pub drive_time_constant: f64,
@@ -89,8 +98,9 @@ impl Default for RobotConfig {
             mass: 0.65,
             wheel_base: 0.16,
             max_wheel_speed: 0.3,
-            max_drive_force: 3.0,
+            max_drive_force: 5.7,
             max_lateral_force: 5.0,
+            grip: 0.9,
             drive_time_constant: 0.05,
             drive_integral_time: 0.2,
         }
@@ -563,6 +573,23 @@ impl WorldConfig {
             "dimensionless",
         )?;
         positive("physics.gravity", p.gravity, "m/s²")?;
+        let r = &self.robot;
+        positive("robot.grip", r.grip, "friction coefficient")?;
+        let traction = r.grip * r.mass * p.gravity;
+        for (field, f) in [
+            ("robot.max_drive_force", r.max_drive_force),
+            ("robot.max_lateral_force", r.max_lateral_force),
+        ] {
+            if f > traction * (1.0 + 1e-9) {
+                return Err(invalid(
+                    field,
+                    f,
+                    &format!(
+                        "more than the wheels' grip can give: robot.grip × robot.mass × physics.gravity = {traction:.2} N (the wheels would slip)"
+                    ),
+                ));
+            }
+        }
         if p.solver_iterations == 0 || p.solver_iterations > 100 {
             return Err(invalid(
                 "physics.solver_iterations",

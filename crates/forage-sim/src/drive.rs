@@ -159,6 +159,11 @@ mod tests {
         let f = wheel_forces(&cfg, dt, 0.1, 0.3, 0.1, 0.0, 0.0, &mut acc);
         assert!(f.forward > 0.0 && (f.torque - f.forward * b2).abs() < 1e-12);
         // Each wheel is limited to half the drive force; the integral does not wind up.
+        // (A 3 N robot: the 1.95 N a wheel asks for here is then above its limit.)
+        let cfg = RobotConfig {
+            max_drive_force: 3.0,
+            ..cfg
+        };
         let mut acc = DriveIntegral::default();
         let f = wheel_forces(&cfg, dt, -0.3, 0.3, 0.0, 0.0, 0.0, &mut acc);
         let lim = cfg.max_drive_force / 2.0;

@@ -95,6 +95,14 @@ fn impossible_values_name_the_field() {
         "[world.noise.actuator]\nwheel_noise_std = -0.1\n",
         "world.noise.actuator.wheel_noise_std",
     );
+    invalid_field("[world.robot]\ngrip = 0\n", "world.robot.grip");
+    // Traction comes from weight: more drive force than grip × mass × g is refused.
+    invalid_field(
+        "[world.robot]\nmax_drive_force = 6.0\n",
+        "world.robot.max_drive_force",
+    );
+    let m = err("[world.robot]\nmass = 0.3\n").to_string();
+    assert!(m.contains("grip") && m.contains("2.65 N"), "{m}");
     let m = err("[world.boxes]\nmass = -1.0\n").to_string();
     assert!(
         m.contains("> 0") && m.contains("kg"),

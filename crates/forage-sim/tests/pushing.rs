@@ -30,7 +30,7 @@ fn robot_driving_into_box_moves_it(e: PhysicsEngine) {
 }
 
 fn lone_pusher_keeps_its_speed_within_its_force_limit(e: PhysicsEngine) {
-    // 1 kg box: floor friction 2.45 N < 3 N of drive force. The PI wheel loop holds
+    // 1 kg box: floor friction 2.45 N < 5.7 N of drive force. The PI wheel loop holds
     // the commanded 0.15 m/s under that load; a proportional loop alone cannot even
     // start the box (0.65 kg × 0.15 m/s / 0.05 s = 1.95 N < 2.45 N).
     let secs = 6.0;
@@ -54,8 +54,10 @@ fn heavier_box_moves_less(e: PhysicsEngine) {
     let (_, d_heavy) = push(e, 2.0, 0.3, 4.0);
     eprintln!("0.5 kg: {d_light:.3} m, 2 kg: {d_heavy:.3} m");
     assert!(d_light > 0.3, "the light box should move: {d_light}");
+    // A slope, not a wall: one robot's 5.7 N moves 2 kg (4.9 N of friction)
+    // more slowly, but it moves it (with the earlier 3 N it could not).
     assert!(
-        d_heavy < 0.5 * d_light,
+        d_heavy < 0.95 * d_light && d_heavy > 0.5 * d_light,
         "2 kg {d_heavy} m vs 0.5 kg {d_light} m"
     );
 }
@@ -115,14 +117,14 @@ fn spinning_box_stops(e: PhysicsEngine) {
     assert!(om.abs() < 1e-6, "spin {om}");
 }
 
-/// `n` robots side by side behind a 0.4 m, 2 kg box drive at 0.15 m/s for 6 s;
-/// the box's displacement along x.
-fn team_push(e: PhysicsEngine, n: usize) -> f64 {
+/// `n` robots side by side behind a 0.4 m box of `mass` kg drive at 0.15 m/s
+/// for 6 s; the box's displacement along x.
+fn team_push(e: PhysicsEngine, n: usize, mass: f64) -> f64 {
     let cfg = common::quiet_on(e);
     let mut w = World::new(&cfg);
-    let b = w.add_box(Pose::new(-0.5, 0.0, 0.0), 0.4, 2.0);
+    let b = w.add_box(Pose::new(-0.5, 0.0, 0.0), 0.4, mass);
     for k in 0..n {
-        let y = if n == 1 { 0.0 } else { -0.11 + 0.22 * k as f64 };
+        let y = 0.22 * (k as f64 - (n - 1) as f64 / 2.0);
         let r = w.add_robot(Pose::new(-0.85, y, 0.0));
         w.set_wheel_speeds(r, 0.15, 0.15);
     }
@@ -133,11 +135,11 @@ fn team_push(e: PhysicsEngine, n: usize) -> f64 {
 }
 
 fn two_robots_push_what_one_cannot(e: PhysicsEngine) {
-    // Floor friction 0.25 × 2 kg × g = 4.9 N: more than one robot's 3 N, less
-    // than two robots' 6 N. One robot only makes the box creep (explicit friction,
-    // see the model notes); two push it at nearly their commanded speed.
-    let one = team_push(e, 1);
-    let two = team_push(e, 2);
+    // Floor friction 0.25 × 3 kg × g = 7.4 N: more than one robot's 5.7 N, less
+    // than two robots' 11.4 N. One robot only makes the box creep (explicit
+    // friction, see the model notes); two push it at nearly their commanded speed.
+    let one = team_push(e, 1, 3.0);
+    let two = team_push(e, 2, 3.0);
     eprintln!("{e:?}: one robot {one:.3} m, two {two:.3} m in 6 s");
     assert!(two > 0.6, "two robots moved the box only {two} m");
     assert!(one < 0.25 * two, "one robot {one} m vs two {two} m");
@@ -166,14 +168,54 @@ fn robot_pushing_a_box_can_still_turn_away(e: PhysicsEngine) {
     let turned = turn_while_pushing(common::quiet_on(e), 2.0);
     eprintln!("turned {turned:.2} rad in 2 s");
     assert!(turned > 1.0, "robot turned only {turned} rad while pushing");
+    // The earlier, weaker robot (3 N) locks at friction 0.3: the state the fix
+    // is about (5.7 N of drive turns even there).
     let mut sticky = common::quiet_on(e);
     sticky.physics.contact_friction = 0.3;
+    sticky.robot.max_drive_force = 3.0;
     let locked = turn_while_pushing(sticky, 2.0);
     eprintln!("with friction 0.3: turned {locked:.2} rad in 2 s");
     assert!(locked < 0.3, "friction 0.3 should lock the turn: {locked}");
 }
 
+fn push_speed_falls_with_mass_and_rises_with_robots(e: PhysicsEngine) {
+    // The paper's finding (Table 2): a 3-robot swarm still delivers 2 kg boxes.
+    // Here: one robot holds its commanded speed up to the 2.45 N of a 1 kg box;
+    // a heavier box is slower, more robots are faster, and three robots push
+    // 2 kg (4.9 N of friction) at most of their commanded 0.15 m/s (0.9 m in 6 s).
+    let masses = [0.5, 1.0, 1.5, 2.0, 3.0];
+    let d: Vec<Vec<f64>> = (1..=3)
+        .map(|n| masses.iter().map(|&m| team_push(e, n, m)).collect())
+        .collect();
+    for (n, row) in d.iter().enumerate() {
+        eprintln!(
+            "{e:?}: {} robot(s): {row:.3?} m in 6 s for {masses:?} kg",
+            n + 1
+        );
+    }
+    for (n, row) in d.iter().enumerate() {
+        for k in 1..masses.len() {
+            assert!(row[k] <= row[k - 1] + 0.02, "{} robots: {row:?}", n + 1);
+        }
+    }
+    for k in 0..masses.len() {
+        assert!(
+            d[1][k] >= d[0][k] - 0.02 && d[2][k] >= d[1][k] - 0.02,
+            "{masses:?}: {d:?}"
+        );
+    }
+    assert!(d[0][1] > 0.8, "one robot, 1 kg: {} m", d[0][1]);
+    assert!(d[2][3] > 0.7, "three robots, 2 kg: {} m", d[2][3]);
+    assert!(
+        d[0][4] < 0.25 * d[1][4],
+        "3 kg: one {} m, two {} m",
+        d[0][4],
+        d[1][4]
+    );
+}
+
 on_both_engines!(
+    push_speed_falls_with_mass_and_rises_with_robots,
     two_robots_push_what_one_cannot,
     robot_driving_into_box_moves_it,
     lone_pusher_keeps_its_speed_within_its_force_limit,

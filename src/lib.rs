@@ -18,5 +18,6 @@ pub mod paper;
 pub mod progress;
 pub mod render;
 pub mod sim_demo;
+pub mod stress;
 pub mod sweep;
 pub mod train;

@@ -1,5 +1,6 @@
 //! `forage sim`: a short scripted physics scene, drawn (see `crate::sim_demo`).
 use crate::sim_demo::{load_world_config, run_demo};
+use crate::stress::{run_stress, StressOptions};
 use anyhow::Result;
 use clap::Args;
 use forage_sim::WorldConfig;
@@ -11,8 +12,8 @@ use std::time::Instant;
 #[derive(Args, Debug)]
 pub struct SimArgs {
     /// Output folder for sim.png and sim.gif (created if missing).
-    #[arg(long)]
-    pub out: PathBuf,
+    #[arg(long, required_unless_present = "stress")]
+    pub out: Option<PathBuf>,
     /// Scenario TOML; its [world] table is the physical world (default: the paper's values).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -25,6 +26,24 @@ pub struct SimArgs {
     /// Width of the pictures in pixels (the GIF is at most 400 px wide).
     #[arg(long, default_value_t = 600)]
     pub width: u32,
+    /// Instead of the scene: drive random wheel commands for --steps physics
+    /// steps and check every step (finite numbers, everything inside the arena,
+    /// no body through a wall or another, bounded energy); exit 1 on the first
+    /// violation, naming its step, body and what.
+    #[arg(long)]
+    pub stress: bool,
+    /// --stress: physics steps (1/60 s each by default).
+    #[arg(long, default_value_t = StressOptions::default().steps, requires = "stress")]
+    pub steps: u64,
+    /// --stress: robots.
+    #[arg(long, default_value_t = StressOptions::default().robots, requires = "stress")]
+    pub robots: usize,
+    /// --stress: boxes.
+    #[arg(long, default_value_t = StressOptions::default().boxes, requires = "stress")]
+    pub boxes: usize,
+    /// --stress: overlap allowed between two bodies or a body and a wall (mm).
+    #[arg(long, default_value_t = 1e3 * StressOptions::default().penetration_tolerance, requires = "stress")]
+    pub tolerance_mm: f64,
 }
 
 /// Run `forage sim`.
@@ -33,8 +52,14 @@ pub fn run(a: SimArgs) -> Result<()> {
         Some(p) => load_world_config(p)?,
         None => WorldConfig::default(),
     };
+    if a.stress {
+        return run_stress_command(&cfg, &a);
+    }
+    let Some(out_dir) = &a.out else {
+        anyhow::bail!("--out is required (or --stress)");
+    };
     let wall = Instant::now();
-    let d = run_demo(&cfg, a.seconds, a.seed, &a.out, a.width)?;
+    let d = run_demo(&cfg, a.seconds, a.seed, out_dir, a.width)?;
     let rep = &d.report;
     let (b0, b1) = (rep.box_start, rep.box_end);
     // writeln! rather than println!: a closed pipe (`| head`) is an error, not a panic.
@@ -74,4 +99,60 @@ pub fn run(a: SimArgs) -> Result<()> {
         wall.elapsed().as_secs_f64()
     )?;
     Ok(())
+}
+
+/// `forage sim --stress`: the checks live in `crate::stress`.
+fn run_stress_command(cfg: &WorldConfig, a: &SimArgs) -> Result<()> {
+    let o = StressOptions {
+        steps: a.steps,
+        robots: a.robots,
+        boxes: a.boxes,
+        seed: a.seed,
+        penetration_tolerance: a.tolerance_mm / 1e3,
+        ..StressOptions::default()
+    };
+    let pb = crate::progress::progress(o.steps, "stress");
+    let wall = Instant::now();
+    let result = run_stress(cfg, &o, &mut |k| pb.set_position(k));
+    pb.finish_and_clear();
+    let secs = wall.elapsed().as_secs_f64();
+    let mut out = std::io::stdout().lock();
+    match result {
+        Ok(r) => {
+            writeln!(
+                out,
+                "forage sim --stress: {} robots, {} boxes, seed {}",
+                o.robots, o.boxes, o.seed
+            )?;
+            writeln!(
+                out,
+                "  {} physics steps ({:.0} simulated s) in {secs:.1} s wall ({:.0} steps/s), every step checked",
+                r.steps,
+                r.sim_seconds,
+                r.steps as f64 / secs.max(1e-9)
+            )?;
+            writeln!(
+                out,
+                "  deepest overlap {:.3} mm ({}; tolerance {:.1} mm), bodies touching in {} steps",
+                1e3 * r.max_penetration.0,
+                if r.max_penetration.1.is_empty() {
+                    "none"
+                } else {
+                    &r.max_penetration.1
+                },
+                1e3 * o.penetration_tolerance,
+                r.contact_steps
+            )?;
+            writeln!(
+                out,
+                "  top speed {:.3} m/s; largest kinetic energy {:.1} % of its bound ({})",
+                r.max_speed,
+                100.0 * r.max_energy_ratio.0,
+                r.max_energy_ratio.1
+            )?;
+            writeln!(out, "  no violation")?;
+            Ok(())
+        }
+        Err(e) => anyhow::bail!("stress test failed after {secs:.1} s: {e}"),
+    }
 }

@@ -167,15 +167,7 @@ pub fn bench_sim(opts: &BenchOptions) -> SimBench {
 
         // Physics only.
         let mut w = base.clone();
-        let t = Instant::now();
-        for s in 0..n_steps {
-            if s % 40 == 0 {
-                drive(&mut w, &mut rng);
-            }
-            w.step();
-        }
-        black_box(w.robot_pose(RobotId(0)));
-        steps.push(n_steps as f64 / t.elapsed().as_secs_f64());
+        steps.push(n_steps as f64 / time_physics(&mut w, &mut rng, n_steps));
 
         // Scans only (robots spread over the arena from the previous run).
         let mut out = [0.0; 13];
@@ -276,6 +268,20 @@ impl SimBench {
             ],
         }
     }
+}
+
+/// Seconds for `n_steps` physics steps of `w` under random commands (new ones
+/// every macro step's worth of 40 steps).
+fn time_physics(w: &mut World, rng: &mut forage_sim::noise::SimRng, n_steps: usize) -> f64 {
+    let t = Instant::now();
+    for s in 0..n_steps {
+        if s % 40 == 0 {
+            drive(w, rng);
+        }
+        w.step();
+    }
+    black_box(w.robot_pose(RobotId(0)));
+    t.elapsed().as_secs_f64()
 }
 
 /// A figure from its repeats: median, min and max.
@@ -551,17 +557,8 @@ fn bench_engines(opts: &BenchOptions) -> Section {
                 let base = paper_world_on(e);
                 let mut rng = forage_sim::noise::SimRng::seed_from_u64(rep as u64);
                 let mut w = base.clone();
-                let t = Instant::now();
-                for s in 0..n_steps {
-                    if s % 40 == 0 {
-                        drive(&mut w, &mut rng);
-                    }
-                    w.step();
-                }
-                black_box(w.robot_pose(RobotId(0)));
-                samples[k]
-                    .step_us
-                    .push(1e6 * t.elapsed().as_secs_f64() / n_steps as f64);
+                let secs = time_physics(&mut w, &mut rng, n_steps);
+                samples[k].step_us.push(1e6 * secs / n_steps as f64);
                 let mut out = [0.0; 13];
                 let t = Instant::now();
                 for s in 0..n_scans {

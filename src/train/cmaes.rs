@@ -198,6 +198,22 @@ pub struct FinalScore {
 }
 
 impl Progress {
+    /// A run before its first iteration, starting from `params`.
+    fn fresh(params: Vec<f64>) -> Progress {
+        Progress {
+            iterations_done: 0,
+            cma_file: String::new(),
+            best_fitness: f64::NEG_INFINITY,
+            best_params: params,
+            best_iteration: 0,
+            best_validation: None,
+            finalists: Vec::new(),
+            final_pick: None,
+            checkpoints_removed: false,
+            log: Vec::new(),
+        }
+    }
+
     /// Where `best.json` comes from, for the curve: (iteration, label).
     fn best_marker(&self) -> Option<(usize, String)> {
         match &self.final_pick {
@@ -356,19 +372,7 @@ pub fn train(
                 seed: opts.seed,
             },
         )?;
-        let prog = Progress {
-            iterations_done: 0,
-            cma_file: String::new(),
-            best_fitness: f64::NEG_INFINITY,
-            best_params: mlp.flat().to_vec(),
-            best_iteration: 0,
-            best_validation: None,
-            finalists: Vec::new(),
-            final_pick: None,
-            checkpoints_removed: false,
-            log: Vec::new(),
-        };
-        (es, prog)
+        (es, Progress::fresh(mlp.flat().to_vec()))
     };
     let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
     write_log(&run, &prog.log)?;
@@ -631,18 +635,7 @@ mod tests {
     use super::*;
 
     fn empty() -> Progress {
-        Progress {
-            iterations_done: 0,
-            cma_file: String::new(),
-            best_fitness: f64::NEG_INFINITY,
-            best_params: Vec::new(),
-            best_iteration: 0,
-            best_validation: None,
-            finalists: Vec::new(),
-            final_pick: None,
-            checkpoints_removed: false,
-            log: Vec::new(),
-        }
+        Progress::fresh(Vec::new())
     }
 
     #[test]

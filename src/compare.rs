@@ -228,7 +228,7 @@ fn result_of(
     let eval = |f: &str| -> anyhow::Result<Summary> {
         // Before its first validation a CMA-ES run has no best.json yet.
         let f = if dir.join(f).exists() { f } else { "mean.json" };
-        let d = MlpDriver::load(&dir.join(f)).with_context(|| format!("{}", dir.display()))?;
+        let d = MlpDriver::load(&dir.join(f))?; // the error names the file
         Ok(Summary::of(&run_many(template, &d, &seeds)))
     };
     Ok(RunResult {

@@ -224,8 +224,8 @@ impl AnyDriver {
     /// Load a policy file.
     pub fn policy(path: &Path) -> anyhow::Result<AnyDriver> {
         Ok(AnyDriver::Mlp(Box::new(
-            MlpDriver::load(path)
-                .with_context(|| format!("loading policy `{}`", path.display()))?,
+            // The error names the file already.
+            MlpDriver::load(path)?,
         )))
     }
 

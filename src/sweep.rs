@@ -17,7 +17,7 @@ use crate::episode::{episode_seed, run_many, SeedDomain, Summary};
 use crate::render::charts::{grouped_bar_chart, BarChart, BarGroup};
 use crate::setting::Setting;
 use crate::task::foraging::Foraging;
-use forage_env::csv_fields::{display, display_opt};
+use forage_env::csv_fields::{display, display_opt, to_csv};
 
 /// One row of a table of the paper: the setting (our units) and its published figures.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -366,9 +366,6 @@ pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
     s
 }
 
-/// The CSV header of [`write_csv`].
-pub const CSV_HEADER: &str = "param,value,episodes,successes,success_pct,fail_distance_mean_cm,fail_distance_std_cm,cv,mean_success_steps,mean_return,paper_success_pct,paper_fail_mean_cm,paper_fail_std_cm,paper_cv,seed,seed_group,seeds";
-
 /// One line of a sweep's CSV.
 #[derive(Serialize)]
 struct CsvRow {
@@ -404,31 +401,32 @@ struct CsvRow {
 
 /// The rows as CSV text (seeds space-separated in the last column; empty paper cells when absent).
 pub fn csv_text(rows: &[SweepRow]) -> String {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
-        w.serialize(CsvRow {
-            param: r.param.name(),
-            value: r.value,
-            episodes: r.summary.episodes,
-            successes: r.summary.successes,
-            success_pct: 100.0 * r.summary.success_rate,
-            fail_distance_mean_cm: r.summary.fail_distance_mean_cm,
-            fail_distance_std_cm: r.summary.fail_distance_std_cm,
-            cv: r.summary.cv,
-            mean_success_steps: r.summary.mean_success_steps,
-            mean_return: r.summary.mean_return,
-            paper_success_pct: r.paper.map(|p| p.success_pct),
-            paper_fail_mean_cm: r.paper.map(|p| p.fail_mean_cm),
-            paper_fail_std_cm: r.paper.map(|p| p.fail_std_cm),
-            paper_cv: r.paper.and_then(|p| p.cv),
-            seed: r.seed,
-            seed_group: r.seed_group,
-            seeds: seeds.join(" "),
+    let rows: Vec<CsvRow> = rows
+        .iter()
+        .map(|r| {
+            let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
+            CsvRow {
+                param: r.param.name(),
+                value: r.value,
+                episodes: r.summary.episodes,
+                successes: r.summary.successes,
+                success_pct: 100.0 * r.summary.success_rate,
+                fail_distance_mean_cm: r.summary.fail_distance_mean_cm,
+                fail_distance_std_cm: r.summary.fail_distance_std_cm,
+                cv: r.summary.cv,
+                mean_success_steps: r.summary.mean_success_steps,
+                mean_return: r.summary.mean_return,
+                paper_success_pct: r.paper.map(|p| p.success_pct),
+                paper_fail_mean_cm: r.paper.map(|p| p.fail_mean_cm),
+                paper_fail_std_cm: r.paper.map(|p| p.fail_std_cm),
+                paper_cv: r.paper.and_then(|p| p.cv),
+                seed: r.seed,
+                seed_group: r.seed_group,
+                seeds: seeds.join(" "),
+            }
         })
-        .expect("writing to memory");
-    }
-    String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of numbers is UTF-8")
+        .collect();
+    to_csv(&rows)
 }
 
 /// Write the rows as CSV, atomically.

@@ -70,16 +70,8 @@ pub fn wall_seconds(t0: std::time::Instant) -> f64 {
 
 /// Write rows as a CSV file (header from the field names), atomically.
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> anyhow::Result<()> {
-    write_atomic(path, &csv_bytes(rows)?).with_context(|| format!("writing {}", path.display()))
-}
-
-/// Rows as CSV text with a header from the field names.
-pub fn csv_bytes<T: Serialize>(rows: &[T]) -> anyhow::Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)?;
-    }
-    w.into_inner().context("CSV buffer")
+    write_atomic(path, forage_env::csv_fields::to_csv(rows).as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Read a CSV file of rows (columns found by the header's names; extra columns

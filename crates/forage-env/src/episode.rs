@@ -272,9 +272,10 @@ struct EpisodeRow {
 
 /// One CSV row per episode (in the given order), for looking at failures one by one.
 pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for (i, e) in stats.iter().enumerate() {
-        w.serialize(EpisodeRow {
+    let rows: Vec<EpisodeRow> = stats
+        .iter()
+        .enumerate()
+        .map(|(i, e)| EpisodeRow {
             episode: i,
             seed: e.seed,
             success: e.success,
@@ -287,9 +288,8 @@ pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
             push_steps: e.case_steps[2],
             other_steps: e.case_steps[3],
         })
-        .expect("writing to memory");
-    }
-    String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of numbers is UTF-8")
+        .collect();
+    crate::csv_fields::to_csv(&rows)
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! Throughput measurements behind `forage bench`.
 //!
 //! A report is a list of [`Section`]s (`sim`, `fuzzy`, `policy`, `cmaes`,
-//! `episodes`, `split`, then `engines` and `split-fast`), each a list of named
+//! `strategies`, `episodes`, `split`, then `engines` and `split-fast`), each a list of named
 //! figures. `sim`, `episodes` and `split` run the default engine (rapier);
 //! `engines` measures both engines side by side on the same scenes and seeds. Every figure is the median
 //! over several repeats (with the smallest and largest repeat), measured on one
@@ -11,7 +11,7 @@ use crate::episode::{episode_seed, run_episode, run_many, SeedDomain};
 use crate::swarm::zones;
 use crate::swarm::{range_bearing, Controller};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
-use forage_learn::{bench_checkpoint, bench_generation, CmaMode};
+use forage_learn::{bench_ask_tell, bench_checkpoint, bench_generation, CmaMode};
 use forage_policy::{BatchWorkspace, Mlp, Scratch};
 use forage_sim::{PhysicsEngine, Pose, RobotId, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
@@ -506,6 +506,87 @@ fn bench_cmaes(opts: &BenchOptions) -> CmaFigures {
     }
 }
 
+/// Every evolution strategy of `forage train --algo` at the policy's
+/// dimension and its default population: the optimiser's cost per generation
+/// (ask + tell on a sphere, no episodes), 1 thread and all cores.
+fn bench_strategies(opts: &BenchOptions) -> Section {
+    use forage_learn::{CmaEs, CmaOptions, OpenAiEs, OpenAiEsOptions, Pgpe, PgpeOptions};
+    let sizes = [OBS_DIM, 64, 64, ACT_DIM];
+    let n = Mlp::count_params(&sizes);
+    let x0 = vec![0.0; n];
+    let d = crate::train::TrainOptions::default();
+    let sep_lambda = d.default_cma_popsize();
+    let es = |o: &BenchOptions| {
+        let popsize = crate::train::TrainOptions::defaults(crate::train::Strategy::Es).popsize;
+        let mut s = OpenAiEs::new(
+            x0.clone(),
+            OpenAiEsOptions {
+                popsize,
+                ..OpenAiEsOptions::default()
+            },
+        )
+        .expect("valid options");
+        1e3 * bench_ask_tell(&mut s, o.scale(10))
+    };
+    let pgpe = |o: &BenchOptions| {
+        let popsize = crate::train::TrainOptions::defaults(crate::train::Strategy::Pgpe).popsize;
+        let mut s = Pgpe::new(
+            x0.clone(),
+            PgpeOptions {
+                popsize,
+                ..PgpeOptions::default()
+            },
+        )
+        .expect("valid options");
+        1e3 * bench_ask_tell(&mut s, o.scale(10))
+    };
+    let sep = |o: &BenchOptions| {
+        let mut s = CmaEs::new(
+            x0.clone(),
+            0.1,
+            CmaOptions {
+                popsize: Some(sep_lambda),
+                mode: CmaMode::Sep,
+                seed: 1,
+            },
+        )
+        .expect("valid options");
+        1e3 * bench_ask_tell(&mut s, o.scale(20))
+    };
+    let reps = if opts.quick { 2 } else { 5 };
+    let mut rows: Vec<(String, Vec<f64>)> = vec![
+        ("OpenAI-ES generation, λ = 200".into(), Vec::new()),
+        (
+            "OpenAI-ES generation, λ = 200, all cores".into(),
+            Vec::new(),
+        ),
+        ("PGPE generation, λ = 200".into(), Vec::new()),
+        ("PGPE generation, λ = 200, all cores".into(), Vec::new()),
+        (
+            format!("sep-CMA-ES generation, λ = {sep_lambda}"),
+            Vec::new(),
+        ),
+    ];
+    for _ in 0..reps {
+        rows[0].1.push(on_threads(1, || es(opts)));
+        rows[1].1.push(on_threads(0, || es(opts)));
+        rows[2].1.push(on_threads(1, || pgpe(opts)));
+        rows[3].1.push(on_threads(0, || pgpe(opts)));
+        rows[4].1.push(on_threads(1, || sep(opts)));
+    }
+    Section {
+        name: "strategies".to_string(),
+        setup: format!(
+            "n = {n}, each strategy at its default population, ask + tell on a sphere \
+             (no episodes), 1 thread unless stated; full CMA-ES (λ = 8) is in [cmaes]"
+        ),
+        figures: rows
+            .into_iter()
+            .map(|(name, v)| figure(&name, "ms", v))
+            .collect(),
+    }
+}
+
 /// The episode driver used by the benches: a first-generation CMA-ES candidate
 /// (`init` plus N(0, 0.1²) on every parameter), so the formation really moves.
 fn bench_driver() -> MlpDriver {
@@ -912,6 +993,7 @@ pub fn run_all(opts: &BenchOptions) -> BenchReport {
     let fuzzy = bench_fuzzy(opts);
     let policy = bench_policy(opts);
     let cma = bench_cmaes(opts);
+    let strategies = bench_strategies(opts);
     let ep = bench_episodes(opts, &cma);
     let split = bench_split(opts, PhysicsEngine::Rapier);
     let engines = bench_engines(opts);
@@ -925,6 +1007,7 @@ pub fn run_all(opts: &BenchOptions) -> BenchReport {
             fuzzy,
             policy,
             cma.section,
+            strategies,
             ep,
             split,
             engines,

@@ -26,7 +26,7 @@ pub enum PolicySource {
     File(PathBuf),
     /// Train first into `<out>/train/` with these options and this many
     /// sessions, then use its `best.json`.
-    Train(TrainOptions, usize),
+    Train(Box<TrainOptions>, usize),
     /// No policy: the scripted baseline drives (a reference, and fast tests).
     Baseline,
 }

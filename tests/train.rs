@@ -27,6 +27,7 @@ fn tiny() -> (Config, TrainOptions) {
         init: None,
         // Keep the optimiser state, which the test below counts.
         keep_checkpoints: true,
+        ..TrainOptions::default()
     };
     (c, o)
 }

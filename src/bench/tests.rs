@@ -31,6 +31,7 @@ fn quick_report_has_every_section_with_positive_figures() {
             "fuzzy",
             "policy",
             "cmaes",
+            "strategies",
             "episodes",
             "split",
             "engines",
@@ -58,5 +59,5 @@ fn quick_report_has_every_section_with_positive_figures() {
     // The JSON form parses back with every section.
     let json = serde_json::to_string(&report).unwrap();
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert_eq!(v["sections"].as_array().map(|a| a.len()), Some(8));
+    assert_eq!(v["sections"].as_array().map(|a| a.len()), Some(9));
 }

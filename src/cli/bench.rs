@@ -18,7 +18,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let opts = crate::bench::BenchOptions::new(a.quick);
     // The report goes to stdout in one piece; say on stderr that work is under way.
     eprintln!(
-        "forage bench: measuring sim, fuzzy, policy, CMA-ES, episodes (about {})…",
+        "forage bench: measuring sim, fuzzy, policy, CMA-ES, the other strategies, episodes (about {})…",
         if a.quick { "10 s" } else { "1.5 min" }
     );
     let report = crate::bench::run_all(&opts);

@@ -53,10 +53,10 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
         PolicySource::Baseline
     } else if a.train {
         PolicySource::Train(
-            TrainOptions {
+            Box::new(TrainOptions {
                 seed: a.run.seed,
                 ..TrainOptions::default()
-            },
+            }),
             crate::train::DEFAULT_SESSIONS,
         )
     } else {

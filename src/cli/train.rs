@@ -1,4 +1,5 @@
-//! `forage train`: learn a formation policy with CMA-ES (the paper's method).
+//! `forage train`: learn a formation policy with CMA-ES (the paper's method),
+//! sep-CMA-ES, OpenAI-ES, PGPE or PPO.
 use std::path::PathBuf;
 
 use clap::Args;
@@ -7,11 +8,16 @@ use super::common::SettingArgs;
 use crate::progress::{progress, with_threads};
 use crate::train::cmaes::Covariance;
 use crate::train::sessions::{session_dir, train_sessions, DEFAULT_SESSIONS};
-use crate::train::{PpoTrainOptions, TrainOptions, DEFAULT_ITERATIONS};
+use crate::train::{EsParams, PpoTrainOptions, Strategy, TrainOptions, DEFAULT_ITERATIONS};
 
 /// The CMA-ES defaults, the one place they are written (`TrainOptions::default`).
 fn cma() -> TrainOptions {
     TrainOptions::default()
+}
+
+/// The OpenAI-ES / PGPE defaults (`EsParams::default`, from forage-learn).
+fn es() -> EsParams {
+    EsParams::default()
 }
 
 /// The PPO defaults, the one place they are written (`PpoTrainOptions::default`).
@@ -22,11 +28,25 @@ fn ppo() -> PpoTrainOptions {
 /// The training algorithms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Algo {
-    /// CMA-ES, the paper's method.
+    /// CMA-ES, the paper's method (full covariance unless --cma sep).
     #[value(alias = "cma-es")]
     Cmaes,
+    /// sep-CMA-ES (diagonal covariance) at its default population 4 + 3 ln n (29).
+    Sepcma,
+    /// OpenAI-ES (Salimans et al. 2017): mirrored, centred ranks, Adam, weight decay.
+    Es,
+    /// PGPE with the ClipUp optimiser (Toklu et al. 2020).
+    Pgpe,
     /// PPO, the comparison (docs/PPO.md).
     Ppo,
+}
+
+/// Named settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Preset {
+    /// The paper's CMA-ES: full covariance, λ = 8, σ₀ = 0.1, 3 episodes per
+    /// candidate (Figure 6); with --algo cmaes only.
+    Paper,
 }
 
 /// Arguments of `forage train`.
@@ -50,15 +70,38 @@ pub struct TrainArgs {
     /// CMA-ES covariance: full (the paper) or sep (diagonal).
     #[arg(long, value_enum, default_value_t = cma().cma)]
     pub cma: Covariance,
-    /// Population size λ.
-    #[arg(long, default_value_t = cma().popsize)]
-    pub popsize: usize,
-    /// Initial step size σ₀.
-    #[arg(long, default_value_t = cma().sigma0)]
-    pub sigma0: f64,
-    /// Episodes per candidate per iteration (common to all candidates).
-    #[arg(long, default_value_t = cma().episodes)]
-    pub episodes: usize,
+    /// Population size λ. Default: 8 (cmaes), 29 (sepcma: 4 + 3 ln n),
+    /// 200 (es, pgpe; even: mirrored pairs).
+    #[arg(long)]
+    pub popsize: Option<usize>,
+    /// Initial step size: CMA-ES's σ₀, OpenAI-ES's fixed σ, PGPE's initial
+    /// standard deviation per parameter. Default: 0.1 (cmaes, sepcma), 0.02 (es, pgpe).
+    #[arg(long)]
+    pub sigma0: Option<f64>,
+    /// Episodes per candidate per iteration. Default: 3 (cmaes, sepcma), 1 (es, pgpe).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Variance control: give each candidate episodes of its own instead of
+    /// common random numbers (by default every candidate of an iteration
+    /// plays the same episodes).
+    #[arg(long)]
+    pub no_crn: bool,
+    /// With --no-crn: do not let the two candidates of a mirrored pair
+    /// (es, pgpe) share their episodes.
+    #[arg(long)]
+    pub no_pair_episodes: bool,
+    /// Variance control: every validation plays fresh episodes and re-scores
+    /// the best validated policy so far on them (its score pooled over all
+    /// its validation episodes), instead of the same episodes every time.
+    #[arg(long)]
+    pub reevaluate: bool,
+    /// Also stop once training has simulated this many macro steps (0 = no
+    /// limit): equal budgets for comparisons.
+    #[arg(long, default_value_t = 0)]
+    pub max_sim_steps: u64,
+    /// Named settings (see --algo cmaes --preset paper).
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
     /// Validate the CMA-ES mean and the best candidate every N iterations on
     /// held-out episodes; best.json is the best validated policy (0 = off). A
     /// run with fewer iterations than N validates once, at its last iteration.
@@ -88,7 +131,7 @@ pub struct TrainArgs {
     /// Independent CMA-ES sessions (seeds derived from --seed; the first is
     /// --seed itself); best.json is the session winner that scores best on
     /// --final-episodes selection episodes none of them saw. The paper, too,
-    /// reports its best training session. Default 5 (CMA-ES), 1 (PPO).
+    /// reports its best training session. Default 5 (cmaes), 1 (the others).
     #[arg(long)]
     pub sessions: Option<usize>,
     /// Continue a killed run in --out from its last checkpoint (a finished
@@ -103,12 +146,41 @@ pub struct TrainArgs {
     /// state either way. (PPO's one small checkpoint is always kept.)
     #[arg(long)]
     pub keep_checkpoints: bool,
-    /// Training algorithm. --cma, --popsize, --sigma0 and --episodes are
-    /// CMA-ES only; the flags marked PPO are PPO only; the others apply to both.
+    /// Training algorithm. --cma is CMA-ES only; --popsize, --sigma0,
+    /// --episodes and the variance-control flags apply to the evolution
+    /// strategies (not PPO); flags marked ES / PGPE / PPO are theirs only.
     #[arg(long, value_enum, default_value_t = Algo::Cmaes)]
     pub algo: Algo,
+    /// ES and PPO: Adam's learning rate. Default: 0.01 (es), 3e-4 (ppo).
+    #[arg(long)]
+    pub lr: Option<f64>,
+    #[command(flatten)]
+    pub es: Box<EsArgs>,
     #[command(flatten)]
     pub ppo: Box<PpoArgs>,
+}
+
+/// The OpenAI-ES and PGPE flags (boxed like the PPO ones).
+#[derive(Args, Debug)]
+pub struct EsArgs {
+    /// ES: L2 weight decay on the mean.
+    #[arg(long, default_value_t = es().weight_decay)]
+    pub weight_decay: f64,
+    /// PGPE: ClipUp's maximum speed (the norm of one step of the mean).
+    #[arg(long, default_value_t = es().max_speed)]
+    pub max_speed: f64,
+    /// PGPE: ClipUp's step size (default: --max-speed / 2).
+    #[arg(long)]
+    pub center_lr: Option<f64>,
+    /// PGPE: ClipUp's momentum.
+    #[arg(long, default_value_t = es().momentum)]
+    pub momentum: f64,
+    /// PGPE: learning rate of the standard deviations.
+    #[arg(long, default_value_t = es().stdev_lr)]
+    pub stdev_lr: f64,
+    /// PGPE: largest relative change of a standard deviation per generation.
+    #[arg(long, default_value_t = es().stdev_max_change)]
+    pub stdev_max_change: f64,
 }
 
 /// The PPO flags of `forage train --algo ppo` (boxed: they would make every
@@ -124,9 +196,6 @@ pub struct PpoArgs {
     /// PPO: minibatches per epoch.
     #[arg(long, default_value_t = ppo().ppo.num_minibatches)]
     pub minibatches: usize,
-    /// PPO: Adam learning rate (the paper: 3e-4).
-    #[arg(long, default_value_t = ppo().ppo.learning_rate)]
-    pub lr: f64,
     /// PPO: entropy bonus coefficient.
     #[arg(long, default_value_t = ppo().ppo.ent_coef)]
     pub ent_coef: f64,
@@ -136,9 +205,6 @@ pub struct PpoArgs {
     /// PPO: rewards are multiplied by this for learning (reported returns are unscaled).
     #[arg(long, default_value_t = ppo().ppo.reward_scale)]
     pub reward_scale: f64,
-    /// PPO: also stop once training has simulated this many macro steps (0 = no limit).
-    #[arg(long, default_value_t = ppo().max_sim_steps)]
-    pub max_sim_steps: u64,
 }
 
 /// Run `forage train`.
@@ -147,23 +213,13 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         return run_ppo(a);
     }
     let cfg = a.setting.config()?;
-    let opts = TrainOptions {
-        iterations: a.iterations,
-        seed: a.seed,
-        cma: a.cma,
-        popsize: a.popsize,
-        sigma0: a.sigma0,
-        episodes: a.episodes,
-        hidden: a.hidden.clone(),
-        validate_every: a.validate_every,
-        validate_episodes: a.validate_episodes,
-        finalists: a.finalists,
-        final_episodes: a.final_episodes,
-        randomize: a.randomize.clone(),
-        init: a.init.as_ref().map(|p| p.display().to_string()),
-        keep_checkpoints: a.keep_checkpoints,
+    let opts = es_options(&a)?;
+    let default_sessions = if a.algo == Algo::Cmaes {
+        DEFAULT_SESSIONS
+    } else {
+        1
     };
-    let sessions = a.sessions.unwrap_or(DEFAULT_SESSIONS);
+    let sessions = a.sessions.unwrap_or(default_sessions);
     let total = (sessions * a.iterations) as u64;
     let pb = progress(total, "train");
     let t0 = std::time::Instant::now();
@@ -229,11 +285,87 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The evolution strategy's options from the flags: the algorithm's
+/// defaults (`TrainOptions::defaults`), then what the flags override.
+fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
+    let strategy = match a.algo {
+        Algo::Cmaes | Algo::Sepcma => Strategy::Cmaes,
+        Algo::Es => Strategy::Es,
+        Algo::Pgpe => Strategy::Pgpe,
+        Algo::Ppo => unreachable!("PPO has options of its own"),
+    };
+    if a.preset == Some(Preset::Paper) {
+        if a.algo != Algo::Cmaes {
+            anyhow::bail!("--preset paper is the paper's CMA-ES: use it with --algo cmaes");
+        }
+        if a.popsize.is_some()
+            || a.sigma0.is_some()
+            || a.episodes.is_some()
+            || a.cma != Covariance::Full
+        {
+            anyhow::bail!(
+                "--preset paper fixes --popsize, --sigma0, --episodes and --cma: drop them"
+            );
+        }
+    }
+    if a.algo != Algo::Cmaes && a.cma != Covariance::Full {
+        anyhow::bail!(
+            "--cma is CMA-ES's covariance: use --algo cmaes --cma sep (or --algo sepcma)"
+        );
+    }
+    if a.lr.is_some() && a.algo != Algo::Es {
+        anyhow::bail!("--lr is the learning rate of --algo es and --algo ppo");
+    }
+    let d = TrainOptions::defaults(strategy);
+    let mut o = TrainOptions {
+        iterations: a.iterations,
+        seed: a.seed,
+        cma: if a.algo == Algo::Sepcma {
+            Covariance::Sep
+        } else {
+            a.cma
+        },
+        sigma0: a.sigma0.unwrap_or(d.sigma0),
+        es: EsParams {
+            learning_rate: a.lr.unwrap_or(d.es.learning_rate),
+            weight_decay: a.es.weight_decay,
+            max_speed: a.es.max_speed,
+            center_lr: a.es.center_lr,
+            momentum: a.es.momentum,
+            stdev_lr: a.es.stdev_lr,
+            stdev_max_change: a.es.stdev_max_change,
+        },
+        episodes: a.episodes.unwrap_or(d.episodes),
+        crn: !a.no_crn,
+        pair_episodes: !a.no_pair_episodes,
+        reevaluate: a.reevaluate,
+        max_sim_steps: a.max_sim_steps,
+        hidden: a.hidden.clone(),
+        validate_every: a.validate_every,
+        validate_episodes: a.validate_episodes,
+        finalists: a.finalists,
+        final_episodes: a.final_episodes,
+        randomize: a.randomize.clone(),
+        init: a.init.as_ref().map(|p| p.display().to_string()),
+        keep_checkpoints: a.keep_checkpoints,
+        ..d
+    };
+    o.popsize = match (a.popsize, a.algo) {
+        (Some(p), _) => p,
+        (None, Algo::Sepcma) => o.default_cma_popsize(),
+        (None, _) => d.popsize,
+    };
+    Ok(o)
+}
+
 /// `forage train --algo ppo`: the same run folder and progress bar as CMA-ES.
 fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
     use crate::train::train_ppo;
     if a.sessions.is_some_and(|n| n != 1) {
-        anyhow::bail!("--sessions is CMA-ES only: PPO trains one session");
+        anyhow::bail!("--sessions is for the evolution strategies: PPO trains one session");
+    }
+    if a.popsize.is_some() || a.sigma0.is_some() || a.episodes.is_some() || a.preset.is_some() {
+        anyhow::bail!("--popsize, --sigma0, --episodes and --preset are for the evolution strategies, not PPO");
     }
     if a.randomize.is_some() {
         anyhow::bail!("--randomize is CMA-ES only: PPO trains on the one setting of --config");
@@ -243,7 +375,7 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
     let d = PpoTrainOptions::default();
     let opts = PpoTrainOptions {
         iterations: a.iterations,
-        max_sim_steps: p.max_sim_steps,
+        max_sim_steps: a.max_sim_steps,
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
         ppo: crate::learn::PpoConfig {
@@ -252,7 +384,7 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
             num_envs: p.batch,
             update_epochs: p.epochs,
             num_minibatches: p.minibatches,
-            learning_rate: p.lr,
+            learning_rate: a.lr.unwrap_or(d.ppo.learning_rate),
             ent_coef: p.ent_coef,
             init_log_std: p.init_log_std,
             reward_scale: p.reward_scale,

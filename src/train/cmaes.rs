@@ -1,10 +1,13 @@
-//! CMA-ES training (the paper's method): the iteration loop, validation and
+//! Training with an evolution strategy: CMA-ES (the paper's method, full or
+//! sep), OpenAI-ES or PGPE, all through `forage_learn`'s ask/tell interface:
+//! the iteration loop, variance control, validation, the archive of
 //! finalists, checkpoints and resume.
 //!
-//! Every candidate of an iteration is scored on the same episodes (common random
-//! numbers): seeds come from (run seed, iteration, episode index) only, so the
-//! result does not depend on the number of threads, and a resumed run continues
-//! exactly where the killed one stopped.
+//! By default every candidate of an iteration is scored on the same episodes
+//! (common random numbers); without them, each candidate (or each mirrored
+//! pair) gets episodes of its own. Seeds come from (run seed, iteration,
+//! episode index) only, so the result does not depend on the number of
+//! threads, and a resumed run continues exactly where the killed one stopped.
 use std::path::Path;
 use std::time::Instant;
 
@@ -16,10 +19,11 @@ use super::run::{
     check_resumable, mean_or, wall_seconds, write_atomic, write_csv, write_log, LogRow, RunDir,
     GIT_COMMIT,
 };
-use super::score::{better_validation, score, success_and_return};
+use super::score::{better_validation, score, score_each, success_and_return};
 use crate::config::Config;
 use crate::episode::{episode_seed, SeedDomain};
 use crate::learn::cmaes::{CmaEs, CmaMode, CmaOptions};
+use crate::learn::{AskTell, OpenAiEs, OpenAiEsOptions, Pgpe, PgpeOptions};
 use crate::policy::{Mlp, PolicyFile};
 use crate::render::charts::{training_curve, Marker};
 use crate::task::foraging::{ACT_DIM, OBS_DIM};
@@ -52,22 +56,111 @@ impl Covariance {
     }
 }
 
+/// The evolution strategy (stored as `cmaes` / `es` / `pgpe` in `train.json`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Strategy {
+    /// CMA-ES (full or sep, see [`TrainOptions::cma`]), the paper's method.
+    #[default]
+    Cmaes,
+    /// OpenAI-ES (Salimans et al. 2017).
+    Es,
+    /// PGPE with ClipUp (Toklu et al. 2020).
+    Pgpe,
+}
+
+impl Strategy {
+    /// The name policies and curves carry.
+    pub fn label(self, cma: Covariance) -> &'static str {
+        match (self, cma) {
+            (Strategy::Cmaes, Covariance::Full) => "cma-es",
+            (Strategy::Cmaes, Covariance::Sep) => "sep-cma-es",
+            (Strategy::Es, _) => "openai-es",
+            (Strategy::Pgpe, _) => "pgpe",
+        }
+    }
+}
+
+/// The hyper-parameters of OpenAI-ES and PGPE beyond population and σ₀
+/// (defaults: `forage_learn`'s, the papers').
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EsParams {
+    /// OpenAI-ES: Adam's learning rate.
+    pub learning_rate: f64,
+    /// OpenAI-ES: L2 weight decay.
+    pub weight_decay: f64,
+    /// PGPE: ClipUp's maximum speed (norm of one step of the mean).
+    pub max_speed: f64,
+    /// PGPE: ClipUp's step size (`None` = max_speed / 2).
+    pub center_lr: Option<f64>,
+    /// PGPE: ClipUp's momentum.
+    pub momentum: f64,
+    /// PGPE: learning rate of the standard deviations.
+    pub stdev_lr: f64,
+    /// PGPE: largest relative change of a standard deviation per generation.
+    pub stdev_max_change: f64,
+}
+
+impl Default for EsParams {
+    fn default() -> Self {
+        let (e, p) = (OpenAiEsOptions::default(), PgpeOptions::default());
+        EsParams {
+            learning_rate: e.learning_rate,
+            weight_decay: e.weight_decay,
+            max_speed: p.max_speed,
+            center_lr: p.center_lr,
+            momentum: p.momentum,
+            stdev_lr: p.stdev_lr,
+            stdev_max_change: p.stdev_max_change,
+        }
+    }
+}
+
 /// Training options (stored in the run folder as `train.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainOptions {
-    /// Iterations (CMA-ES generations) to run in total.
+    /// Iterations (generations) to run in total.
     pub iterations: usize,
-    /// Run seed: network initialisation, CMA-ES sampling, episode seeds.
+    /// Run seed: network initialisation, the strategy's sampling, episode seeds.
     pub seed: u64,
-    /// The covariance: `full` (the paper's) or `sep` (diagonal).
+    /// The evolution strategy.
+    #[serde(default)]
+    pub algo: Strategy,
+    /// CMA-ES's covariance: `full` (the paper's) or `sep` (diagonal).
     pub cma: Covariance,
-    /// Population size λ (the paper: 8).
+    /// Population size λ (the paper: 8; OpenAI-ES and PGPE: even).
     pub popsize: usize,
-    /// Initial step size σ₀ (the paper: 0.1).
+    /// Initial step size: CMA-ES's σ₀ (the paper: 0.1), OpenAI-ES's fixed σ,
+    /// PGPE's initial standard deviation of every parameter.
     pub sigma0: f64,
+    /// OpenAI-ES and PGPE hyper-parameters.
+    #[serde(default)]
+    pub es: EsParams,
     /// Episodes per candidate (the paper: 3).
     pub episodes: usize,
+    /// Common random numbers: every candidate of an iteration plays the same
+    /// `episodes` episodes (the paper's choice), so the ranking compares
+    /// policies, not episodes. Off: each candidate (or mirrored pair, see
+    /// `pair_episodes`) draws episodes of its own.
+    #[serde(default = "yes")]
+    pub crn: bool,
+    /// Without `crn`: the two candidates m ± δ of a mirrored pair (OpenAI-ES,
+    /// PGPE) still share their episodes, so their difference measures δ.
+    #[serde(default = "yes")]
+    pub pair_episodes: bool,
+    /// Re-evaluate the incumbent: every validation plays fresh episodes, and
+    /// the best validated policy so far is scored again on them, its score
+    /// being the pooled mean over all its validation episodes, so a lucky
+    /// validation is corrected instead of kept (off: every validation plays
+    /// the same `validate_episodes` episodes, as before issue #17).
+    #[serde(default)]
+    pub reevaluate: bool,
+    /// Also stop once training has simulated this many macro steps (0 = no
+    /// limit): equal budgets across strategies.
+    #[serde(default)]
+    pub max_sim_steps: u64,
     /// Hidden layer widths (the paper: 64, 64).
     pub hidden: Vec<usize>,
     /// Every this many iterations, the distribution mean and the iteration's best
@@ -106,6 +199,10 @@ pub struct TrainOptions {
     pub keep_checkpoints: bool,
 }
 
+fn yes() -> bool {
+    true
+}
+
 fn default_finalists() -> usize {
     5
 }
@@ -119,10 +216,16 @@ impl Default for TrainOptions {
         TrainOptions {
             iterations: DEFAULT_ITERATIONS,
             seed: 1,
+            algo: Strategy::Cmaes,
             cma: Covariance::Full,
             popsize: 8,
             sigma0: 0.1,
+            es: EsParams::default(),
             episodes: 3,
+            crn: true,
+            pair_episodes: true,
+            reevaluate: false,
+            max_sim_steps: 0,
             hidden: vec![64, 64],
             validate_every: 10,
             validate_episodes: 24,
@@ -136,6 +239,32 @@ impl Default for TrainOptions {
 }
 
 impl TrainOptions {
+    /// The defaults of a strategy: CMA-ES's are the paper's (λ = 8,
+    /// σ₀ = 0.1, 3 episodes); OpenAI-ES's and PGPE's a population of 200
+    /// mirrored candidates at σ = 0.02, each on 1 episode (common to the
+    /// generation). sep-CMA-ES is `Cmaes` with `cma = Sep` and its default
+    /// population [`TrainOptions::default_cma_popsize`].
+    pub fn defaults(algo: Strategy) -> TrainOptions {
+        let d = TrainOptions::default();
+        match algo {
+            Strategy::Cmaes => d,
+            Strategy::Es | Strategy::Pgpe => TrainOptions {
+                algo,
+                popsize: 200,
+                sigma0: OpenAiEsOptions::default().sigma,
+                episodes: 1,
+                ..d
+            },
+        }
+    }
+
+    /// CMA-ES's default population for this network: 4 + ⌊3 ln n⌋ (29 at
+    /// the paper's n = 4,803).
+    pub fn default_cma_popsize(&self) -> usize {
+        let n = Mlp::count_params(&self.sizes()) as f64;
+        4 + (3.0 * n.ln()).floor() as usize
+    }
+
     /// Layer sizes of the network.
     pub fn sizes(&self) -> Vec<usize> {
         let mut s = vec![OBS_DIM];
@@ -143,6 +272,144 @@ impl TrainOptions {
         s.push(ACT_DIM);
         s
     }
+}
+
+/// The optimiser of a run, whichever strategy it is.
+enum Search {
+    Cma(Box<CmaEs>),
+    Es(OpenAiEs),
+    Pgpe(Pgpe),
+}
+
+impl Search {
+    /// A fresh search from `x0` with the run's options.
+    fn new(opts: &TrainOptions, x0: Vec<f64>) -> anyhow::Result<Search> {
+        let e = &opts.es;
+        Ok(match opts.algo {
+            Strategy::Cmaes => Search::Cma(Box::new(CmaEs::new(
+                x0,
+                opts.sigma0,
+                CmaOptions {
+                    popsize: Some(opts.popsize),
+                    mode: opts.cma.mode(),
+                    seed: opts.seed,
+                },
+            )?)),
+            Strategy::Es => Search::Es(OpenAiEs::new(
+                x0,
+                OpenAiEsOptions {
+                    popsize: opts.popsize,
+                    sigma: opts.sigma0,
+                    learning_rate: e.learning_rate,
+                    weight_decay: e.weight_decay,
+                    seed: opts.seed,
+                },
+            )?),
+            Strategy::Pgpe => Search::Pgpe(Pgpe::new(
+                x0,
+                PgpeOptions {
+                    popsize: opts.popsize,
+                    stdev_init: opts.sigma0,
+                    max_speed: e.max_speed,
+                    center_lr: e.center_lr,
+                    momentum: e.momentum,
+                    stdev_lr: e.stdev_lr,
+                    stdev_max_change: e.stdev_max_change,
+                    seed: opts.seed,
+                },
+            )?),
+        })
+    }
+
+    /// The state saved in the run folder as `file` (errors name the file).
+    fn load(algo: Strategy, path: &Path) -> anyhow::Result<Search> {
+        Ok(match algo {
+            Strategy::Cmaes => Search::Cma(Box::new(CmaEs::load(path)?)),
+            Strategy::Es => Search::Es(OpenAiEs::load(path)?),
+            Strategy::Pgpe => Search::Pgpe(Pgpe::load(path)?),
+        })
+    }
+
+    /// Save the state after iteration `it` under a new name in `run`; returns
+    /// that name. CMA-ES keeps its eigenbasis in a file of its own, rewritten
+    /// only when it changes (every 121 generations at n = 4,803): 92 MB a
+    /// generation, not 369.
+    fn save(&self, run: &RunDir, it: usize) -> anyhow::Result<String> {
+        Ok(match self {
+            Search::Cma(es) => {
+                let file = format!("checkpoint-{it:05}.cma");
+                let basis = format!("eigenbasis-{:05}.cma", es.eigen_count());
+                es.save_with_basis(run.path(&file), Some(run.path(&basis)))?;
+                file
+            }
+            Search::Es(es) => {
+                let file = format!("checkpoint-{it:05}.json");
+                es.save(run.path(&file))?;
+                file
+            }
+            Search::Pgpe(es) => {
+                let file = format!("checkpoint-{it:05}.json");
+                es.save(run.path(&file))?;
+                file
+            }
+        })
+    }
+
+    /// After the checkpoint naming it is in place: delete CMA-ES eigenbasis
+    /// files other than the current one.
+    fn remove_stale(&self, run: &RunDir) {
+        if let Search::Cma(es) = self {
+            remove_stale_bases(&run.dir, &format!("eigenbasis-{:05}.cma", es.eigen_count()));
+        }
+    }
+
+    fn ask(&mut self) -> Vec<Vec<f64>> {
+        match self {
+            Search::Cma(s) => AskTell::ask(s.as_mut()),
+            Search::Es(s) => s.ask(),
+            Search::Pgpe(s) => s.ask(),
+        }
+    }
+
+    fn tell(&mut self, fitness: &[f64]) -> anyhow::Result<()> {
+        match self {
+            Search::Cma(s) => AskTell::tell(s.as_mut(), fitness)?,
+            Search::Es(s) => s.tell(fitness)?,
+            Search::Pgpe(s) => s.tell(fitness)?,
+        }
+        Ok(())
+    }
+
+    fn mean(&self) -> &[f64] {
+        match self {
+            Search::Cma(s) => AskTell::mean(s.as_ref()),
+            Search::Es(s) => s.mean(),
+            Search::Pgpe(s) => s.mean(),
+        }
+    }
+
+    fn mirrored(&self) -> bool {
+        !matches!(self, Search::Cma(_))
+    }
+}
+
+/// The episode group of candidate `c`: 0 for all with common random numbers,
+/// else the candidate's own, or its mirrored pair's.
+fn episode_group(opts: &TrainOptions, mirrored: bool, c: usize) -> u64 {
+    if opts.crn {
+        0
+    } else if opts.pair_episodes && mirrored {
+        (c / 2) as u64
+    } else {
+        c as u64
+    }
+}
+
+/// Group index (in the validation seed domain) of the fresh validation
+/// episodes of iteration `it` under `TrainOptions::reevaluate`: far above the
+/// groups 0 (regular validation), 1 (finalists) and 2 (session selection).
+fn reevaluation_group(it: usize) -> u64 {
+    1_000_000 + it as u64
 }
 
 /// Read a `null` back as −∞ (a best score before any score).
@@ -154,7 +421,8 @@ fn null_as_neg_inf<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Err
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct Progress {
     iterations_done: usize,
-    /// The optimiser state file (in the run folder) matching `iterations_done`.
+    /// The optimiser state file (in the run folder) matching `iterations_done`
+    /// (`checkpoint-K.cma` for CMA-ES, `checkpoint-K.json` for the others).
     cma_file: String,
     #[serde(deserialize_with = "null_as_neg_inf")]
     best_fitness: f64,
@@ -162,6 +430,10 @@ struct Progress {
     best_iteration: usize,
     /// (success rate, mean return) of `best_params` on the validation episodes.
     best_validation: Option<(f64, f64)>,
+    /// Validation episodes behind `best_validation` (pooled under
+    /// `TrainOptions::reevaluate`).
+    #[serde(default)]
+    best_episodes: usize,
     /// The best validated policies so far, best first (see `TrainOptions::finalists`).
     #[serde(default)]
     finalists: Vec<Finalist>,
@@ -207,6 +479,7 @@ impl Progress {
             best_params: params,
             best_iteration: 0,
             best_validation: None,
+            best_episodes: 0,
             finalists: Vec::new(),
             final_pick: None,
             checkpoints_removed: false,
@@ -227,6 +500,14 @@ impl Progress {
                     format!("best.json (validation {:.0} %)", 100.0 * s),
                 )
             }),
+        }
+    }
+
+    /// Replace the finalist holding `params` (if any) by its new validation.
+    fn rescore_finalist(&mut self, k: usize, params: &[f64], v: (f64, f64)) {
+        if let Some(i) = self.finalists.iter().position(|f| f.params == params) {
+            let f = self.finalists.remove(i);
+            self.offer_finalist(k, f.iteration, params, v);
         }
     }
 
@@ -271,7 +552,7 @@ pub fn policy_file(
     let mut mlp = Mlp::new(sizes);
     mlp.set_flat(params);
     let meta = serde_json::json!({
-        "algorithm": "cma-es",
+        "algorithm": opts.algo.label(opts.cma),
         "cma": opts.cma,
         "seed": opts.seed,
         "iteration": iteration,
@@ -301,7 +582,12 @@ pub fn train(
         dir: out.to_path_buf(),
     };
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
-    let mode = opts.cma.mode();
+    if opts.algo != Strategy::Cmaes && opts.cma != Covariance::Full {
+        bail!(
+            "the covariance (--cma) is CMA-ES's: it does not apply to {}",
+            opts.algo.label(opts.cma)
+        );
+    }
     let sizes = opts.sizes();
     let prog_path = run.path("checkpoint.json");
     let (mut es, mut prog) = if resume && prog_path.exists() {
@@ -335,8 +621,8 @@ pub fn train(
                 prog.iterations_done
             );
         }
-        // CmaError names the file already.
-        let es = CmaEs::load(run.path(&prog.cma_file))?;
+        // The strategies' errors name the file already.
+        let es = Search::load(opts.algo, &run.path(&prog.cma_file))?;
         (es, prog)
     } else {
         if resume {
@@ -363,27 +649,28 @@ pub fn train(
             }
             mlp.set_flat(start.flat());
         }
-        let es = CmaEs::new(
-            mlp.flat().to_vec(),
-            opts.sigma0,
-            CmaOptions {
-                popsize: Some(opts.popsize),
-                mode,
-                seed: opts.seed,
-            },
-        )?;
+        let es = Search::new(opts, mlp.flat().to_vec())?;
         (es, Progress::fresh(mlp.flat().to_vec()))
     };
     let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
     write_log(&run, &prog.log)?;
-    while prog.iterations_done < opts.iterations {
+    let steps_done = |log: &[LogRow]| log.iter().map(|r| r.sim_steps).sum::<u64>();
+    while prog.iterations_done < opts.iterations
+        && (opts.max_sim_steps == 0 || steps_done(&prog.log) < opts.max_sim_steps)
+    {
         let t0 = Instant::now();
         let it = prog.iterations_done + 1;
-        let seeds: Vec<u64> = (0..opts.episodes as u64)
-            .map(|e| episode_seed(SeedDomain::Train, opts.seed, it as u64, e))
-            .collect();
         let cands = es.ask();
-        let stats = score(&envs, &sizes, &cands, &seeds);
+        let n_ep = opts.episodes as u64;
+        let seeds: Vec<Vec<u64>> = (0..cands.len())
+            .map(|c| {
+                let g = episode_group(opts, es.mirrored(), c);
+                (0..n_ep)
+                    .map(|e| episode_seed(SeedDomain::Train, opts.seed, it as u64, g * n_ep + e))
+                    .collect()
+            })
+            .collect();
+        let stats = score_each(&envs, &sizes, &cands, &seeds);
         let returns: Vec<f64> = stats
             .iter()
             .map(|eps| mean(eps.iter().map(|s| s.ret)))
@@ -405,14 +692,40 @@ pub fn train(
         // A run shorter than one validation period still validates once, at its
         // last iteration, so it ships a validated best.json like any other run
         // (docs/DESIGN-DECISIONS.md, "A run that ends before its first validation").
-        let last_chance = it == opts.iterations && prog.best_validation.is_none();
+        let budget_spent = opts.max_sim_steps > 0
+            && steps_done(&prog.log) + stats.iter().flatten().map(|s| s.steps as u64).sum::<u64>()
+                >= opts.max_sim_steps;
+        let last_chance = (it == opts.iterations || budget_spent) && prog.best_validation.is_none();
         if opts.validate_every > 0 && (it % opts.validate_every == 0 || last_chance) {
+            let group = if opts.reevaluate {
+                reevaluation_group(it)
+            } else {
+                0
+            };
             let vseeds: Vec<u64> = (0..opts.validate_episodes as u64)
-                .map(|e| episode_seed(SeedDomain::Validation, opts.seed, 0, e))
+                .map(|e| episode_seed(SeedDomain::Validation, opts.seed, group, e))
                 .collect();
-            let pair = [es.mean().to_vec(), cands[bi].clone()];
+            let mut pair = vec![es.mean().to_vec(), cands[bi].clone()];
+            let incumbent = opts.reevaluate && prog.best_validation.is_some();
+            if incumbent {
+                pair.push(prog.best_params.clone());
+            }
             let vstats = score(&envs, &sizes, &pair, &vseeds);
-            for (params, st) in pair.iter().zip(&vstats) {
+            if incumbent {
+                // Pool the incumbent's new episodes with its earlier ones.
+                let (old, n_old) = (prog.best_validation.expect("incumbent"), prog.best_episodes);
+                let new = success_and_return(&vstats[2]);
+                let n_new = vseeds.len();
+                let w =
+                    |a: f64, b: f64| (a * n_old as f64 + b * n_new as f64) / (n_old + n_new) as f64;
+                let pooled = (w(old.0, new.0), w(old.1, new.1));
+                prog.best_validation = Some(pooled);
+                prog.best_episodes = n_old + n_new;
+                prog.best_fitness = pooled.1;
+                let best = prog.best_params.clone();
+                prog.rescore_finalist(opts.finalists, &best, pooled);
+            }
+            for (params, st) in pair.iter().zip(&vstats).take(2) {
                 let v = success_and_return(st);
                 prog.offer_finalist(opts.finalists, it, params, v);
                 let better = match prog.best_validation {
@@ -421,6 +734,7 @@ pub fn train(
                 };
                 if better {
                     prog.best_validation = Some(v);
+                    prog.best_episodes = vseeds.len();
                     prog.best_fitness = v.1;
                     prog.best_params = params.clone();
                     prog.best_iteration = it;
@@ -447,20 +761,16 @@ pub fn train(
         prog.final_pick = None;
         // Optimiser state under a new name first, then the progress that names
         // it, then drop the old state: a kill at any point leaves a consistent pair.
-        // The eigenbasis has a file of its own, rewritten only when it changes
-        // (every 121 generations at n = 4,803): 92 MB a generation, not 369.
-        let old = std::mem::replace(&mut prog.cma_file, format!("checkpoint-{it:05}.cma"));
-        let basis = format!("eigenbasis-{:05}.cma", es.eigen_count());
-        es.save_with_basis(run.path(&prog.cma_file), Some(run.path(&basis)))?;
+        let old = std::mem::replace(&mut prog.cma_file, es.save(&run, it)?);
         write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
         if !old.is_empty() {
             let _ = std::fs::remove_file(run.path(&old));
         }
-        remove_stale_bases(&run.dir, &basis);
+        es.remove_stale(&run);
         policy_file(&sizes, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
         write_log(&run, &prog.log)?;
         if it % 10 == 0 {
-            draw_curve(&run, &prog.log, prog.best_marker())?;
+            draw_curve(&run, &prog.log, prog.best_marker(), opts)?;
         }
         on_iter(&row, it);
     }
@@ -468,7 +778,7 @@ pub fn train(
         revalidate_finalists(&run, &envs, &sizes, cfg, opts, &mut prog)?;
         write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
     }
-    draw_curve(&run, &prog.log, prog.best_marker())?;
+    draw_curve(&run, &prog.log, prog.best_marker(), opts)?;
     if !opts.keep_checkpoints {
         // The record first, then the files: a kill in between leaves files that
         // nothing names (harmless), never a record naming missing files.
@@ -479,16 +789,17 @@ pub fn train(
     Ok(prog.log)
 }
 
-/// Delete every optimiser state file (`checkpoint-*.cma`, `eigenbasis-*.cma`)
-/// of a finished run folder.
+/// Delete every optimiser state file (`checkpoint-*.cma`, `eigenbasis-*.cma`,
+/// `checkpoint-*.json`) of a finished run folder.
 fn remove_optimiser_files(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        let optimiser = name.starts_with("checkpoint-") || name.starts_with("eigenbasis-");
-        if optimiser && name.ends_with(".cma") {
+        let cma = name.starts_with("checkpoint-") || name.starts_with("eigenbasis-");
+        let es = name.starts_with("checkpoint-") && name.ends_with(".json");
+        if cma && name.ends_with(".cma") || es {
             let _ = std::fs::remove_file(e.path());
         }
     }
@@ -610,7 +921,12 @@ fn revalidate_finalists(
 
 /// `curve.png` (the paper's Figure 6): mean and max reward per iteration, with
 /// the iteration `best.json` comes from marked.
-fn draw_curve(run: &RunDir, log: &[LogRow], best: Option<(usize, String)>) -> anyhow::Result<()> {
+fn draw_curve(
+    run: &RunDir,
+    log: &[LogRow],
+    best: Option<(usize, String)>,
+    opts: &TrainOptions,
+) -> anyhow::Result<()> {
     if log.is_empty() {
         return Ok(());
     }
@@ -626,7 +942,7 @@ fn draw_curve(run: &RunDir, log: &[LogRow], best: Option<(usize, String)>) -> an
         &run.path("curve.png"),
         &rows,
         marker,
-        "CMA-ES: reward per iteration",
+        &format!("{}: reward per iteration", opts.algo.label(opts.cma)),
     )
 }
 

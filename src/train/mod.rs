@@ -1,5 +1,5 @@
-//! Training: the run folder and its log (`run`), CMA-ES (`cmaes`, the paper's
-//! method), PPO (`ppo`, the comparison), independent sessions and shipping the
+//! Training: the run folder and its log (`run`), the evolution strategies
+//! (`cmaes`: the paper's CMA-ES, sep-CMA-ES, OpenAI-ES, PGPE), PPO (`ppo`, the comparison), independent sessions and shipping the
 //! best (`sessions`), training over a distribution of settings (`randomize`)
 //! and the scoring of parameter vectors on episodes they all share (`score`).
 //!
@@ -13,7 +13,10 @@ pub mod run;
 pub mod score;
 pub mod sessions;
 
-pub use cmaes::{final_pick, train, FinalScore, TrainOptions, DEFAULT_ITERATIONS, PAPER_SIZES};
+pub use cmaes::{
+    final_pick, train, EsParams, FinalScore, Strategy, TrainOptions, DEFAULT_ITERATIONS,
+    PAPER_SIZES,
+};
 pub use ppo::{train_ppo, PpoTrainOptions};
 pub use randomize::{EnvSource, Randomize};
 pub use run::{LogRow, RunDir, GIT_COMMIT};

@@ -16,8 +16,20 @@ pub fn score(
     candidates: &[Vec<f64>],
     seeds: &[u64],
 ) -> Vec<Vec<EpisodeStats>> {
+    let each = vec![seeds.to_vec(); candidates.len()];
+    score_each(envs, sizes, candidates, &each)
+}
+
+/// Score candidate `c` on `seeds[c]`, in parallel over (candidate, episode)
+/// pairs, results in index order.
+pub fn score_each(
+    envs: &EnvSource,
+    sizes: &[usize],
+    candidates: &[Vec<f64>],
+    seeds: &[Vec<u64>],
+) -> Vec<Vec<EpisodeStats>> {
     let jobs: Vec<(usize, usize)> = (0..candidates.len())
-        .flat_map(|c| (0..seeds.len()).map(move |e| (c, e)))
+        .flat_map(|c| (0..seeds[c].len()).map(move |e| (c, e)))
         .collect();
     let results: Vec<EpisodeStats> = jobs
         .par_iter()
@@ -25,11 +37,19 @@ pub fn score(
             let mut mlp = Mlp::new(sizes);
             mlp.set_flat(&candidates[c]);
             let mut driver = MlpDriver::new(mlp, None).expect("sizes match the task");
-            let mut env = envs.env(seeds[e]);
-            run_episode(&mut env, &mut driver, seeds[e], None)
+            let seed = seeds[c][e];
+            let mut env = envs.env(seed);
+            run_episode(&mut env, &mut driver, seed, None)
         })
         .collect();
-    results.chunks(seeds.len()).map(|c| c.to_vec()).collect()
+    let mut out = Vec::with_capacity(candidates.len());
+    let mut rest = results.as_slice();
+    for s in seeds {
+        let (head, tail) = rest.split_at(s.len());
+        out.push(head.to_vec());
+        rest = tail;
+    }
+    out
 }
 
 /// (success rate, mean return) of some episodes: what a validation scores.

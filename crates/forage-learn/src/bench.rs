@@ -2,6 +2,7 @@
 //! `bench_cma` example: timings on cheap synthetic problems, nothing learnt.
 
 use crate::cmaes::{CmaError, CmaEs, CmaMode, CmaOptions};
+use crate::strategy::AskTell;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -125,4 +126,18 @@ pub fn bench_checkpoint(n: usize, dir: &Path) -> Result<CheckpointBench, CmaErro
         let _ = std::fs::remove_file(p);
     }
     Ok(out)
+}
+
+/// Mean seconds of one generation (ask + tell, sphere fitness) of any
+/// strategy over `generations` generations: the optimiser's own cost, for
+/// comparing strategies at the policy's dimension.
+pub fn bench_ask_tell<S: AskTell>(s: &mut S, generations: usize) -> f64 {
+    let gens = generations.max(1);
+    let t = Instant::now();
+    for _ in 0..gens {
+        let pop = s.ask();
+        let f: Vec<f64> = pop.iter().map(|x| x.iter().map(|v| v * v).sum()).collect();
+        s.tell(&f).expect("population size matches");
+    }
+    t.elapsed().as_secs_f64() / gens as f64
 }

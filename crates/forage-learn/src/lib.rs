@@ -1,16 +1,21 @@
-//! Learning for forage: an ask/tell CMA-ES (full covariance with a lazy
-//! eigendecomposition, or separable), PPO, and the environment interface
-//! they drive. It knows nothing of foraging: the root crate implements
+//! Learning for forage: evolution strategies on one ask/tell interface
+//! ([`AskTell`]: CMA-ES with a full covariance and a lazy eigendecomposition
+//! or a separable one, OpenAI-ES, PGPE with ClipUp), PPO, and the
+//! environment interface they drive. It knows nothing of foraging: the root crate implements
 //! [`Env`] for its task and runs its own episodes.
 //!
 //! Layout, one concern a file:
 //! - [`cmaes`]: options, strategy parameters and ask/tell (`cmaes/mod.rs`),
 //!   the binary checkpoint format (`cmaes/checkpoint.rs`).
+//! - [`openai_es`]: OpenAI-ES (Salimans et al. 2017), one file.
+//! - [`pgpe`]: PGPE with ClipUp (Toklu et al. 2020), one file.
+//! - [`strategy`]: what the strategies share: [`AskTell`], centred ranks,
+//!   seeded noise, Adam, state files.
 //! - [`ppo`]: configuration, learner and rollouts (`ppo/mod.rs`), the loss
 //!   and its gradient (`ppo/loss.rs`), the checkpointable [`ppo::PpoState`]
 //!   (`ppo/state.rs`).
 //! - [`env`](mod@env): the [`Env`] trait and what a step reports.
-//! - [`bench`](mod@bench): timings of CMA-ES generations and checkpoints.
+//! - [`bench`](mod@bench): timings of the strategies' generations and CMA-ES checkpoints.
 //! - [`toy`]: a tiny task for tests.
 //!
 //! Unit tests sit beside the code, in `tests.rs` files for the two large
@@ -22,12 +27,22 @@
 pub mod bench;
 pub mod cmaes;
 pub mod env;
+pub mod openai_es;
+pub mod pgpe;
 pub mod ppo;
 #[cfg(test)]
 mod rollout;
+pub mod strategy;
+#[cfg(test)]
+mod strategy_tests;
 pub mod toy;
 
-pub use bench::{bench_checkpoint, bench_generation, CheckpointBench, GenerationBench};
+pub use bench::{
+    bench_ask_tell, bench_checkpoint, bench_generation, CheckpointBench, GenerationBench,
+};
 pub use cmaes::{CmaError, CmaEs, CmaMode, CmaOptions};
 pub use env::{Env, EpisodeInfo, Step};
+pub use openai_es::{OpenAiEs, OpenAiEsOptions};
+pub use pgpe::{Pgpe, PgpeOptions};
 pub use ppo::{Ppo, PpoConfig, PpoError, UpdateStats};
+pub use strategy::{AskTell, EsError};

@@ -645,3 +645,39 @@ fn symmetric_eigen(c: &[f64], n: usize, eig: &mut [f64], u: &mut [f64]) {
         }
     }
 }
+
+impl crate::strategy::AskTell for CmaEs {
+    type Error = CmaError;
+
+    fn dim(&self) -> usize {
+        self.params.n
+    }
+
+    fn popsize(&self) -> usize {
+        self.params.lambda
+    }
+
+    fn ask(&mut self) -> Vec<Vec<f64>> {
+        CmaEs::ask(self)
+    }
+
+    fn tell(&mut self, fitness: &[f64]) -> Result<(), CmaError> {
+        CmaEs::tell(self, fitness)
+    }
+
+    fn mean(&self) -> &[f64] {
+        &self.mean
+    }
+
+    fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    fn step_size(&self) -> f64 {
+        self.sigma
+    }
+
+    fn mirrored(&self) -> bool {
+        false
+    }
+}

@@ -39,6 +39,7 @@ pub use loss::{clipped_surrogate, gae, value_loss};
 pub use state::PpoState;
 
 use crate::env::Env;
+use crate::strategy::{mix, Adam};
 use forage_policy::{Activation, Mlp, MlpError, ObsNorm, PolicyFile, Scratch};
 use loss::{gaussian_logp, par_loss_and_grad, Minibatch};
 use rand::{RngExt, SeedableRng};
@@ -216,38 +217,6 @@ impl RunningMeanStd {
     }
 }
 
-/// Adam over one flat parameter vector.
-#[derive(Clone, Debug, PartialEq)]
-struct Adam {
-    m: Vec<f64>,
-    v: Vec<f64>,
-    t: u64,
-}
-
-impl Adam {
-    fn new(n: usize) -> Self {
-        Adam {
-            m: vec![0.0; n],
-            v: vec![0.0; n],
-            t: 0,
-        }
-    }
-
-    fn step(&mut self, params: &mut [f64], grad: &[f64], lr: f64, eps: f64) {
-        let (b1, b2) = (0.9f64, 0.999f64);
-        self.t += 1;
-        let bc1 = 1.0 - b1.powi(self.t as i32);
-        let bc2 = 1.0 - b2.powi(self.t as i32);
-        for i in 0..params.len() {
-            self.m[i] = b1 * self.m[i] + (1.0 - b1) * grad[i];
-            self.v[i] = b2 * self.v[i] + (1.0 - b2) * grad[i] * grad[i];
-            let mhat = self.m[i] / bc1;
-            let vhat = self.v[i] / bc2;
-            params[i] -= lr * mhat / (vhat.sqrt() + eps);
-        }
-    }
-}
-
 /// Statistics of one [`Ppo::update`].
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct UpdateStats {
@@ -372,14 +341,6 @@ impl<'a> Actor<'a> {
         s.logp.push(gaussian_logp(&self.a, &self.mu, self.log_std));
         s.values.push(v[0]);
     }
-}
-
-/// SplitMix64 finaliser: decorrelates seeds built from small integers.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 /// The PPO learner.

@@ -1,0 +1,284 @@
+//! What the evolution strategies share: the [`AskTell`] interface, centred-rank
+//! fitness shaping, search noise regenerated from a seed, Adam, and the exact
+//! JSON state files of [`crate::OpenAiEs`] and [`crate::Pgpe`].
+//!
+//! Every strategy minimises: `tell` takes fitness values where lower is
+//! better, in the order `ask` returned the candidates (NaN = worst).
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// An ask/tell search over real vectors, minimising.
+pub trait AskTell {
+    /// The error `tell` reports (a fitness vector of the wrong length…).
+    type Error: std::error::Error + Send + Sync + 'static;
+    /// Dimension n.
+    fn dim(&self) -> usize;
+    /// Candidates per generation λ.
+    fn popsize(&self) -> usize;
+    /// The candidates of the next generation (`tell` refers to the last call).
+    fn ask(&mut self) -> Vec<Vec<f64>>;
+    /// Updates the search from the fitness of the last `ask`'s candidates.
+    fn tell(&mut self, fitness: &[f64]) -> Result<(), Self::Error>;
+    /// The search's current best guess (the distribution's centre).
+    fn mean(&self) -> &[f64];
+    /// Completed generations.
+    fn generation(&self) -> u64;
+    /// One number for the size of the search distribution, for logs: σ, or
+    /// the root mean square of per-coordinate standard deviations.
+    fn step_size(&self) -> f64;
+    /// True when candidates 2k and 2k + 1 are a mirrored pair m ± δ_k (so
+    /// the caller may score a pair on the same episodes).
+    fn mirrored(&self) -> bool;
+}
+
+/// Errors of [`crate::OpenAiEs`] and [`crate::Pgpe`] and their state files.
+#[derive(Debug, thiserror::Error)]
+pub enum EsError {
+    /// A bad argument (dimension, step size, population, fitness vector…).
+    #[error("{0}")]
+    Invalid(String),
+    /// The state file could not be read or written.
+    #[error("{path}: {error}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error (in the message, not a `source()`, so it prints once).
+        error: std::io::Error,
+    },
+    /// The state file is malformed or belongs to another strategy.
+    #[error("{path}: not a valid {format} state file: {message}")]
+    State {
+        /// The file.
+        path: PathBuf,
+        /// The format expected.
+        format: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// SplitMix64 finaliser: decorrelates seeds built from small integers.
+pub(crate) fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of perturbation `k` of generation `generation` of a run seeded
+/// `seed`: all a worker needs to rebuild that perturbation (Salimans et al.
+/// 2017, so that only seeds and fitness values need to travel).
+pub fn perturbation_seed(seed: u64, generation: u64, k: usize) -> u64 {
+    mix(mix(mix(seed) ^ generation) ^ (k as u64 + 1))
+}
+
+/// n standard normal draws from `seed`.
+pub fn noise(seed: u64, n: usize) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| StandardNormal.sample(&mut rng)).collect()
+}
+
+/// The noise vectors of `seeds`, built in parallel, returned in order.
+pub(crate) fn noises(seeds: &[u64], n: usize) -> Vec<Vec<f64>> {
+    seeds.par_iter().map(|&s| noise(s, n)).collect()
+}
+
+/// Centred-rank utilities of fitness values to *minimise* (Salimans et al.
+/// 2017): the best gets +0.5, the worst −0.5, evenly spaced in between, so
+/// the update depends only on the order, not on outliers. NaN ranks last;
+/// ties keep the candidates' order (deterministic). A single value gets 0.
+pub fn centred_ranks(fitness: &[f64]) -> Vec<f64> {
+    let n = fitness.len();
+    let key = |f: f64| if f.is_nan() { f64::INFINITY } else { f };
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| key(fitness[a]).total_cmp(&key(fitness[b])));
+    let mut u = vec![0.0; n];
+    if n > 1 {
+        for (rank, &i) in order.iter().enumerate() {
+            u[i] = 0.5 - rank as f64 / (n - 1) as f64;
+        }
+    }
+    u
+}
+
+/// The index of the lowest fitness (NaN counts as worst; the first on ties).
+pub(crate) fn argmin(fitness: &[f64]) -> usize {
+    let key = |f: f64| if f.is_nan() { f64::INFINITY } else { f };
+    let mut best = 0;
+    for (i, &f) in fitness.iter().enumerate() {
+        if key(f) < key(fitness[best]) {
+            best = i;
+        }
+    }
+    best
+}
+
+/// A start point must be non-empty and finite.
+pub(crate) fn check_start(x0: &[f64]) -> Result<(), EsError> {
+    if x0.is_empty() {
+        return Err(EsError::Invalid("the start point is empty".into()));
+    }
+    if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+        return Err(EsError::Invalid(format!("start point [{i}] is not finite")));
+    }
+    Ok(())
+}
+
+/// A population of mirrored pairs: even and at least 2.
+pub(crate) fn check_popsize(popsize: usize) -> Result<(), EsError> {
+    if popsize < 2 || !popsize.is_multiple_of(2) {
+        return Err(EsError::Invalid(format!(
+            "popsize must be even and at least 2 (mirrored pairs), got {popsize}"
+        )));
+    }
+    Ok(())
+}
+
+/// `x` must be a positive finite number.
+pub(crate) fn check_positive(what: &str, x: f64) -> Result<(), EsError> {
+    if !(x.is_finite() && x > 0.0) {
+        return Err(EsError::Invalid(format!(
+            "{what} must be positive, got {x}"
+        )));
+    }
+    Ok(())
+}
+
+/// Checks a fitness vector's length against the population.
+pub(crate) fn check_fitness(fitness: &[f64], popsize: usize) -> Result<(), EsError> {
+    if fitness.len() != popsize {
+        return Err(EsError::Invalid(format!(
+            "tell: {} fitness values for a population of {popsize}",
+            fitness.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Adam (Kingma & Ba 2015) over one flat parameter vector, β₁ = 0.9,
+/// β₂ = 0.999; PPO's and OpenAI-ES's optimiser.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Adam {
+    pub(crate) m: Vec<f64>,
+    pub(crate) v: Vec<f64>,
+    pub(crate) t: u64,
+}
+
+impl Adam {
+    pub(crate) fn new(n: usize) -> Self {
+        Adam {
+            m: vec![0.0; n],
+            v: vec![0.0; n],
+            t: 0,
+        }
+    }
+
+    /// One step against `grad` (descent) with learning rate `lr`.
+    pub(crate) fn step(&mut self, params: &mut [f64], grad: &[f64], lr: f64, eps: f64) {
+        let (b1, b2) = (0.9f64, 0.999f64);
+        self.t += 1;
+        let bc1 = 1.0 - b1.powi(self.t as i32);
+        let bc2 = 1.0 - b2.powi(self.t as i32);
+        for i in 0..params.len() {
+            self.m[i] = b1 * self.m[i] + (1.0 - b1) * grad[i];
+            self.v[i] = b2 * self.v[i] + (1.0 - b2) * grad[i] * grad[i];
+            let mhat = self.m[i] / bc1;
+            let vhat = self.v[i] / bc2;
+            params[i] -= lr * mhat / (vhat.sqrt() + eps);
+        }
+    }
+}
+
+/// The bit patterns of `v`, so that a JSON round trip is exact (and keeps ±∞).
+pub(crate) fn to_bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// `bits` decoded, refusing a length other than `n` or a NaN.
+pub(crate) fn from_bits(bits: &[u64], n: usize, what: &str) -> Result<Vec<f64>, String> {
+    if bits.len() != n {
+        return Err(format!("{what}: {} values, expected {n}", bits.len()));
+    }
+    let v: Vec<f64> = bits.iter().map(|&b| f64::from_bits(b)).collect();
+    if let Some(i) = v.iter().position(|x| x.is_nan()) {
+        return Err(format!("{what}[{i}] is NaN"));
+    }
+    Ok(v)
+}
+
+/// Write a strategy's state as JSON, atomically (temp file + rename).
+pub(crate) fn save_state<T: Serialize>(path: &Path, state: &T) -> Result<(), EsError> {
+    let io = |error| EsError::Io {
+        path: path.to_path_buf(),
+        error,
+    };
+    let text = serde_json::to_string(state).map_err(|e| io(std::io::Error::other(e)))?;
+    forage_policy::write_atomic(path, text.as_bytes()).map_err(io)
+}
+
+/// Read a state file written by [`save_state`] whose `format` field must be
+/// `format`.
+pub(crate) fn load_state<T: DeserializeOwned>(
+    path: &Path,
+    format: &'static str,
+) -> Result<T, EsError> {
+    let text = std::fs::read_to_string(path).map_err(|error| EsError::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let bad = |message: String| EsError::State {
+        path: path.to_path_buf(),
+        format,
+        message,
+    };
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    if v.get("format").and_then(|f| f.as_str()) != Some(format) {
+        return Err(bad(format!(
+            "its \"format\" is {}, expected \"{format}\"",
+            v.get("format").map_or("missing".into(), |f| f.to_string())
+        )));
+    }
+    serde_json::from_value(v).map_err(|e| bad(e.to_string()))
+}
+
+/// An error for a state file whose content is inconsistent.
+pub(crate) fn bad_state(path: &Path, format: &'static str, message: String) -> EsError {
+    EsError::State {
+        path: path.to_path_buf(),
+        format,
+        message,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centred_ranks_order_best_first_and_sum_to_zero() {
+        let u = centred_ranks(&[3.0, 1.0, f64::NAN, 2.0, 0.0]);
+        assert_eq!(u, vec![-0.25, 0.25, -0.5, 0.0, 0.5]);
+        assert!(u.iter().sum::<f64>().abs() < 1e-12);
+        assert_eq!(centred_ranks(&[7.0]), vec![0.0]);
+        // Ties: the earlier candidate ranks first.
+        assert_eq!(centred_ranks(&[1.0, 1.0]), vec![0.5, -0.5]);
+    }
+
+    #[test]
+    fn noise_depends_on_the_seed_only() {
+        assert_eq!(noise(9, 50), noise(9, 50));
+        assert_ne!(noise(9, 50), noise(10, 50));
+        assert_ne!(perturbation_seed(1, 0, 0), perturbation_seed(1, 1, 0));
+        assert_ne!(perturbation_seed(1, 0, 0), perturbation_seed(1, 0, 1));
+        assert_ne!(perturbation_seed(1, 0, 0), perturbation_seed(2, 0, 0));
+        let seeds: Vec<u64> = (0..5).map(|k| perturbation_seed(3, 4, k)).collect();
+        let a = noises(&seeds, 20);
+        assert_eq!(a[3], noise(seeds[3], 20));
+    }
+}

@@ -1,0 +1,228 @@
+//! Every strategy on the [`AskTell`] interface solves small test functions,
+//! resumes exactly from its state file and ignores the thread count.
+
+use crate::cmaes::{CmaEs, CmaMode, CmaOptions};
+use crate::openai_es::{OpenAiEs, OpenAiEsOptions};
+use crate::pgpe::{Pgpe, PgpeOptions};
+use crate::strategy::AskTell;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+fn sphere(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum()
+}
+
+/// Rosenbrock's valley, minimum 0 at (1, …, 1).
+fn rosenbrock(x: &[f64]) -> f64 {
+    x.windows(2)
+        .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
+        .sum()
+}
+
+/// Runs `gens` generations on `f` plus Gaussian noise of standard deviation
+/// `noise` (0 = none); returns the noiseless f at the final mean.
+fn solve<S: AskTell>(s: &mut S, f: fn(&[f64]) -> f64, gens: usize, noise: f64) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    for _ in 0..gens {
+        let pop = s.ask();
+        let fit: Vec<f64> = pop
+            .iter()
+            .map(|x| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                f(x) + noise * z
+            })
+            .collect();
+        s.tell(&fit).unwrap();
+    }
+    f(s.mean())
+}
+
+fn es(popsize: usize, sigma: f64, lr: f64, wd: f64, seed: u64) -> OpenAiEsOptions {
+    OpenAiEsOptions {
+        popsize,
+        sigma,
+        learning_rate: lr,
+        weight_decay: wd,
+        seed,
+    }
+}
+
+fn pgpe(popsize: usize, stdev: f64, vmax: f64, seed: u64) -> PgpeOptions {
+    PgpeOptions {
+        popsize,
+        stdev_init: stdev,
+        max_speed: vmax,
+        seed,
+        ..PgpeOptions::default()
+    }
+}
+
+fn sep(popsize: Option<usize>, seed: u64) -> CmaOptions {
+    CmaOptions {
+        popsize,
+        mode: CmaMode::Sep,
+        seed,
+    }
+}
+
+#[test]
+fn every_strategy_solves_the_sphere() {
+    let x0 = vec![1.0; 20];
+    let f0 = sphere(&x0);
+    for seed in 1..=3 {
+        let mut a = OpenAiEs::new(x0.clone(), es(40, 0.05, 0.05, 0.0, seed)).unwrap();
+        let fa = solve(&mut a, sphere, 300, 0.0);
+        assert!(fa < 1e-2 * f0, "OpenAI-ES seed {seed}: {fa}");
+        let mut p = Pgpe::new(x0.clone(), pgpe(40, 0.1, 0.2, seed)).unwrap();
+        let fp = solve(&mut p, sphere, 300, 0.0);
+        assert!(fp < 1e-2 * f0, "PGPE seed {seed}: {fp}");
+        let mut c = CmaEs::new(x0.clone(), 0.3, sep(None, seed)).unwrap();
+        let fc = solve(&mut c, sphere, 300, 0.0);
+        assert!(fc < 1e-6 * f0, "sep-CMA-ES seed {seed}: {fc}");
+    }
+}
+
+#[test]
+fn every_strategy_goes_down_rosenbrocks_valley() {
+    // From the origin (f = 9) toward (1, …, 1); weight decay off, since it
+    // pulls toward 0.
+    let x0 = vec![0.0; 10];
+    for seed in 1..=3 {
+        let mut a = OpenAiEs::new(x0.clone(), es(40, 0.02, 0.01, 0.0, seed)).unwrap();
+        let fa = solve(&mut a, rosenbrock, 1500, 0.0);
+        assert!(fa < 1.0, "OpenAI-ES seed {seed}: {fa}");
+        let mut p = Pgpe::new(x0.clone(), pgpe(40, 0.05, 0.02, seed)).unwrap();
+        let fp = solve(&mut p, rosenbrock, 1500, 0.0);
+        assert!(fp < 1.0, "PGPE seed {seed}: {fp}");
+        let mut c = CmaEs::new(x0.clone(), 0.3, sep(None, seed)).unwrap();
+        let fc = solve(&mut c, rosenbrock, 1500, 0.0);
+        // A diagonal model learns the curved valley slowly: the same bar.
+        assert!(fc < 1.0, "sep-CMA-ES seed {seed}: {fc}");
+    }
+}
+
+#[test]
+fn every_strategy_solves_a_noisy_sphere() {
+    // Noise of standard deviation 1 against f(x0) = 20: near the optimum the
+    // ranking is almost pure noise, so only the average direction helps.
+    let x0 = vec![1.0; 20];
+    let f0 = sphere(&x0);
+    for seed in 1..=3 {
+        let mut a = OpenAiEs::new(x0.clone(), es(100, 0.1, 0.03, 0.0, seed)).unwrap();
+        let fa = solve(&mut a, sphere, 300, 1.0);
+        assert!(fa < 0.1 * f0, "OpenAI-ES seed {seed}: {fa}");
+        let mut p = Pgpe::new(x0.clone(), pgpe(100, 0.1, 0.1, seed)).unwrap();
+        let fp = solve(&mut p, sphere, 300, 1.0);
+        assert!(fp < 0.1 * f0, "PGPE seed {seed}: {fp}");
+        let mut c = CmaEs::new(x0.clone(), 0.3, sep(Some(100), seed)).unwrap();
+        let fc = solve(&mut c, sphere, 300, 1.0);
+        assert!(fc < 0.1 * f0, "sep-CMA-ES seed {seed}: {fc}");
+    }
+}
+
+/// `gens` generations on the sphere, returning the candidates of each.
+fn drive<S: AskTell>(s: &mut S, gens: usize) -> Vec<Vec<Vec<f64>>> {
+    (0..gens)
+        .map(|_| {
+            let pop = s.ask();
+            let fit: Vec<f64> = pop.iter().map(|x| sphere(x)).collect();
+            s.tell(&fit).unwrap();
+            pop
+        })
+        .collect()
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn state_files_resume_bit_identically() {
+    let dir = std::env::temp_dir().join(format!("forage-es-state-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let x0: Vec<f64> = (0..30).map(|i| (i as f64 * 0.37).sin()).collect();
+    // OpenAI-ES: 4 generations, saved, loaded, 4 more = 8 in a row.
+    let mut a = OpenAiEs::new(x0.clone(), es(10, 0.1, 0.05, 0.005, 4)).unwrap();
+    let mut b = a.clone();
+    let pa = drive(&mut a, 8);
+    drive(&mut b, 4);
+    let path = dir.join("es.json");
+    b.save(&path).unwrap();
+    let mut c = OpenAiEs::load(&path).unwrap();
+    assert_eq!(drive(&mut c, 4), pa[4..]);
+    assert_eq!(bits(c.mean()), bits(a.mean()));
+    assert_eq!(c.best().1.to_bits(), a.best().1.to_bits());
+    // PGPE likewise, σ included.
+    let mut a = Pgpe::new(x0.clone(), pgpe(10, 0.1, 0.3, 4)).unwrap();
+    let mut b = a.clone();
+    let pa = drive(&mut a, 8);
+    drive(&mut b, 4);
+    let path = dir.join("pgpe.json");
+    b.save(&path).unwrap();
+    let mut c = Pgpe::load(&path).unwrap();
+    assert_eq!(drive(&mut c, 4), pa[4..]);
+    assert_eq!(bits(c.mean()), bits(a.mean()));
+    assert_eq!(bits(c.stdev()), bits(a.stdev()));
+    // A file of the other strategy, a truncated one and a missing one are
+    // errors naming the file.
+    let e = OpenAiEs::load(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("pgpe.json") && e.contains("forage-openai-es-state"),
+        "{e}"
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, &text[..text.len() / 2]).unwrap();
+    let e = Pgpe::load(&path).unwrap_err().to_string();
+    assert!(e.contains("pgpe.json"), "{e}");
+    let e = Pgpe::load(dir.join("none.json")).unwrap_err().to_string();
+    assert!(e.contains("none.json"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    let x0 = vec![0.5; 500];
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut a = OpenAiEs::new(x0.clone(), es(16, 0.1, 0.05, 0.005, 2)).unwrap();
+                let mut p = Pgpe::new(x0.clone(), pgpe(16, 0.1, 0.3, 2)).unwrap();
+                drive(&mut a, 5);
+                drive(&mut p, 5);
+                (bits(a.mean()), bits(p.mean()), bits(p.stdev()))
+            })
+    };
+    assert_eq!(run(1), run(4));
+}
+
+#[test]
+fn mirrored_pairs_and_seeds_rebuild_the_candidates() {
+    // Seed sharing: a worker holding only θ, σ and the seeds rebuilds the
+    // population exactly.
+    let x0 = vec![0.25; 40];
+    let mut a = OpenAiEs::new(x0.clone(), es(6, 0.1, 0.05, 0.0, 8)).unwrap();
+    drive(&mut a, 2);
+    let pop = a.ask();
+    let theta = a.mean().to_vec();
+    for (k, s) in a.perturbation_seeds().iter().enumerate() {
+        let e = crate::strategy::noise(*s, 40);
+        let plus: Vec<f64> = theta.iter().zip(&e).map(|(t, x)| t + 0.1 * x).collect();
+        let minus: Vec<f64> = theta.iter().zip(&e).map(|(t, x)| t - 0.1 * x).collect();
+        assert_eq!(pop[2 * k], plus);
+        assert_eq!(pop[2 * k + 1], minus);
+    }
+    // Bad arguments are refused with the reason.
+    let e = OpenAiEs::new(x0.clone(), es(5, 0.1, 0.05, 0.0, 1)).unwrap_err();
+    assert!(e.to_string().contains("even"), "{e}");
+    let e = Pgpe::new(x0.clone(), pgpe(4, -1.0, 0.1, 1)).unwrap_err();
+    assert!(e.to_string().contains("stdev_init"), "{e}");
+    let e = Pgpe::new(x0, pgpe(4, 0.1, 0.1, 1))
+        .unwrap()
+        .tell(&[1.0])
+        .unwrap_err();
+    assert!(e.to_string().contains("population of 4"), "{e}");
+}

@@ -173,3 +173,33 @@ fn reset_forgets_the_previous_episode() {
     }
     assert_eq!(used.stats(), fresh.stats());
 }
+
+/// The baseline's success over 10 evaluation episodes with `robots` robots and
+/// a box of `mass` kg.
+fn baseline_wins(robots: usize, mass: f64) -> usize {
+    let mut cfg = Config::default();
+    cfg.swarm.robots = robots;
+    cfg.world.boxes.mass = mass;
+    let e = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task).unwrap();
+    let seeds: Vec<u64> = (0..10)
+        .map(|i| episode_seed(SeedDomain::Eval, 4343, 0, i))
+        .collect();
+    let stats = run_many(&e, &ScriptedDriver::new(), &seeds);
+    stats.iter().filter(|s| s.success).count()
+}
+
+#[test]
+fn scripted_pair_pushes_side_by_side() {
+    // Two robots do not enclose the box: the baseline must keep the pair
+    // behind it instead of driving the formation through it (before the
+    // paced push: 0–27 % of episodes).
+    let wins = baseline_wins(2, 1.0);
+    assert!(wins >= 5, "2 robots delivered {wins}/10");
+}
+
+#[test]
+fn scripted_baseline_delivers_the_heaviest_box() {
+    // 2 kg needs two robots' traction; the paced push waits for them.
+    let wins = baseline_wins(3, 2.0);
+    assert!(wins >= 5, "2 kg delivered {wins}/10");
+}

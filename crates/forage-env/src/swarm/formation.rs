@@ -210,6 +210,11 @@ pub struct Formation {
     pub alpha: f64,
     /// `slot_of[i]` is the slot robot i chases.
     pub slot_of: Vec<usize>,
+    /// Half extents (x, y) of the region a robot's centre can reach: a slot
+    /// beyond it (past a wall) is chased at its nearest reachable point, so a
+    /// robot pressed on a wall does not count as lagging and the leash cannot
+    /// freeze the formation there. Unbounded by default.
+    pub reach: (f64, f64),
 }
 
 /// Wrap an angle to (−π, π].
@@ -230,6 +235,7 @@ impl Formation {
             radius,
             alpha,
             slot_of: (0..n).collect(),
+            reach: (f64::INFINITY, f64::INFINITY),
         }
     }
 
@@ -264,9 +270,13 @@ impl Formation {
         )
     }
 
-    /// World position of the slot robot i chases.
+    /// World position robot i chases: its slot, clamped into [`Formation::reach`].
     pub fn target_of(&self, robot: usize) -> (f64, f64) {
-        self.slot(self.slot_of[robot])
+        let (x, y) = self.slot(self.slot_of[robot]);
+        (
+            x.clamp(-self.reach.0, self.reach.0),
+            y.clamp(-self.reach.1, self.reach.1),
+        )
     }
 
     /// All slot positions in slot order.

@@ -385,6 +385,12 @@ impl Foraging {
             f.alpha,
             self.swarm.robots.len(),
         );
+        // A robot's centre stays a radius (and 2 cm of play) inside the walls.
+        let inset = cfg.robot.radius + 0.02;
+        self.swarm.formation.reach = (
+            (cfg.arena.width / 2.0 - inset).max(0.0),
+            (cfg.arena.height / 2.0 - inset).max(0.0),
+        );
         for (i, &r) in self.swarm.robots.iter().enumerate() {
             let (x, y) = self.swarm.formation.target_of(i);
             self.world.set_robot_pose(

@@ -124,3 +124,22 @@ fn fitted_u_never_overlaps_and_its_mouth_fits_the_box() {
         }
     }
 }
+
+#[test]
+fn a_slot_past_the_wall_is_chased_at_the_wall_and_does_not_freeze_the_formation() {
+    let cfg = FormationConfig::default();
+    // A U against the right wall (reach 2.0): its back slot lies at x = 2.3.
+    let mut f = Formation::new(pose(1.8, 0.0, std::f64::consts::PI), 0.5, cfg.alpha, 3);
+    f.reach = (2.0, 2.0);
+    let back = f.slot_of.iter().position(|&k| f.slot(k).0 > 2.0).unwrap();
+    assert!(f.slot(f.slot_of[back]).0 > 2.2);
+    assert_eq!(f.target_of(back).0, 2.0);
+    // Robots on their reachable targets do not lag, so the formation advances
+    // at its full speed (before: the back robot, pressed on the wall 0.3 m
+    // from its slot, held the mean lag at the leash).
+    let robots: Vec<_> = (0..3).map(|i| f.target_of(i)).collect();
+    assert!(f.lag(&robots) < 1e-12);
+    let x0 = f.pose.x;
+    f.advance([-cfg.max_speed, 0.0, 0.0], 1.0, &cfg, &robots, (2.5, 2.5));
+    assert!((x0 - f.pose.x + cfg.max_speed).abs() < 1e-9, "{}", f.pose.x);
+}

@@ -31,7 +31,7 @@ fn one_robot_reaches_random_targets_without_touching_walls() {
         let limit = (60.0 / w.dt()) as usize;
         let wall = c.world.arena.width / 2.0 - c.world.robot.radius;
         for k in 0..limit {
-            s.run(&mut w, 1, [0.0; 3], &c.swarm.formation, (2.5, 2.5));
+            s.run(&mut w, 1, [0.0; 3], &c.swarm.formation, (2.5, 2.5), &[]);
             let p = w.robot_pose(r);
             assert!(
                 p.x.abs() < wall - 0.005 && p.y.abs() < wall - 0.005,
@@ -63,7 +63,7 @@ fn vrot_with_obstacle(bearing: f64) -> f64 {
     );
     let f = Formation::new(Pose::new(2.0, 0.0, 0.0), 0.0001, 1.0, 1);
     let mut s = Swarm::new(vec![r], f, Controller::paper(), 15.0, w.dt(), 13);
-    s.control(&mut w);
+    s.control(&mut w, &[]);
     let (vl, vr) = w.wheel_speeds(r);
     vr - vl
 }
@@ -100,7 +100,7 @@ fn three_robots_settle_into_the_u() {
     for _ in 0..60 {
         let pos = s.positions(&w);
         s.formation.reassign(&pos);
-        s.run(&mut w, 60, [0.0; 3], &c.swarm.formation, (2.5, 2.5));
+        s.run(&mut w, 60, [0.0; 3], &c.swarm.formation, (2.5, 2.5), &[]);
     }
     for (i, &r) in robots.iter().enumerate() {
         let (d, _) = range_bearing(w.robot_pose(r), s.formation.target_of(i));

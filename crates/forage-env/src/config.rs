@@ -34,6 +34,17 @@ impl Config {
         Ok(cfg)
     }
 
+    /// Parse the same tables written as JSON (e.g. a Python dict); `origin`
+    /// prefixes every error.
+    pub fn from_json_str(text: &str, origin: &str) -> Result<Config> {
+        let cfg: Config = serde_json::from_str(text).map_err(|error| EnvError::Json {
+            origin: origin.to_string(),
+            error,
+        })?;
+        cfg.validate().map_err(|e| e.context(origin))?;
+        Ok(cfg)
+    }
+
     /// Read and parse a TOML file.
     pub fn load(path: &Path) -> Result<Config> {
         let text = std::fs::read_to_string(path).map_err(|error| EnvError::Read {

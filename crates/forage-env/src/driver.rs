@@ -49,8 +49,10 @@ impl MlpDriver {
     }
 }
 
-impl Driver for MlpDriver {
-    fn act(&mut self, _env: &Foraging, obs: &[f64], action: &mut [f64]) {
+impl MlpDriver {
+    /// The action for `obs` (normalised first, if the policy says so): what the
+    /// driver does, needing no env.
+    pub fn action(&mut self, obs: &[f64], action: &mut [f64]) {
         match &self.obs_norm {
             Some(n) => {
                 n.apply(obs, &mut self.buf);
@@ -58,6 +60,12 @@ impl Driver for MlpDriver {
             }
             None => self.mlp.forward(obs, action),
         }
+    }
+}
+
+impl Driver for MlpDriver {
+    fn act(&mut self, _env: &Foraging, obs: &[f64], action: &mut [f64]) {
+        self.action(obs, action);
     }
 }
 

@@ -20,6 +20,9 @@ pub enum SeedDomain {
     Validation = 3,
     /// Seeds of the second and later independent training sessions.
     Session = 4,
+    /// The episode after a seeded one, in an environment reset without a seed
+    /// (the Python `reset()`), so one seed fixes a whole run of episodes.
+    Sequel = 5,
 }
 
 /// A 64-bit seed for episode `index` of `group` (e.g. an iteration) of a run
@@ -36,6 +39,13 @@ pub fn episode_seed(domain: SeedDomain, run: u64, group: u64, index: u64) -> u64
         z ^= z >> 31;
     }
     z
+}
+
+/// The seed of the episode that follows an episode of seed `seed` when the
+/// environment is reset without a new seed (Gymnasium's `reset()`; the vectorised
+/// env's autoreset): single and vectorised envs then agree episode by episode.
+pub fn next_episode_seed(seed: u64) -> u64 {
+    episode_seed(SeedDomain::Sequel, seed, 0, 0)
 }
 
 /// Evaluation seeds for `n` episodes of run seed `seed`.
@@ -68,7 +78,8 @@ pub struct Trace {
 }
 
 impl Trace {
-    fn record(&mut self, env: &Foraging) {
+    /// Append `env`'s world and formation as they are now.
+    pub fn record(&mut self, env: &Foraging) {
         let f = &env.swarm.formation;
         self.worlds.push(env.world.snapshot());
         self.formations.push(FormationShot {

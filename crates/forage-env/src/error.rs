@@ -28,6 +28,14 @@ pub enum EnvError {
         /// The parser's message (line, column, key).
         error: toml::de::Error,
     },
+    /// A scenario given as JSON that does not parse or has unknown keys.
+    #[error("{origin}: invalid config: {error}")]
+    Json {
+        /// Where the text came from.
+        origin: String,
+        /// The parser's message (key, line, column).
+        error: serde_json::Error,
+    },
     /// A rule base that does not parse or does not fit a robot controller.
     #[error("{origin}: {message}")]
     Rules {

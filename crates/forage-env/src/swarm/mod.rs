@@ -115,6 +115,11 @@ impl Swarm {
         }
     }
 
+    /// Physics steps per control period (sensing + fuzzy control).
+    pub fn control_every(&self) -> usize {
+        self.control_every
+    }
+
     /// Robot positions in formation order.
     pub fn positions(&self, world: &World) -> Vec<(f64, f64)> {
         self.robots
@@ -135,9 +140,15 @@ impl Swarm {
     }
 
     /// Sense and command every robot once: LiDAR zones + its slot's distance and
-    /// bearing → fuzzy engine → (vtrans, vrot) → wheels.
-    pub fn control(&mut self, world: &mut World) {
+    /// bearing → fuzzy engine → (vtrans, vrot) → wheels. A robot with an entry
+    /// `Some((vtrans, vrot))` in `commands` is driven by that instead (and does
+    /// not scan); robots past the end of `commands` run their controller.
+    pub fn control(&mut self, world: &mut World, commands: &[Option<(f64, f64)>]) {
         for (i, &r) in self.robots.iter().enumerate() {
+            if let Some(&Some((vt, vr))) = commands.get(i) {
+                world.set_command(r, vt, vr);
+                continue;
+            }
             world.scan(r, &mut self.scan);
             let z = zones(&self.scan);
             let (dist, ang) = range_bearing(world.robot_pose(r), self.formation.target_of(i));
@@ -149,7 +160,8 @@ impl Swarm {
     /// Advance the world by `physics_steps` physics steps under the formation
     /// rates (v_tras, v_rot, v_sca). At every control period the formation moves
     /// by its rates over that period (so slots glide rather than jump once per
-    /// macro step) and every robot senses and is commanded once.
+    /// macro step) and every robot senses and is commanded once (see
+    /// [`Swarm::control`] for `commands`; empty = every robot fuzzy).
     pub fn run(
         &mut self,
         world: &mut World,
@@ -157,6 +169,7 @@ impl Swarm {
         rates: [f64; 3],
         cfg: &FormationConfig,
         half_extent: (f64, f64),
+        commands: &[Option<(f64, f64)>],
     ) {
         let period = self.control_every as f64 * world.dt();
         for _ in 0..physics_steps {
@@ -164,7 +177,7 @@ impl Swarm {
                 let pos = self.positions(world);
                 self.formation
                     .advance(rates, period, cfg, &pos, half_extent);
-                self.control(world);
+                self.control(world, commands);
             }
             self.tick += 1;
             world.step();

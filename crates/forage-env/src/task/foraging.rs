@@ -265,6 +265,8 @@ pub struct Foraging {
 pub const OBS_DIM: usize = 6;
 /// Action size: (v_tras, v_rot, v_sca).
 pub const ACT_DIM: usize = 3;
+/// Every action entry lies in [−ACT_BOUND, ACT_BOUND]; `step_action` clips to it.
+pub const ACT_BOUND: f64 = 1.0;
 
 impl Foraging {
     /// Build the environment; `world`, `swarm` and `task` must be validated.
@@ -480,6 +482,36 @@ impl Foraging {
         obs[5] = 2.0 * (self.swarm.formation.radius - f.radius_min) / span - 1.0;
     }
 
+    /// Lower and upper bounds of every observation entry (see [`Foraging::observe`]):
+    /// distances lie in [0, arena diagonal / larger side] (the formation centre and
+    /// the boxes stay inside the arena), angles, rotation and scale in [−1, 1].
+    pub fn observation_bounds(&self) -> ([f64; OBS_DIM], [f64; OBS_DIM]) {
+        let a = &self.world.config().arena;
+        let d = a.width.hypot(a.height) / a.width.max(a.height);
+        (
+            [0.0, -1.0, 0.0, -1.0, -1.0, -1.0],
+            [d, 1.0, d, 1.0, 1.0, 1.0],
+        )
+    }
+
+    /// Robot `i`'s own view (the robot-level env): its LiDAR scan (m, beam 0 on
+    /// the left) into `scan`, then (distance m, bearing rad) to the current box
+    /// and to the nest centre, bearings CCW-positive relative to its heading (the
+    /// box reads as the nest once every box is home). Scanning draws LiDAR noise.
+    pub fn robot_observation(&mut self, i: usize, scan: &mut [f64]) -> [f64; 4] {
+        let r = self.swarm.robots[i];
+        self.world.scan(r, scan);
+        let pose = self.world.robot_pose(r);
+        let goal = self.goal();
+        let bxy = self.current_box().map_or(goal, |b| {
+            let p = self.world.box_pose(b);
+            (p.x, p.y)
+        });
+        let (db, ab) = range_bearing(pose, bxy);
+        let (dn, an) = range_bearing(pose, goal);
+        [db, ab, dn, an]
+    }
+
     /// Whether the swarm is at box `b` (see `TaskConfig::at_box_margin`).
     pub fn at_box(&self, b: BoxId) -> bool {
         let c = self.swarm.centroid(&self.world);
@@ -501,6 +533,18 @@ impl Foraging {
     /// by the formation limits; values outside are clipped). Returns the reward
     /// and whether the episode is over (all boxes home, or truncated).
     pub fn step_action(&mut self, a: &[f64]) -> (f64, bool, bool) {
+        self.step_commanded(a, &[])
+    }
+
+    /// [`Foraging::step_action`] with some robots driven directly: robot `i` with
+    /// `commands[i] = Some((vtrans m/s, vrot rad/s))` follows that command for the
+    /// whole step instead of its fuzzy controller (the robot-level env of the
+    /// Python bindings); the rest chase their formation slots as usual.
+    pub fn step_commanded(
+        &mut self,
+        a: &[f64],
+        commands: &[Option<(f64, f64)>],
+    ) -> (f64, bool, bool) {
         if self.done {
             return (0.0, true, false);
         }
@@ -533,8 +577,14 @@ impl Foraging {
             let c = self.world.config();
             (c.arena.width / 2.0, c.arena.height / 2.0)
         };
-        self.swarm
-            .run(&mut self.world, self.physics_per_macro, rates, f, half);
+        self.swarm.run(
+            &mut self.world,
+            self.physics_per_macro,
+            rates,
+            f,
+            half,
+            commands,
+        );
         self.steps += 1;
         let in_goal = self.world.box_in_nest(b);
         let (sb1, bg1) = self.distances(b);

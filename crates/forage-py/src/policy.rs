@@ -1,0 +1,187 @@
+//! Policies: forage's JSON policy file, its network, and a flat parameter vector
+//! that Python code can train and save for `forage eval`.
+use forage_env::driver::MlpDriver;
+use forage_env::policy::{Activation, Mlp, PolicyFile};
+use forage_env::task::foraging::{ACT_DIM, OBS_DIM};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+use crate::err;
+
+/// A formation policy (the Rust half of `forage.Policy`).
+#[pyclass(module = "forage._forage")]
+pub struct Policy {
+    file: PolicyFile,
+    driver: MlpDriver,
+}
+
+impl Policy {
+    fn from_file(file: PolicyFile) -> PyResult<Policy> {
+        let mlp = file.mlp().map_err(err)?;
+        let driver = MlpDriver::new(mlp, file.obs_norm.clone()).map_err(err)?;
+        Ok(Policy { file, driver })
+    }
+
+    /// A policy of these sizes and activations with parameters `params`.
+    fn build(
+        sizes: &[usize],
+        activations: Option<Vec<String>>,
+        params: Option<&[f64]>,
+        seed: u64,
+    ) -> PyResult<Policy> {
+        let acts = match activations {
+            None => {
+                let mut a = vec![Activation::Tanh; sizes.len().saturating_sub(1)];
+                if let Some(l) = a.last_mut() {
+                    *l = Activation::Linear;
+                }
+                a
+            }
+            Some(names) => names
+                .iter()
+                .map(|n| {
+                    Activation::from_name(n).ok_or_else(|| {
+                        err(format!(
+                            "activation {n:?}: expected \"tanh\", \"relu\" or \"linear\""
+                        ))
+                    })
+                })
+                .collect::<PyResult<_>>()?,
+        };
+        let mut mlp = Mlp::with_activations(sizes, &acts).map_err(err)?;
+        match params {
+            Some(p) => {
+                if let Some(k) = p.iter().position(|v| !v.is_finite()) {
+                    return Err(err(format!(
+                        "params[{k}] = {}: expected a finite number",
+                        p[k]
+                    )));
+                }
+                mlp.try_set_flat(p).map_err(err)?;
+            }
+            None => mlp.init(seed),
+        }
+        Policy::from_file(PolicyFile::new(&mlp, None, serde_json::Value::Null))
+    }
+}
+
+#[pymethods]
+impl Policy {
+    /// A network of layer `sizes` (input 6, output 3 for the foraging task), with
+    /// `params` (a flat vector, the layout `forage train` uses) or initialised from `seed`.
+    #[new]
+    #[pyo3(signature = (sizes=vec![6, 64, 64, 3], params=None, activations=None, seed=0))]
+    fn new(
+        sizes: Vec<usize>,
+        params: Option<PyReadonlyArrayDyn<'_, f64>>,
+        activations: Option<Vec<String>>,
+        seed: u64,
+    ) -> PyResult<Policy> {
+        let p = match &params {
+            Some(a) if a.ndim() != 1 => {
+                return Err(err(format!(
+                    "params has shape {:?}: expected a flat vector",
+                    a.shape()
+                )))
+            }
+            Some(a) => Some(a.as_slice().map_err(err)?),
+            None => None,
+        };
+        Policy::build(&sizes, activations, p, seed)
+    }
+
+    /// Read a policy file (`forage train`'s JSON); errors name the file and field.
+    #[staticmethod]
+    fn load(path: &str) -> PyResult<Policy> {
+        Policy::from_file(PolicyFile::load(path).map_err(err)?)
+    }
+
+    /// Write the policy atomically as forage's JSON (`metadata_json`: a JSON object or null).
+    #[pyo3(signature = (path, metadata_json=None))]
+    fn save(&self, path: &str, metadata_json: Option<&str>) -> PyResult<()> {
+        let mut f = self.file.clone();
+        if let Some(m) = metadata_json {
+            f.metadata = serde_json::from_str(m).map_err(|e| err(format!("metadata: {e}")))?;
+        }
+        f.save(path).map_err(err)
+    }
+
+    /// The same architecture and normalisation with other parameters.
+    fn with_params(&self, params: PyReadonlyArrayDyn<'_, f64>) -> PyResult<Policy> {
+        if params.ndim() != 1 {
+            return Err(err(format!(
+                "params has shape {:?}: expected a flat vector",
+                params.shape()
+            )));
+        }
+        let p = params.as_slice().map_err(err)?;
+        if let Some(k) = p.iter().position(|v| !v.is_finite()) {
+            return Err(err(format!(
+                "params[{k}] = {}: expected a finite number",
+                p[k]
+            )));
+        }
+        let mut f = self.file.clone();
+        if p.len() != f.params.len() {
+            return Err(err(format!(
+                "{} params for a network {:?} of {} parameters",
+                p.len(),
+                f.arch.sizes,
+                f.params.len()
+            )));
+        }
+        f.params = p.to_vec();
+        Policy::from_file(f)
+    }
+
+    /// The flat parameter vector.
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.file.params)
+    }
+
+    /// Layer sizes, input first.
+    #[getter]
+    fn sizes(&self) -> Vec<usize> {
+        self.file.arch.sizes.clone()
+    }
+
+    /// Per-layer activation names.
+    #[getter]
+    fn activations(&self) -> Vec<String> {
+        self.file.arch.activations.clone()
+    }
+
+    /// The metadata object as JSON text.
+    #[getter]
+    fn metadata_json(&self) -> String {
+        self.file.metadata.to_string()
+    }
+
+    /// Actions (n, 3) for observations (n, 6), exactly as `forage eval` computes them.
+    fn act_batch<'py>(
+        &self,
+        py: Python<'py>,
+        obs: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let shape = obs.shape().to_vec();
+        let rows = match shape[..] {
+            [r, OBS_DIM] => r,
+            _ => {
+                return Err(err(format!(
+                    "observations have shape {shape:?}: expected (n, {OBS_DIM})"
+                )))
+            }
+        };
+        let x = obs.as_slice().map_err(err)?;
+        let mut d = self.driver.clone();
+        let out = py.detach(|| {
+            let mut out = vec![0.0; rows * ACT_DIM];
+            for (xi, yi) in x.chunks(OBS_DIM).zip(out.chunks_mut(ACT_DIM)) {
+                d.action(xi, yi);
+            }
+            out
+        });
+        PyArray1::from_vec(py, out).reshape([rows, ACT_DIM])
+    }
+}

@@ -1,0 +1,197 @@
+//! The robot level (the PettingZoo env): each step is `control_periods` periods
+//! of the fuzzy controllers' rate; agent robots follow the (v_trans, v_rot) they
+//! are given, the others keep their fuzzy controllers and chase their formation
+//! slots, the formation moved by a driver (the scripted baseline or a policy).
+use forage_env::driver::{Driver, MlpDriver, ScriptedDriver};
+use forage_env::episode::next_episode_seed;
+use forage_env::task::foraging::{ACT_DIM, OBS_DIM};
+use forage_env::task::Foraging;
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::env::{state_dict, stats_dict};
+use crate::err;
+use crate::scenario::Scenario;
+
+/// Observation entries per agent after its LiDAR readings: (distance, bearing) to
+/// the box, then to the nest.
+const POSE_DIM: usize = 4;
+
+/// What moves the formation the fuzzy robots chase.
+#[derive(Clone)]
+enum FormationDriver {
+    Scripted(ScriptedDriver),
+    Learned(Box<MlpDriver>),
+    Still,
+}
+
+/// The robot-level env (the Rust half of `forage.ForagingParallelEnv`).
+#[pyclass(module = "forage._forage")]
+pub struct RobotEnv {
+    env: Foraging,
+    agents: Vec<usize>,
+    fuzzy: Vec<bool>,
+    driver: FormationDriver,
+    next_seed: Option<u64>,
+    ended: bool,
+    scan: Vec<f64>,
+}
+
+impl RobotEnv {
+    /// Observations of every agent robot, row by row (scan, then box and nest).
+    fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let beams = self.scan.len();
+        let width = beams + POSE_DIM;
+        let mut out = vec![0.0; self.agents.len() * width];
+        for (row, &i) in out.chunks_mut(width).zip(&self.agents) {
+            let pose = self.env.robot_observation(i, &mut self.scan);
+            row[..beams].copy_from_slice(&self.scan);
+            row[beams..].copy_from_slice(&pose);
+        }
+        PyArray1::from_vec(py, out).reshape([self.agents.len(), width])
+    }
+}
+
+#[pymethods]
+impl RobotEnv {
+    /// Robots with `fuzzy[i]` true keep their fuzzy controller; the rest are agents.
+    /// `formation_policy`: "scripted" (the baseline), "still", or a policy file.
+    #[new]
+    #[pyo3(signature = (scenario, fuzzy, formation_policy="scripted", control_periods=1))]
+    fn new(
+        scenario: &Scenario,
+        fuzzy: Vec<bool>,
+        formation_policy: &str,
+        control_periods: usize,
+    ) -> PyResult<RobotEnv> {
+        let n = scenario.cfg.swarm.robots;
+        if fuzzy.len() != n {
+            return Err(err(format!(
+                "fuzzy has {} entries for {n} robots",
+                fuzzy.len()
+            )));
+        }
+        if control_periods == 0 {
+            return Err(err("control_periods = 0: expected at least 1"));
+        }
+        // One step = `control_periods` control periods: the same task with a
+        // shorter macro step, and the episode as long in seconds as the paper's.
+        let t = &scenario.template;
+        let physics = control_periods * t.swarm.control_every();
+        let mut task = scenario.cfg.task.clone();
+        task.macro_step = physics as f64 * t.world.dt();
+        task.max_steps = (scenario.cfg.task.max_steps * t.physics_per_macro()).div_ceil(physics);
+        let cfg = &scenario.cfg;
+        let env = Foraging::new(&cfg.world, &cfg.swarm, &task).map_err(err)?;
+        let driver = match formation_policy {
+            "scripted" => FormationDriver::Scripted(ScriptedDriver::new()),
+            "still" => FormationDriver::Still,
+            path => FormationDriver::Learned(Box::new(
+                MlpDriver::load(std::path::Path::new(path)).map_err(err)?,
+            )),
+        };
+        let agents = (0..n).filter(|&i| !fuzzy[i]).collect();
+        let scan = vec![0.0; cfg.world.lidar.angles_deg.len()];
+        Ok(RobotEnv {
+            env,
+            agents,
+            fuzzy,
+            driver,
+            next_seed: None,
+            ended: false,
+            scan,
+        })
+    }
+
+    /// Entries of one agent's observation (LiDAR beams + 4).
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.scan.len() + POSE_DIM
+    }
+
+    /// Steps per episode.
+    #[getter]
+    fn max_steps(&self) -> usize {
+        self.env.task.max_steps
+    }
+
+    /// Start an episode (seed None: the one after the last); returns (observations
+    /// (agents, obs_dim), episode seed).
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, u64)> {
+        let s = seed
+            .or(self.next_seed)
+            .ok_or_else(|| err("reset without a seed before any seeded reset"))?;
+        self.env.reset_episode(s);
+        match &mut self.driver {
+            FormationDriver::Scripted(d) => d.reset(),
+            FormationDriver::Learned(d) => d.reset(),
+            FormationDriver::Still => {}
+        }
+        self.next_seed = Some(next_episode_seed(s));
+        self.ended = false;
+        Ok((self.observe(py)?, s))
+    }
+
+    /// One step under `commands` (agents, 2) = (v_trans m/s, v_rot rad/s) per agent
+    /// (clipped to the wheels' limits); returns (observations, shared reward,
+    /// terminated, truncated).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        commands: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, f64, bool, bool)> {
+        let na = self.agents.len();
+        if commands.shape() != [na, 2] {
+            return Err(err(format!(
+                "commands have shape {:?}: expected ({na}, 2) = (v_trans, v_rot) per agent",
+                commands.shape()
+            )));
+        }
+        let c = commands.as_slice().map_err(err)?;
+        if let Some(k) = c.iter().position(|v| !v.is_finite()) {
+            return Err(err(format!(
+                "action of agent {} [{}] = {}: expected a finite number",
+                k / 2,
+                k % 2,
+                c[k]
+            )));
+        }
+        if self.next_seed.is_none() {
+            return Err(err("step before reset: call reset(seed=...) first"));
+        }
+        if self.ended {
+            return Err(err("step after the episode ended: call reset() first"));
+        }
+        let mut obs = [0.0; OBS_DIM];
+        let mut act = [0.0; ACT_DIM];
+        self.env.observe(&mut obs);
+        match &mut self.driver {
+            FormationDriver::Scripted(d) => d.act(&self.env, &obs, &mut act),
+            FormationDriver::Learned(d) => d.action(&obs, &mut act),
+            FormationDriver::Still => {}
+        }
+        let mut cmds = vec![None; self.fuzzy.len()];
+        for (k, &i) in self.agents.iter().enumerate() {
+            cmds[i] = Some((c[2 * k], c[2 * k + 1]));
+        }
+        let (r, term, trunc) = py.detach(|| self.env.step_commanded(&act, &cmds));
+        self.ended = term || trunc;
+        Ok((self.observe(py)?, r, term, trunc))
+    }
+
+    /// The statistics of the episode so far (steps are robot-level steps).
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        stats_dict(py, &self.env.stats())
+    }
+
+    /// Robots, boxes and formation as they are now.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        state_dict(py, &self.env)
+    }
+}

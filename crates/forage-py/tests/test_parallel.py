@@ -1,0 +1,80 @@
+"""ForagingParallelEnv: PettingZoo's parallel API test, mixed fuzzy/learned robots, bad input."""
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+import forage
+from forage import ForagingParallelEnv
+
+
+def test_parallel_api_test_passes():
+    parallel_api_test(ForagingParallelEnv(max_steps=3), num_cycles=60)
+
+
+def test_parallel_api_test_with_fuzzy_robots():
+    env = ForagingParallelEnv(robots=4, fuzzy_robots=[0, 2], max_steps=3)
+    assert env.possible_agents == ["robot_1", "robot_3"]
+    parallel_api_test(env, num_cycles=40)
+
+
+def test_observation_and_action_spaces():
+    env = ForagingParallelEnv()
+    assert env.possible_agents == ["robot_0", "robot_1", "robot_2"]
+    ob = env.observation_space("robot_0")
+    assert ob.shape == (17,)
+    np.testing.assert_array_equal(ob.high[:13], 4.0)
+    act = env.action_space("robot_0")
+    np.testing.assert_allclose(act.high, [0.3, 2 * 0.3 / 0.16])
+    obs, infos = env.reset(seed=2)
+    for a, o in obs.items():
+        assert o in ob, a
+    # Every robot starts in the nest: its nest distance is within the nest.
+    assert all(o[15] < 0.6 for o in obs.values())
+
+
+def test_all_fuzzy_but_one_keeps_pushing_like_the_swarm():
+    """With two robots fuzzy and the third standing still, the fuzzy pair still
+    follows the scripted formation: the swarm moves toward the box."""
+    env = ForagingParallelEnv(fuzzy_robots=[0, 1], max_steps=20)
+    obs, _ = env.reset(seed=4)
+    start = np.array(env.state()["robots"])
+    for _ in range(60):
+        obs, rew, term, trunc, info = env.step({"robot_2": np.zeros(2)})
+    end = np.array(env.state()["robots"])
+    moved = np.hypot(*(end - start)[:, :2].T)
+    assert moved[0] > 0.1 and moved[1] > 0.1, moved
+    assert moved[2] < 0.05, moved
+
+
+def test_same_seed_same_episode():
+    def run():
+        env = ForagingParallelEnv(max_steps=2)
+        obs, _ = env.reset(seed=8)
+        rng = np.random.default_rng(3)
+        out = []
+        while env.agents:
+            acts = {a: env.action_space(a).sample() * 0 + rng.uniform(-0.3, 0.3, 2) for a in env.agents}
+            obs, rew, *_ = env.step(acts)
+            out.append((np.concatenate(list(obs.values())), rew["robot_0"]))
+        return out
+
+    a, b = run(), run()
+    assert len(a) == len(b) == 20  # 2 macro steps of 2/3 s at 15 Hz
+    for (o1, r1), (o2, r2) in zip(a, b):
+        np.testing.assert_array_equal(o1, o2)
+        assert r1 == r2
+
+
+def test_bad_parallel_input_raises(tmp_path):
+    env = ForagingParallelEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="no action for"):
+        env.step({"robot_0": np.zeros(2)})
+    acts = {a: np.zeros(2) for a in env.agents}
+    acts["robot_1"] = np.array([np.nan, 0.0])
+    with pytest.raises(forage.ForageError, match=r"action of agent 1 \[0\] = NaN"):
+        env.step(acts)
+    with pytest.raises(ValueError, match="fuzzy_robots"):
+        ForagingParallelEnv(fuzzy_robots=[5])
+    with pytest.raises(forage.ForageError, match="nope.json"):
+        ForagingParallelEnv(fuzzy_robots=[0], formation_policy=tmp_path / "nope.json")

@@ -1,0 +1,122 @@
+"""ForagingVectorEnv: Gymnasium's vector conventions, equality with N single envs
+(through gymnasium's own SyncVectorEnv) in every autoreset mode, thread-count
+independence, and bad input."""
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+import forage
+from forage.vector import ForagingVectorEnv
+
+MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
+
+
+def test_vector_spaces_and_metadata():
+    v = ForagingVectorEnv(4, autoreset_mode="next_step", max_steps=5)
+    single = forage.ForagingEnv()
+    assert v.single_observation_space == single.observation_space
+    assert v.single_action_space == single.action_space
+    assert v.observation_space.shape == (4, 6) and v.action_space.shape == (4, 3)
+    assert v.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    obs, info = v.reset(seed=0)
+    assert obs in v.observation_space
+    assert list(info["episode_seed"]) == [0, 1, 2, 3]
+    obs, rew, term, trunc, info = v.step(v.action_space.sample())
+    assert obs in v.observation_space
+    assert rew.shape == (4,) and rew.dtype == np.float64
+    assert term.dtype == np.bool_ and trunc.dtype == np.bool_
+
+
+def test_make_vec_with_the_vector_entry_point():
+    v = gym.make_vec("forage/Foraging-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                     autoreset_mode="same_step", max_steps=4)
+    assert isinstance(v, ForagingVectorEnv) and v.num_envs == 3
+
+
+def test_autoreset_mode_must_be_explicit():
+    with pytest.raises(TypeError):
+        ForagingVectorEnv(2)
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        ForagingVectorEnv(2, autoreset_mode="sometimes")
+
+
+def compare_with_sync(mode, steps, n=5, max_steps=6, threads=0):
+    """Drive ForagingVectorEnv and gymnasium's SyncVectorEnv of ForagingEnvs with the
+    same random actions; every output must be identical."""
+    ours = ForagingVectorEnv(n, autoreset_mode=mode, max_steps=max_steps, threads=threads)
+    ref = SyncVectorEnv([lambda: forage.ForagingEnv(max_steps=max_steps)] * n, autoreset_mode=mode)
+    o1, _ = ours.reset(seed=40)
+    o2, _ = ref.reset(seed=40)
+    np.testing.assert_array_equal(o1, o2)
+    rng = np.random.default_rng(0)
+    ends = 0
+    for t in range(steps):
+        a = rng.uniform(-1.2, 1.2, size=(n, 3))
+        r1 = ours.step(a)
+        r2 = ref.step(a)
+        for x, y in zip(r1[:4], r2[:4]):
+            np.testing.assert_array_equal(x, y, err_msg=f"step {t}")
+        i1, i2 = r1[4], r2[4]
+        if "episode_stats" in i2:
+            np.testing.assert_array_equal(i1["_episode_stats"], i2["_episode_stats"])
+            for k in i2["episode_stats"]:
+                if not k.startswith("_"):
+                    m = i2["_episode_stats"]
+                    np.testing.assert_array_equal(i1["episode_stats"][k][m], i2["episode_stats"][k][m], err_msg=k)
+        if mode == AutoresetMode.SAME_STEP and "final_obs" in i2:
+            for k in np.flatnonzero(i2["_final_obs"]):
+                np.testing.assert_array_equal(i1["final_obs"][k], i2["final_obs"][k])
+        done = r1[2] | r1[3]
+        ends += int(done.sum())
+        if mode == AutoresetMode.DISABLED and done.any():
+            o1, _ = ours.reset(options={"reset_mask": done.copy()})
+            o2, _ = ref.reset(options={"reset_mask": done.copy()})
+            np.testing.assert_array_equal(o1, o2)
+    assert ends >= n, "the test must cross episode ends"
+    return ends
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+def test_equals_n_single_envs(mode):
+    compare_with_sync(mode, steps=15)
+
+
+def test_results_do_not_depend_on_threads():
+    runs = []
+    for threads in (1, 2, 3):
+        v = ForagingVectorEnv(6, autoreset_mode="next_step", max_steps=4, threads=threads)
+        obs, _ = v.reset(seed=9)
+        rng = np.random.default_rng(1)
+        trace = [obs]
+        for _ in range(10):
+            trace.append(v.step(rng.uniform(-1, 1, size=(6, 3)))[0])
+        runs.append(np.array(trace))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    np.testing.assert_array_equal(runs[0], runs[2])
+
+
+def test_copy_false_returns_the_buffer():
+    v = ForagingVectorEnv(2, autoreset_mode="next_step", copy=False)
+    o, _ = v.reset(seed=0)
+    o2, *_ = v.step(np.zeros((2, 3)))
+    assert o is o2
+
+
+def test_bad_vector_input_raises():
+    v = ForagingVectorEnv(3, autoreset_mode="disabled", max_steps=2)
+    with pytest.raises(forage.ForageError, match="before reset"):
+        v.step(np.zeros((3, 3)))
+    v.reset(seed=0)
+    with pytest.raises(forage.ForageError, match=r"actions have shape \[3, 2\]: expected \(3, 3\)"):
+        v.step(np.zeros((3, 2)))
+    a = np.zeros((3, 3))
+    a[2, 1] = np.nan
+    with pytest.raises(forage.ForageError, match=r"actions\[2\]\[1\] = NaN"):
+        v.step(a)
+    v.step(np.zeros((3, 3)))
+    v.step(np.zeros((3, 3)))
+    with pytest.raises(forage.ForageError, match="env 0 has ended and autoreset is disabled"):
+        v.step(np.zeros((3, 3)))
+    with pytest.raises(forage.ForageError, match="num_envs = 0"):
+        ForagingVectorEnv(0, autoreset_mode="next_step")

@@ -67,11 +67,13 @@
 // The crate is a library for others; keep every public item documented.
 #![warn(missing_docs)]
 
+pub mod compiled;
 pub mod engine;
 pub mod fll;
 pub mod ops;
 pub mod term;
 
+pub use compiled::{Compiled, CompiledScratch};
 pub use engine::{
     Conclusion, Defuzzifier, Engine, EvalError, InputVariable, Node, NotReady, OutputVariable,
     Rule, RuleBlock, Scratch, Variable, WeightedType,

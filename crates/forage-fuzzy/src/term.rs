@@ -163,118 +163,12 @@ impl Term {
     /// value; Linear cannot be evaluated from `x` alone and returns NaN here (see
     /// [`Term::linear_value`]).
     pub fn membership(&self, x: f64) -> f64 {
-        let h = self.height;
-        match self.kind {
-            TermKind::Constant => return self.p(0),
-            TermKind::Linear => return f64::NAN,
-            _ => {}
-        }
-        if x.is_nan() {
-            return f64::NAN;
-        }
-        match self.kind {
-            TermKind::Triangle => {
-                let (a, b, c) = (self.p(0), self.p(1), self.p(2));
-                if is_lt(x, a) || is_gt(x, c) {
-                    h * 0.0
-                } else if is_eq(x, b) {
-                    h * 1.0
-                } else if is_lt(x, b) {
-                    if a == f64::NEG_INFINITY {
-                        h * 1.0
-                    } else {
-                        h * (x - a) / (b - a)
-                    }
-                } else if c == f64::INFINITY {
-                    h * 1.0
-                } else {
-                    h * (c - x) / (c - b)
-                }
-            }
-            TermKind::Trapezoid => {
-                let (a, b, c, d) = (self.p(0), self.p(1), self.p(2), self.p(3));
-                if is_lt(x, a) || is_gt(x, d) {
-                    h * 0.0
-                } else if is_lt(x, b) {
-                    if a == f64::NEG_INFINITY {
-                        h * 1.0
-                    } else {
-                        h * crate::ops::min(1.0, (x - a) / (b - a))
-                    }
-                } else if is_le(x, c) {
-                    h * 1.0
-                } else if is_lt(x, d) {
-                    if d == f64::INFINITY {
-                        h * 1.0
-                    } else {
-                        h * (d - x) / (d - c)
-                    }
-                } else if d == f64::INFINITY {
-                    h * 1.0
-                } else {
-                    h * 0.0
-                }
-            }
-            TermKind::Rectangle => {
-                if is_ge(x, self.p(0)) && is_le(x, self.p(1)) {
-                    h * 1.0
-                } else {
-                    h * 0.0
-                }
-            }
-            TermKind::Ramp => {
-                let (s, e) = (self.p(0), self.p(1));
-                if is_eq(s, e) {
-                    h * 0.0
-                } else if is_lt(s, e) {
-                    if is_le(x, s) {
-                        h * 0.0
-                    } else if is_ge(x, e) {
-                        h * 1.0
-                    } else {
-                        h * (x - s) / (e - s)
-                    }
-                } else if is_ge(x, s) {
-                    h * 0.0
-                } else if is_le(x, e) {
-                    h * 1.0
-                } else {
-                    h * (s - x) / (s - e)
-                }
-            }
-            TermKind::Gaussian => {
-                let (m, sd) = (self.p(0), self.p(1));
-                h * (-((x - m) * (x - m)) / (2.0 * sd * sd)).exp()
-            }
-            TermKind::GaussianProduct => {
-                let (ma, sa, mb, sb) = (self.p(0), self.p(1), self.p(2), self.p(3));
-                let a = if is_lt(x, ma) {
-                    (-((x - ma) * (x - ma)) / (2.0 * sa * sa)).exp()
-                } else {
-                    1.0
-                };
-                let b = if is_gt(x, mb) {
-                    (-((x - mb) * (x - mb)) / (2.0 * sb * sb)).exp()
-                } else {
-                    1.0
-                };
-                h * a * b
-            }
-            TermKind::Bell => {
-                let (c, w, s) = (self.p(0), self.p(1), self.p(2));
-                h * (1.0 / (1.0 + ((x - c) / w).abs().powf(2.0 * s)))
-            }
-            TermKind::Sigmoid => {
-                let (i, s) = (self.p(0), self.p(1));
-                h * 1.0 / (1.0 + (-s * (x - i)).exp())
-            }
-            TermKind::SShape => h * s_shape(x, self.p(0), self.p(1)),
-            TermKind::ZShape => h * z_shape(x, self.p(0), self.p(1)),
-            TermKind::PiShape => {
-                h * s_shape(x, self.p(0), self.p(1)) * z_shape(x, self.p(2), self.p(3))
-            }
-            TermKind::Constant | TermKind::Linear => f64::NAN,
-        }
+        shape(self.kind, &self.shape_params(), self.height, x)
+    }
+
+    /// The first four parameters, NaN where missing: what [`shape`] reads.
+    pub(crate) fn shape_params(&self) -> [f64; 4] {
+        [self.p(0), self.p(1), self.p(2), self.p(3)]
     }
 
     /// Value of a Constant or Linear consequent given the (possibly range-locked) input
@@ -296,6 +190,122 @@ impl Term {
             }
             _ => f64::NAN,
         }
+    }
+}
+
+/// Membership degree of a term of `kind` with parameters `p` (NaN where absent) and
+/// height `h` at `x`: [`Term::membership`]'s formulas, shared with the compiled engine
+/// ([`crate::compiled`]) so both give the same bits.
+#[inline]
+pub(crate) fn shape(kind: TermKind, p: &[f64; 4], h: f64, x: f64) -> f64 {
+    match kind {
+        TermKind::Constant => return p[0],
+        TermKind::Linear => return f64::NAN,
+        _ => {}
+    }
+    if x.is_nan() {
+        return f64::NAN;
+    }
+    match kind {
+        TermKind::Triangle => {
+            let (a, b, c) = (p[0], p[1], p[2]);
+            if is_lt(x, a) || is_gt(x, c) {
+                h * 0.0
+            } else if is_eq(x, b) {
+                h * 1.0
+            } else if is_lt(x, b) {
+                if a == f64::NEG_INFINITY {
+                    h * 1.0
+                } else {
+                    h * (x - a) / (b - a)
+                }
+            } else if c == f64::INFINITY {
+                h * 1.0
+            } else {
+                h * (c - x) / (c - b)
+            }
+        }
+        TermKind::Trapezoid => {
+            let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
+            if is_lt(x, a) || is_gt(x, d) {
+                h * 0.0
+            } else if is_lt(x, b) {
+                if a == f64::NEG_INFINITY {
+                    h * 1.0
+                } else {
+                    h * crate::ops::min(1.0, (x - a) / (b - a))
+                }
+            } else if is_le(x, c) {
+                h * 1.0
+            } else if is_lt(x, d) {
+                if d == f64::INFINITY {
+                    h * 1.0
+                } else {
+                    h * (d - x) / (d - c)
+                }
+            } else if d == f64::INFINITY {
+                h * 1.0
+            } else {
+                h * 0.0
+            }
+        }
+        TermKind::Rectangle => {
+            if is_ge(x, p[0]) && is_le(x, p[1]) {
+                h * 1.0
+            } else {
+                h * 0.0
+            }
+        }
+        TermKind::Ramp => {
+            let (s, e) = (p[0], p[1]);
+            if is_eq(s, e) {
+                h * 0.0
+            } else if is_lt(s, e) {
+                if is_le(x, s) {
+                    h * 0.0
+                } else if is_ge(x, e) {
+                    h * 1.0
+                } else {
+                    h * (x - s) / (e - s)
+                }
+            } else if is_ge(x, s) {
+                h * 0.0
+            } else if is_le(x, e) {
+                h * 1.0
+            } else {
+                h * (s - x) / (s - e)
+            }
+        }
+        TermKind::Gaussian => {
+            let (m, sd) = (p[0], p[1]);
+            h * (-((x - m) * (x - m)) / (2.0 * sd * sd)).exp()
+        }
+        TermKind::GaussianProduct => {
+            let (ma, sa, mb, sb) = (p[0], p[1], p[2], p[3]);
+            let a = if is_lt(x, ma) {
+                (-((x - ma) * (x - ma)) / (2.0 * sa * sa)).exp()
+            } else {
+                1.0
+            };
+            let b = if is_gt(x, mb) {
+                (-((x - mb) * (x - mb)) / (2.0 * sb * sb)).exp()
+            } else {
+                1.0
+            };
+            h * a * b
+        }
+        TermKind::Bell => {
+            let (c, w, s) = (p[0], p[1], p[2]);
+            h * (1.0 / (1.0 + ((x - c) / w).abs().powf(2.0 * s)))
+        }
+        TermKind::Sigmoid => {
+            let (i, s) = (p[0], p[1]);
+            h * 1.0 / (1.0 + (-s * (x - i)).exp())
+        }
+        TermKind::SShape => h * s_shape(x, p[0], p[1]),
+        TermKind::ZShape => h * z_shape(x, p[0], p[1]),
+        TermKind::PiShape => h * s_shape(x, p[0], p[1]) * z_shape(x, p[2], p[3]),
+        TermKind::Constant | TermKind::Linear => f64::NAN,
     }
 }
 

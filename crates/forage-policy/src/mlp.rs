@@ -337,13 +337,40 @@ impl Mlp {
             } else {
                 &mut s.b[..n_out]
             };
-            for (o, d) in dst.iter_mut().enumerate() {
-                let row = &weights[o * n_in..(o + 1) * n_in];
+            // Four neurons at a time: four independent sums keep the FPU busy where
+            // one chain waits on each add's latency. Each sum still runs in input
+            // order from its bias, so the result is the same bits.
+            let mut rows = weights.chunks_exact(4 * n_in);
+            let mut quads = dst.chunks_exact_mut(4);
+            let mut o = 0;
+            for (w4, d4) in (&mut rows).zip(&mut quads) {
+                let (r0, rest) = w4.split_at(n_in);
+                let (r1, rest) = rest.split_at(n_in);
+                let (r2, r3) = rest.split_at(n_in);
+                let mut z = [bias[o], bias[o + 1], bias[o + 2], bias[o + 3]];
+                for j in 0..n_in {
+                    let xj = input[j];
+                    z[0] += r0[j] * xj;
+                    z[1] += r1[j] * xj;
+                    z[2] += r2[j] * xj;
+                    z[3] += r3[j] * xj;
+                }
+                for (d, z) in d4.iter_mut().zip(z) {
+                    *d = act.apply(z);
+                }
+                o += 4;
+            }
+            for (d, row) in quads
+                .into_remainder()
+                .iter_mut()
+                .zip(rows.remainder().chunks_exact(n_in))
+            {
                 let mut z = bias[o];
                 for (wi, xi) in row.iter().zip(input) {
                     z += wi * xi;
                 }
                 *d = act.apply(z);
+                o += 1;
             }
             if l + 1 < n_layers {
                 std::mem::swap(&mut s.a, &mut s.b);

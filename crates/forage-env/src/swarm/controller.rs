@@ -4,7 +4,7 @@
 use crate::error::EnvError;
 
 use super::zones::Zones;
-use crate::fuzzy::{Engine, Scratch};
+use crate::fuzzy::{Compiled, CompiledScratch, Engine};
 
 /// The rule base shipped with forage (`rules/paper.fll`), compiled in so the
 /// defaults work from any directory.
@@ -15,11 +15,13 @@ pub const INPUTS: [&str; 5] = ["left", "front", "right", "dist", "ang"];
 /// Output variable names, in the order `command` returns them.
 pub const OUTPUTS: [&str; 2] = ["vtrans", "vrot"];
 
-/// A rule base with its variables resolved to indices, plus evaluation buffers.
+/// A rule base with its variables resolved to indices, compiled for evaluation
+/// (same outputs as the interpreter, bit for bit), plus evaluation buffers.
 #[derive(Clone, Debug)]
 pub struct Controller {
     engine: Engine,
-    scratch: Scratch,
+    compiled: Compiled,
+    scratch: CompiledScratch,
     input_idx: [usize; 5],
     output_idx: [usize; 2],
     inputs: Vec<f64>,
@@ -45,11 +47,13 @@ impl Controller {
                 EnvError::Invalid(format!("rule base has no output variable `{name}` (a controller needs outputs {OUTPUTS:?})"))
             })?;
         }
-        let scratch = engine.scratch();
+        let compiled = engine.compile();
+        let scratch = compiled.scratch();
         let inputs = vec![0.0; engine.n_inputs()];
         let outputs = vec![0.0; engine.n_outputs()];
         Ok(Controller {
             engine,
+            compiled,
             scratch,
             input_idx,
             output_idx,
@@ -92,7 +96,7 @@ impl Controller {
         for (&i, v) in self.input_idx.iter().zip(vals) {
             self.inputs[i] = v;
         }
-        self.engine
+        self.compiled
             .process(&mut self.scratch, &self.inputs, &mut self.outputs);
         let out = |i: usize| {
             let v = self.outputs[i];

@@ -175,3 +175,39 @@ fn backward_without_dinput_gives_same_grad() {
     assert_eq!(g1, g2);
     assert!(g1.iter().any(|&g| g != 0.0));
 }
+
+/// The single-input forward (four neurons at a time) gives the same bits as one
+/// neuron at a time, bias first then inputs in order, also on widths that are not
+/// multiples of four.
+#[test]
+fn forward_is_bitwise_the_plain_neuron_loop() {
+    for sizes in [vec![6, 64, 64, 3], vec![6, 7, 5, 3], vec![3, 1, 9]] {
+        let mut m = Mlp::new(&sizes);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let p = rand_vec(&mut rng, m.n_params(), 0.3);
+        m.set_flat(&p);
+        let mut s = Scratch::new(&m);
+        for _ in 0..20 {
+            let x = rand_vec(&mut rng, sizes[0], 2.0);
+            let mut y = vec![0.0; *sizes.last().unwrap()];
+            m.forward_with(&mut s, &x, &mut y);
+            let mut a = x.clone();
+            for l in 0..m.n_layers() {
+                let (n_in, n_out) = (sizes[l], sizes[l + 1]);
+                let off = m.offsets[l];
+                let (w, b) = (&m.params[off..], &m.params[off + n_in * n_out..]);
+                a = (0..n_out)
+                    .map(|o| {
+                        let mut z = b[o];
+                        for j in 0..n_in {
+                            z += w[o * n_in + j] * a[j];
+                        }
+                        m.activations[l].apply(z)
+                    })
+                    .collect();
+            }
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&y), bits(&a), "sizes {sizes:?}");
+        }
+    }
+}

@@ -17,7 +17,8 @@
 //! substeps a restitution pass. The softness, the largest corrective speed and the
 //! speculative margin are rapier's defaults at `length_unit = 0.1` (what the rapier
 //! engine runs with): contacts 30 Hz (60 Hz against walls), damping ratio 10, at
-//! most 0.3 m/s of push-out, contacts from 2 mm apart. Friction is Coulomb,
+//! most 0.3 m/s of push-out, contacts from 2 mm apart. Friction is Coulomb, solved
+//! in the relax pass only (rapier's `friction_in_bias_pass = false`),
 //! `physics.contact_friction` for every pair (rapier averages two equal
 //! coefficients); restitution `physics.restitution`, for new contacts only (as
 //! rapier does). Everything is f64 (rapier: f32); no allocation once the contact
@@ -574,7 +575,8 @@ impl FastWorld {
     }
 
     /// One pass over the contacts: the normal impulse (with the soft bias when
-    /// `use_bias`, else only the speculative part), then Coulomb friction.
+    /// `use_bias`, else only the speculative part), then, in the relax pass only
+    /// (`!use_bias`), Coulomb friction.
     fn solve(&mut self, h: f64, use_bias: bool) {
         let inv_h = 1.0 / h;
         let mu = self.friction;
@@ -622,6 +624,17 @@ impl FastWorld {
             bx += bm * px;
             by += bm * py;
             bw += bi * (c.rbx * py - c.rby * px);
+            if use_bias {
+                // rapier's default `friction_in_bias_pass = false`: friction only in the
+                // relax pass, so it never reacts to the push-out velocities.
+                let a = &mut bodies[c.a as usize];
+                (a.vx, a.vy, a.w) = (ax, ay, aw);
+                if !c.is_static {
+                    let b = &mut bodies[c.b as usize];
+                    (b.vx, b.vy, b.w) = (bx, by, bw);
+                }
+                continue;
+            }
             // Friction, bounded by this pass's normal impulse.
             let (tx, ty) = (c.ny, -c.nx);
             let vt = ((bx - bw * c.rby) - (ax - aw * c.ray)) * tx

@@ -16,7 +16,7 @@
 //! [`Engine::process`] and [`Engine::firing_strengths`] for those).
 use crate::engine::{Defuzzifier, Engine, Node, Rule, RuleBlock};
 use crate::ops::{apply_hedges, bound, is_gt, Hedge, SNorm, TNorm};
-use crate::term::{shape, Term, TermKind};
+use crate::term::{ramp, shape, RampDir, Term, TermKind};
 
 /// One step of a rule's postfix program.
 #[derive(Clone, Copy, Debug)]
@@ -44,6 +44,8 @@ struct Mf {
     kind: TermKind,
     params: [f64; 4],
     height: f64,
+    /// A Ramp's direction, decided once.
+    ramp: Option<RampDir>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -75,6 +77,9 @@ struct Conclusion {
 #[derive(Clone, Copy, Debug)]
 struct CRule {
     weight: f64,
+    /// A rule whose antecedent is one unhedged proposition: its degree slot
+    /// (most of a Takagi–Sugeno rule base), evaluated without the program.
+    single: Option<u32>,
     ops: (u32, u32),
     conclusions: (u32, u32),
 }
@@ -142,6 +147,8 @@ impl Engine {
                     kind: t.kind,
                     params: t.shape_params(),
                     height: t.height,
+                    ramp: (t.kind == TermKind::Ramp)
+                        .then(|| RampDir::of(t.shape_params()[0], t.shape_params()[1])),
                 });
             }
             c.inputs.push(In {
@@ -191,8 +198,13 @@ impl Engine {
                         hedges,
                     });
                 }
+                let single = match c.ops[ops.0 as usize..ops.1 as usize] {
+                    [Op::Mu(i)] => Some(i),
+                    _ => None,
+                };
                 c.rules.push(CRule {
                     weight: r.weight,
+                    single,
                     ops,
                     conclusions: (cstart, c.conclusions.len() as u32),
                 });
@@ -288,14 +300,21 @@ impl Compiled {
             s.values[i] = x;
             for k in v.first as usize..v.end as usize {
                 let m = &self.mfs[k];
-                s.mu[k] = shape(m.kind, &m.params, m.height, x);
+                s.mu[k] = match m.ramp {
+                    Some(dir) if !x.is_nan() => ramp(x, m.params[0], m.params[1], m.height, dir),
+                    _ => shape(m.kind, &m.params, m.height, x),
+                };
             }
         }
         s.sum_wz.fill(0.0);
         s.sum_w.fill(0.0);
         s.fired.fill(false);
         for r in &self.rules {
-            let d = r.weight * self.run(r.ops, s);
+            let d = r.weight
+                * match r.single {
+                    Some(i) => s.mu[i as usize],
+                    None => self.run(r.ops, s),
+                };
             // fuzzylite triggers a rule only if its degree exceeds 0 by more than macheps.
             if !is_gt(d, 0.0) {
                 continue;

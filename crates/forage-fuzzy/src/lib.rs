@@ -116,8 +116,22 @@ impl Throughput {
 }
 
 /// Time `n` evaluations of `engine` on deterministic pseudo-random inputs spread over each
-/// input's range (±10 where the range is infinite). For `forage bench`.
+/// input's range (±10 where the range is infinite), with the interpreter
+/// ([`Engine::process`]). For `forage bench`.
 pub fn measure_throughput(engine: &Engine, n: usize) -> Throughput {
+    let mut s = engine.scratch();
+    time_rows(engine, n, |row, out| engine.process(&mut s, row, out))
+}
+
+/// [`measure_throughput`] with the compiled engine ([`Engine::compile`]).
+pub fn measure_compiled_throughput(engine: &Engine, n: usize) -> Throughput {
+    let c = engine.compile();
+    let mut s = c.scratch();
+    time_rows(engine, n, |row, out| c.process(&mut s, row, out))
+}
+
+/// Time `n` calls of `eval` over 256 input sets cycled.
+fn time_rows(engine: &Engine, n: usize, mut eval: impl FnMut(&[f64], &mut [f64])) -> Throughput {
     const SETS: usize = 256;
     let ni = engine.n_inputs();
     let mut inputs = vec![0.0; SETS * ni];
@@ -138,13 +152,12 @@ pub fn measure_throughput(engine: &Engine, n: usize) -> Throughput {
             inputs[k * ni + i] = lo + u * (hi - lo);
         }
     }
-    let mut s = engine.scratch();
     let mut out = vec![0.0; engine.n_outputs()];
     let mut sink = 0.0;
     let t0 = std::time::Instant::now();
     for k in 0..n {
         let row = &inputs[(k % SETS) * ni..(k % SETS + 1) * ni];
-        engine.process(&mut s, std::hint::black_box(row), &mut out);
+        eval(std::hint::black_box(row), &mut out);
         sink += out.first().copied().unwrap_or(0.0);
     }
     std::hint::black_box(sink);

@@ -256,26 +256,7 @@ pub(crate) fn shape(kind: TermKind, p: &[f64; 4], h: f64, x: f64) -> f64 {
                 h * 0.0
             }
         }
-        TermKind::Ramp => {
-            let (s, e) = (p[0], p[1]);
-            if is_eq(s, e) {
-                h * 0.0
-            } else if is_lt(s, e) {
-                if is_le(x, s) {
-                    h * 0.0
-                } else if is_ge(x, e) {
-                    h * 1.0
-                } else {
-                    h * (x - s) / (e - s)
-                }
-            } else if is_ge(x, s) {
-                h * 0.0
-            } else if is_le(x, e) {
-                h * 1.0
-            } else {
-                h * (s - x) / (s - e)
-            }
-        }
+        TermKind::Ramp => ramp(x, p[0], p[1], h, RampDir::of(p[0], p[1])),
         TermKind::Gaussian => {
             let (m, sd) = (p[0], p[1]);
             h * (-((x - m) * (x - m)) / (2.0 * sd * sd)).exp()
@@ -306,6 +287,57 @@ pub(crate) fn shape(kind: TermKind, p: &[f64; 4], h: f64, x: f64) -> f64 {
         TermKind::ZShape => h * z_shape(x, p[0], p[1]),
         TermKind::PiShape => h * s_shape(x, p[0], p[1]) * z_shape(x, p[2], p[3]),
         TermKind::Constant | TermKind::Linear => f64::NAN,
+    }
+}
+
+/// Which way a Ramp runs: decided by its parameters alone, so the compiled engine
+/// decides it once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum RampDir {
+    /// `start` = `end` (within macheps): 0 everywhere.
+    Flat,
+    /// Rising from `start` to `end`.
+    Up,
+    /// Falling from `start` to `end`.
+    Down,
+}
+
+impl RampDir {
+    /// The direction of `Ramp start end`.
+    pub(crate) fn of(s: f64, e: f64) -> RampDir {
+        if is_eq(s, e) {
+            RampDir::Flat
+        } else if is_lt(s, e) {
+            RampDir::Up
+        } else {
+            RampDir::Down
+        }
+    }
+}
+
+/// `Ramp s e` of height `h` at a non-NaN `x`, running `dir` (= `RampDir::of(s, e)`).
+#[inline]
+pub(crate) fn ramp(x: f64, s: f64, e: f64, h: f64, dir: RampDir) -> f64 {
+    match dir {
+        RampDir::Flat => h * 0.0,
+        RampDir::Up => {
+            if is_le(x, s) {
+                h * 0.0
+            } else if is_ge(x, e) {
+                h * 1.0
+            } else {
+                h * (x - s) / (e - s)
+            }
+        }
+        RampDir::Down => {
+            if is_ge(x, s) {
+                h * 0.0
+            } else if is_le(x, e) {
+                h * 1.0
+            } else {
+                h * (s - x) / (s - e)
+            }
+        }
     }
 }
 

@@ -81,7 +81,16 @@ pub(super) fn body_all(b: &Body, ox: f64, oy: f64, dirs: &[(f64, f64)], out: &mu
         Shape::Square(h) => {
             let (c, s) = (b.c, b.s);
             let (lx, ly) = (c * mx + s * my, -s * mx + c * my);
+            // A beam that misses the bounding circle misses the square: skip its slab
+            // test. The circle is widened a little so rounding never skips a beam
+            // that grazes a corner (the corners lie on the circle).
+            let r = b.bound * (1.0 + 1e-9) + 1e-12;
+            let cb = mx * mx + my * my - r * r;
             for (o, &(dx, dy)) in out.iter_mut().zip(dirs) {
+                let p = mx * dx + my * dy;
+                if cb > 0.0 && (p >= 0.0 || p * p < cb) {
+                    continue;
+                }
                 let (ldx, ldy) = (c * dx + s * dy, -s * dx + c * dy);
                 *o = o.min(aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy)));
             }

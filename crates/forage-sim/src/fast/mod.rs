@@ -39,10 +39,23 @@ const MAX_CORRECTIVE_VELOCITY: f64 = 0.3;
 /// rapier's `normalized_prediction_distance` × `length_unit` (m): contacts are
 /// made this far apart (speculative), so approach within a step is limited.
 const MARGIN: f64 = 0.002;
+/// Contact recycling (rapier's default `contact_recycling = true`): a pair whose
+/// relative pose moved less than this since its last full contact update
+/// (`normalized_contact_recycle_distance` 0.05 × `length_unit` 0.1, in m) keeps
+/// its contact points, normals and lever arms (frozen in world space), and only
+/// its separations follow the bodies; a pair without contacts is kept empty while
+/// it moved less than `MARGIN`.
+const RECYCLE_DISTANCE: f64 = 0.005;
+/// ... and while neither body turned more than acos(0.98) since (rapier's bound on
+/// the world-frozen arms), in rad.
+const RECYCLE_TURN: f64 = 0.200_334_842_323_119_7;
 /// Beams a scan handles (the config holds exactly 13).
 const MAX_BEAMS: usize = 32;
 /// Wall ids follow the body ids in contact keys.
 const WALL: u32 = 1 << 15;
+/// Feature bit of a disc–square manifold generated square first (the solver's
+/// `a` is then the pair's second body).
+const FLIPPED: u32 = 1 << 16;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Shape {
@@ -111,6 +124,50 @@ struct Contact {
     is_static: bool,
 }
 
+/// A contact point as its pair's last full update froze it (world frame unless
+/// said otherwise).
+#[derive(Clone, Copy, Debug, Default)]
+struct Frozen {
+    nx: f64,
+    ny: f64,
+    /// Lever arms from each body's centre at the freeze.
+    rax: f64,
+    ray: f64,
+    rbx: f64,
+    rby: f64,
+    /// Each body's surface point at the freeze, from its centre (a wall's: world).
+    sax: f64,
+    say: f64,
+    sbx: f64,
+    sby: f64,
+    feature: u32,
+}
+
+/// A pair's state at its last full contact update, for recycling.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairState {
+    valid: bool,
+    n: usize,
+    /// b's centre minus a's at the freeze, and both headings.
+    dx: f64,
+    dy: f64,
+    tha: f64,
+    thb: f64,
+    /// Largest distance of a point of either shape's bounding box from its centre.
+    extent: f64,
+    pts: [Frozen; 4],
+}
+
+/// cos and sin of a small angle (|d| ≤ 0.2 rad) to ~1e-7: only for recycling.
+#[inline]
+fn small_rot(d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    (
+        1.0 - 0.5 * d2 * (1.0 - d2 / 12.0),
+        d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
+    )
+}
+
 /// Spring–damper softness for a substep `h` (Box2D v3's `b2MakeSoft`; rapier's
 /// `erp_inv_dt` and `cfm_factor` are the same numbers).
 #[derive(Clone, Copy, Debug)]
@@ -144,6 +201,12 @@ pub(crate) struct FastWorld {
     contacts: Vec<Contact>,
     /// Last step's contacts, for warm starting.
     old: Vec<Contact>,
+    /// Per pair (`i·N + j` for bodies, `N² + 4i + k` for walls, N = `PAIR_BODIES`):
+    /// the state its contacts are recycled from.
+    pairs: Vec<PairState>,
+    /// The wall boxes' centres and the distance of their corners from them.
+    wall_centre: [(f64, f64); 4],
+    wall_extent: [f64; 4],
     /// Beam directions (cos, sin) relative to the heading.
     beams: Vec<(f64, f64)>,
     dt: f64,
@@ -169,6 +232,9 @@ impl Clone for FastWorld {
             walls: self.walls,
             contacts,
             old,
+            pairs: self.pairs.clone(),
+            wall_centre: self.wall_centre,
+            wall_extent: self.wall_extent,
             beams: self.beams.clone(),
             dt: self.dt,
             substeps: self.substeps,
@@ -210,6 +276,12 @@ impl FastWorld {
             },
             contacts: Vec::new(),
             old: Vec::new(),
+            pairs: Vec::new(),
+            wall_centre: {
+                let w = crate::world::wall_boxes(cfg);
+                [0, 1, 2, 3].map(|k| (w[k].0, w[k].1))
+            },
+            wall_extent: crate::world::wall_boxes(cfg).map(|w| w.2.hypot(w.3)),
             beams: crate::lidar::beam_offsets(&cfg.lidar)
                 .iter()
                 .map(|a| (a.cos(), a.sin()))
@@ -255,6 +327,9 @@ impl FastWorld {
         self.contacts
             .reserve(cap.saturating_sub(self.contacts.len()));
         self.old.reserve(cap.saturating_sub(self.old.len()));
+        // Pair slots are laid out for this body count: start them all afresh.
+        self.pairs.clear();
+        self.pairs.resize(n * n + 4 * n, PairState::default());
         (n - 1) as u32
     }
 
@@ -292,6 +367,7 @@ impl FastWorld {
         b.w = 0.0;
         // The contacts of the old place do not describe the new one.
         self.old.clear();
+        self.pairs.iter_mut().for_each(|p| p.valid = false);
     }
 
     pub(crate) fn set_robot_pose(&mut self, i: usize, pose: Pose) {
@@ -411,6 +487,8 @@ impl FastWorld {
 
     /// Find this step's contacts at the current poses; warm-start them from last
     /// step's by key. Keys ascend in generation order, so one merge pass matches.
+    /// A pair that barely moved since its last full update reuses its frozen
+    /// points ([`RECYCLE_DISTANCE`]), as the rapier engine does.
     fn collide(&mut self) {
         std::mem::swap(&mut self.contacts, &mut self.old);
         self.contacts.clear();
@@ -422,39 +500,39 @@ impl FastWorld {
                 continue;
             }
             // A body clear of every wall by its bounding radius skips the wall tests.
-            let bi = &self.bodies[i];
+            let bi = self.bodies[i];
             let reach = bi.bound + MARGIN;
             let near_wall =
                 bi.x.abs() + reach > self.walls.hw || bi.y.abs() + reach > self.walls.hh;
-            let last = if near_wall { n + 3 } else { n - 1 };
-            for j in i + 1..=last {
-                let m = &mut manifold;
-                m.n = 0;
-                m.flipped = false;
-                let (a, b) = if j < n {
-                    if !self.bodies[j].enabled {
-                        continue;
-                    }
-                    contact::body_body(&self.bodies[i], &self.bodies[j], MARGIN, m);
-                    if m.flipped {
-                        (j as u32, i as u32)
-                    } else {
-                        (i as u32, j as u32)
-                    }
+            for j in i + 1..n + 4 {
+                let slot = if j < n {
+                    i * n + j
                 } else {
-                    let k = j - n;
-                    contact::body_wall(&self.bodies[i], &self.walls, k, MARGIN, m);
-                    (i as u32, WALL + k as u32)
+                    n * n + 4 * i + (j - n)
                 };
-                let hi = if j < n {
-                    j as u64
+                // The broad phase: bodies whose bounding circles (plus the margin)
+                // overlap, walls near the body. A pair outside it starts afresh.
+                let near = if j < n {
+                    let bj = &self.bodies[j];
+                    let (dx, dy) = (bj.x - bi.x, bj.y - bi.y);
+                    let reach = bi.bound + bj.bound + MARGIN;
+                    bj.enabled && dx * dx + dy * dy <= reach * reach
                 } else {
-                    (WALL as usize + j - n) as u64
+                    near_wall
                 };
-                let pair = ((i as u64) << 48) | (hi << 32);
-                for p in &manifold.pts[..manifold.n] {
-                    let key = pair | p.feature as u64;
-                    let mut c = self.prepare(a, b, p);
+                if !near {
+                    self.pairs[slot].valid = false;
+                    continue;
+                }
+                let (a, b, _) = self.pair_ids(i, j, n, slot);
+                if !self.recyclable(a, b, slot) {
+                    self.full_update(i, j, n, slot, &mut manifold);
+                }
+                let (a, b, pair) = self.pair_ids(i, j, n, slot);
+                let st = self.pairs[slot];
+                for f in &st.pts[..st.n] {
+                    let key = pair | f.feature as u64;
+                    let mut c = self.prepare_frozen(a, b, f, &st);
                     c.key = key;
                     while cursor < self.old.len() && self.old[cursor].key < key {
                         cursor += 1;
@@ -471,21 +549,144 @@ impl FastWorld {
         }
     }
 
-    /// Anchors and effective masses of one point.
-    fn prepare(&self, a: u32, b: u32, p: &contact::Point) -> Contact {
+    /// The solver's body order of pair (i, j) (the manifold's, kept while
+    /// recycled) and the pair's key prefix.
+    fn pair_ids(&self, i: usize, j: usize, n: usize, slot: usize) -> (u32, u32, u64) {
+        let hi = if j < n {
+            j as u64
+        } else {
+            (WALL as usize + j - n) as u64
+        };
+        let pair = ((i as u64) << 48) | (hi << 32);
+        let b = if j < n {
+            j as u32
+        } else {
+            WALL + (j - n) as u32
+        };
+        // A flipped disc–square manifold has the square first.
+        let st = &self.pairs[slot];
+        if st.valid && st.n > 0 && st.pts[0].feature & FLIPPED != 0 {
+            (b, i as u32, pair)
+        } else {
+            (i as u32, b, pair)
+        }
+    }
+
+    /// Pose of body `k` (a wall: its box's centre, heading 0).
+    fn centre(&self, k: u32) -> (f64, f64, f64) {
+        if k >= WALL {
+            let (x, y) = self.wall_centre[(k - WALL) as usize];
+            (x, y, 0.0)
+        } else {
+            let b = &self.bodies[k as usize];
+            (b.x, b.y, b.th)
+        }
+    }
+
+    /// Whether the pair moved little enough since its freeze to reuse it
+    /// (rapier's `relative_pose_drift` and rotation bound).
+    fn recyclable(&self, a: u32, b: u32, slot: usize) -> bool {
+        let st = &self.pairs[slot];
+        if !st.valid {
+            return false;
+        }
+        let (xa, ya, tha) = self.centre(a);
+        let (xb, yb, thb) = self.centre(b);
+        let (da, db) = (wrap(tha - st.tha), wrap(thb - st.thb));
+        if da.abs() >= RECYCLE_TURN || db.abs() >= RECYCLE_TURN {
+            return false;
+        }
+        // b's centre in a's frame now against at the freeze: |R(−Δa)·d − d₀|.
+        let (c, s) = small_rot(da);
+        let (dx, dy) = (xb - xa, yb - ya);
+        let (ex, ey) = (c * dx + s * dy - st.dx, -s * dx + c * dy - st.dy);
+        let turn = db - da;
+        let chord = (turn - turn * turn * turn / 24.0).abs() * st.extent;
+        let limit = if st.n > 0 { RECYCLE_DISTANCE } else { MARGIN };
+        (ex * ex + ey * ey).sqrt() + chord <= limit
+    }
+
+    /// Compute pair (i, j)'s manifold afresh and freeze it into its slot.
+    fn full_update(&mut self, i: usize, j: usize, n: usize, slot: usize, m: &mut Manifold) {
+        m.n = 0;
+        m.flipped = false;
+        let (a, b) = if j < n {
+            contact::body_body(&self.bodies[i], &self.bodies[j], MARGIN, m);
+            if m.flipped {
+                (j as u32, i as u32)
+            } else {
+                (i as u32, j as u32)
+            }
+        } else {
+            contact::body_wall(&self.bodies[i], &self.walls, j - n, MARGIN, m);
+            (i as u32, WALL + (j - n) as u32)
+        };
+        let extent = |k: u32| match k {
+            k if k >= WALL => self.wall_extent[(k - WALL) as usize],
+            k => match self.bodies[k as usize].shape {
+                Shape::Disc(r) | Shape::Square(r) => r * std::f64::consts::SQRT_2,
+            },
+        };
+        let (xa, ya, tha) = self.centre(a);
+        let (xb, yb, thb) = self.centre(b);
+        let mut st = PairState {
+            valid: true,
+            n: m.n,
+            dx: xb - xa,
+            dy: yb - ya,
+            tha,
+            thb,
+            extent: extent(a).max(extent(b)),
+            pts: [Frozen::default(); 4],
+        };
+        let static_b = b >= WALL;
+        for (f, p) in st.pts.iter_mut().zip(&m.pts[..m.n]) {
+            let h = 0.5 * p.sep;
+            *f = Frozen {
+                nx: p.nx,
+                ny: p.ny,
+                rax: p.px - xa,
+                ray: p.py - ya,
+                rbx: if static_b { 0.0 } else { p.px - xb },
+                rby: if static_b { 0.0 } else { p.py - yb },
+                sax: p.px - h * p.nx - xa,
+                say: p.py - h * p.ny - ya,
+                sbx: p.px + h * p.nx - if static_b { 0.0 } else { xb },
+                sby: p.py + h * p.ny - if static_b { 0.0 } else { yb },
+                feature: p.feature | if m.flipped { FLIPPED } else { 0 },
+            };
+        }
+        self.pairs[slot] = st;
+    }
+
+    /// A frozen point prepared for the solver at the current poses: the frozen
+    /// normal and arms, the separation of the two frozen surface points now.
+    fn prepare_frozen(&self, a: u32, b: u32, f: &Frozen, st: &PairState) -> Contact {
         let ba = &self.bodies[a as usize];
-        let (rax, ray) = (p.px - ba.x, p.py - ba.y);
-        let (mut rbx, mut rby, mut mb, mut ib) = (0.0, 0.0, 0.0, 0.0);
+        // The surface points ride their bodies (turned by the heading change since
+        // the freeze); the normal and the arms stay as frozen.
+        let (c, s) = small_rot(wrap(ba.th - st.tha));
+        let pa = (ba.x + c * f.sax - s * f.say, ba.y + s * f.sax + c * f.say);
+        let pb = if b >= WALL {
+            (f.sbx, f.sby)
+        } else {
+            let bb = &self.bodies[b as usize];
+            let (c, s) = small_rot(wrap(bb.th - st.thb));
+            (bb.x + c * f.sbx - s * f.sby, bb.y + s * f.sbx + c * f.sby)
+        };
+        let sep = (pb.0 - pa.0) * f.nx + (pb.1 - pa.1) * f.ny;
+        let (nx, ny) = (f.nx, f.ny);
+        let (mut mb, mut ib) = (0.0, 0.0);
         let is_static = b >= WALL;
         if !is_static {
             let bb = &self.bodies[b as usize];
-            (rbx, rby, mb, ib) = (p.px - bb.x, p.py - bb.y, bb.inv_m, bb.inv_i);
+            (mb, ib) = (bb.inv_m, bb.inv_i);
         }
-        let (nx, ny) = (p.nx, p.ny);
-        let (tx, ty) = (ny, -nx);
+        let (rax, ray, rbx, rby) = (f.rax, f.ray, f.rbx, f.rby);
         let rna = rax * ny - ray * nx;
         let rnb = rbx * ny - rby * nx;
         let kn = ba.inv_m + mb + ba.inv_i * rna * rna + ib * rnb * rnb;
+        let (tx, ty) = (ny, -nx);
         let rta = rax * ty - ray * tx;
         let rtb = rbx * ty - rby * tx;
         let kt = ba.inv_m + mb + ba.inv_i * rta * rta + ib * rtb * rtb;
@@ -499,7 +700,7 @@ impl FastWorld {
             ray,
             rbx,
             rby,
-            base: p.sep - ((rbx - rax) * nx + (rby - ray) * ny),
+            base: sep - ((rbx - rax) * nx + (rby - ray) * ny),
             normal_mass: if kn > 0.0 { 1.0 / kn } else { 0.0 },
             tangent_mass: if kt > 0.0 { 1.0 / kt } else { 0.0 },
             normal_impulse: 0.0,

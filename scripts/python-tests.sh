@@ -12,9 +12,8 @@ if [ ! -x "$VENV/bin/python" ]; then
     python3 -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check -r crates/forage-py/requirements-test.txt
-# The extension's own lints, against this venv's Python (dev profile: reuses the
-# check artifacts of .ci/run's workspace clippy).
-PYO3_PYTHON="$VENV/bin/python" cargo clippy -p forage-py --all-targets -- -D warnings
+# The extension's own lints, against this venv's Python.
+PYO3_PYTHON="$VENV/bin/python" cargo clippy --release -p forage-py --all-targets -- -D warnings
 VIRTUAL_ENV="$(cd "$VENV" && pwd)" PATH="$VENV/bin:$PATH" \
     maturin develop --release --quiet -m crates/forage-py/Cargo.toml
 [ -x "$TARGET/release/forage" ] || cargo build --release --bin forage

@@ -30,6 +30,11 @@ pub struct EpisodeArgs {
     pub run: RunArgs,
     #[command(flatten)]
     pub csv: EpisodesCsvArg,
+    /// Also write every episode's per-macro-step trace (poses, wheels, formation,
+    /// slots, observation, action, reward case, LiDAR) to DIR/episode_NNNN.csv
+    /// (columns: docs/TRACE.md); `forage render --from-trace FILE` draws one.
+    #[arg(long, value_name = "DIR")]
+    pub trace: Option<PathBuf>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -50,7 +55,15 @@ where
     let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
     let seeds = eval_seeds(a.run.seed, a.run.episodes);
     let t0 = std::time::Instant::now();
-    let stats = run_episodes(&env, driver, &seeds, a.run.threads, what, a.json)?;
+    let stats = run_episodes(
+        &env,
+        driver,
+        &seeds,
+        a.run.threads,
+        what,
+        a.json,
+        a.trace.as_deref(),
+    )?;
     let s = Summary::of(&stats);
     a.csv.write(&stats)?;
     if a.json {

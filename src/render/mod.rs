@@ -3,6 +3,7 @@ pub mod anim;
 pub mod charts;
 pub mod episode;
 pub mod formation;
+pub mod html;
 pub mod io;
 pub mod membership;
 pub mod potential;

@@ -28,3 +28,42 @@ pub fn display_opt<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Err
         None => s.serialize_str(""),
     }
 }
+
+/// One field of a row whose columns are only known at run time (a trace's
+/// per-robot columns): numbers as [`display`] prints them, empty when absent.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Cell {
+    /// A float, as `Display` prints it.
+    Num(f64),
+    /// An integer.
+    Int(u64),
+    /// A word.
+    Text(&'static str),
+    /// An empty field (a figure that does not exist at this row).
+    Empty,
+}
+
+impl Serialize for Cell {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Cell::Num(x) => s.collect_str(x),
+            Cell::Int(i) => s.serialize_u64(*i),
+            Cell::Text(t) => s.serialize_str(t),
+            Cell::Empty => s.serialize_str(""),
+        }
+    }
+}
+
+/// Rows of [`Cell`]s under a `header` built at run time, as CSV text.
+pub fn table_to_csv(header: &[String], rows: &[Vec<Cell>]) -> String {
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    w.write_record(header)
+        .expect("writing to memory cannot fail");
+    for r in rows {
+        w.serialize(r).expect("a row of cells serialises to CSV");
+    }
+    let bytes = w.into_inner().expect("writing to memory cannot fail");
+    String::from_utf8(bytes).expect("the csv crate writes UTF-8")
+}

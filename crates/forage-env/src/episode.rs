@@ -4,7 +4,6 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::driver::Driver;
-use crate::sim::{Pose, Snapshot};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
 use crate::task::EpisodeStats;
 
@@ -55,55 +54,6 @@ pub fn eval_seeds(seed: u64, n: usize) -> Vec<u64> {
         .collect()
 }
 
-/// The formation at one macro step, for pictures.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FormationShot {
-    /// Formation pose.
-    pub pose: Pose,
-    /// Radius C.
-    pub radius: f64,
-    /// Opening α.
-    pub alpha: f64,
-    /// Slot positions.
-    pub slots: Vec<(f64, f64)>,
-}
-
-/// What an episode looked like, one entry per macro step (plus the start).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Trace {
-    /// World snapshots.
-    pub worlds: Vec<Snapshot>,
-    /// Formation at the same instants.
-    pub formations: Vec<FormationShot>,
-}
-
-impl Trace {
-    /// Append `env`'s world and formation as they are now.
-    pub fn record(&mut self, env: &Foraging) {
-        let f = &env.swarm.formation;
-        self.worlds.push(env.world.snapshot());
-        self.formations.push(FormationShot {
-            pose: f.pose,
-            radius: f.radius,
-            alpha: f.alpha,
-            slots: f.slots(),
-        });
-    }
-
-    /// Per-robot paths (x, y) over the episode.
-    pub fn trails(&self) -> Vec<Vec<(f64, f64)>> {
-        let n = self.worlds.first().map_or(0, |w| w.robots.len());
-        (0..n)
-            .map(|i| {
-                self.worlds
-                    .iter()
-                    .map(|w| (w.robots[i].x, w.robots[i].y))
-                    .collect()
-            })
-            .collect()
-    }
-}
-
 /// Run one episode from `seed` to its end; optionally record every macro step.
 pub fn run_episode(
     env: &mut Foraging,
@@ -117,14 +67,16 @@ pub fn run_episode(
     env.observe(&mut obs);
     driver.reset();
     if let Some(t) = trace.as_deref_mut() {
-        t.record(env);
+        t.begin(env, seed);
+        t.record(env, &obs);
     }
     loop {
         driver.act(env, &obs, &mut act);
-        let (_, done, truncated) = env.step_action(&act);
+        let (r, done, truncated) = env.step_action(&act);
         env.observe(&mut obs);
         if let Some(t) = trace.as_deref_mut() {
-            t.record(env);
+            t.acted(&act, r, env.last_case());
+            t.record(env, &obs);
         }
         if done || truncated {
             break;
@@ -145,6 +97,27 @@ where
             let mut env = template.clone();
             let mut d = driver.clone();
             run_episode(&mut env, &mut d, s, None)
+        })
+        .collect()
+}
+
+/// [`run_many`], recording every episode: the same statistics, each with its trace.
+pub fn run_many_traced<D>(
+    template: &Foraging,
+    driver: &D,
+    seeds: &[u64],
+) -> Vec<(EpisodeStats, Trace)>
+where
+    D: Driver + Clone + Send + Sync,
+{
+    seeds
+        .par_iter()
+        .map(|&s| {
+            let mut env = template.clone();
+            let mut d = driver.clone();
+            let mut t = Trace::default();
+            let st = run_episode(&mut env, &mut d, s, Some(&mut t));
+            (st, t)
         })
         .collect()
 }
@@ -302,6 +275,9 @@ pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
         .collect();
     crate::csv_fields::to_csv(&rows)
 }
+
+mod trace;
+pub use trace::{FormationShot, StepShot, Trace, FIXED_COLUMNS as TRACE_FIXED_COLUMNS};
 
 #[cfg(test)]
 mod tests;

@@ -159,8 +159,8 @@ impl Env {
         let mut obs = [0.0; OBS_DIM];
         let s = self.slot.reset(seed, &mut obs).map_err(err)?;
         if let Some(t) = &mut self.trace {
-            *t = Trace::default();
-            t.record(&self.slot.env);
+            t.begin(&self.slot.env, s);
+            t.record(&self.slot.env, &obs);
         }
         Ok((PyArray1::from_slice(py, &obs), s))
     }
@@ -191,7 +191,8 @@ impl Env {
         let mut obs = [0.0; OBS_DIM];
         let o = self.slot.step(a, &mut obs);
         if let Some(t) = &mut self.trace {
-            t.record(&self.slot.env);
+            t.acted(a, o.reward, self.slot.env.last_case());
+            t.record(&self.slot.env, &obs);
         }
         Ok((
             PyArray1::from_slice(py, &obs),

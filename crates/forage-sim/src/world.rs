@@ -329,6 +329,11 @@ impl World {
         }
     }
 
+    /// LiDAR beam directions relative to the heading (rad, CCW), in scan order.
+    pub fn beam_angles(&self) -> &[f64] {
+        &self.beams
+    }
+
     /// Number of LiDAR beams.
     pub fn n_beams(&self) -> usize {
         self.beams.len()

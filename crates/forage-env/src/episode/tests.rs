@@ -63,3 +63,79 @@ fn seeds_differ_across_domains_and_indices() {
         }
     }
 }
+
+fn short_env(steps: usize) -> Foraging {
+    let mut c = crate::config::Config::default();
+    c.task.max_steps = steps;
+    Foraging::new(&c.world, &c.swarm, &c.task).unwrap()
+}
+
+#[test]
+fn a_trace_records_every_instant_and_changes_nothing() {
+    let env = short_env(40);
+    let seeds = eval_seeds(5, 2);
+    let d = crate::driver::ScriptedDriver::new();
+    let plain = run_many(&env, &d, &seeds);
+    let traced = run_many_traced(&env, &d, &seeds);
+    for (p, (s, t)) in plain.iter().zip(&traced) {
+        assert_eq!(p, s, "recording must not change the episode");
+        assert_eq!(t.seed, p.seed);
+        assert_eq!(t.worlds.len(), s.steps + 1);
+        assert_eq!(t.formations.len(), t.worlds.len());
+        assert_eq!(t.steps.len(), t.worlds.len());
+        assert_eq!(t.beam_angles.len(), 13);
+        let (last, rest) = t.steps.split_last().unwrap();
+        assert!(last.action.is_none() && last.reward.is_none());
+        assert!(rest.iter().all(|k| k.action.is_some() && k.case.is_some()));
+        assert!(t.steps[0].lidar.is_empty());
+        assert!(rest[1..]
+            .iter()
+            .all(|k| k.lidar.len() == 3 && k.lidar[0].len() == 13));
+        // The recorded cases and rewards are the episode's.
+        let mut cases = [0usize; 4];
+        for k in rest {
+            cases[k.case.unwrap().index()] += 1;
+        }
+        assert_eq!(cases, s.case_steps);
+        let ret: f64 = rest.iter().map(|k| k.reward.unwrap()).sum();
+        assert!((ret - s.ret).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn trace_csv_round_trips_exactly() {
+    let env = short_env(25);
+    let d = crate::driver::ScriptedDriver::new();
+    let (_, t) = run_many_traced(&env, &d, &eval_seeds(1, 1)).remove(0);
+    let text = t.to_csv(3);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), t.worlds.len() + 1);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(header.len(), t.csv_header().len());
+    // 26 fixed, 3 robots x 6, 3 slots x 2, 1 box x 5, 13 beam angles, 3 x 13 scans.
+    assert_eq!(header.len(), 26 + 18 + 6 + 5 + 13 + 39);
+    assert!(lines[1].starts_with("3,"), "episode column: {}", lines[1]);
+    let back = Trace::from_csv(&text, "t.csv").unwrap();
+    assert_eq!(back, t);
+}
+
+#[test]
+fn a_bad_trace_csv_names_line_and_column() {
+    let env = short_env(5);
+    let d = crate::driver::ScriptedDriver::new();
+    let (_, t) = run_many_traced(&env, &d, &eval_seeds(1, 1)).remove(0);
+    let text = t.to_csv(0);
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let col = lines[0].split(',').position(|c| c == "robot1_y").unwrap();
+    let mut f: Vec<String> = lines[3].split(',').map(str::to_string).collect();
+    f[col] = "abc".into();
+    lines[3] = f.join(",");
+    let e = Trace::from_csv(&lines.join("\n"), "t.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("t.csv: line 4, column `robot1_y`"), "{e}");
+    let e = Trace::from_csv("a,b\n1,2\n", "x.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("x.csv") && e.contains("episode"), "{e}");
+}

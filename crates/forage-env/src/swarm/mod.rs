@@ -88,7 +88,9 @@ pub struct Swarm {
     /// The virtual formation.
     pub formation: Formation,
     controller: Controller,
-    scan: Vec<f64>,
+    /// The last LiDAR scan of every robot, robot after robot (`beams` values each).
+    scans: Vec<f64>,
+    beams: usize,
     control_every: usize,
     tick: usize,
 }
@@ -106,10 +108,11 @@ impl Swarm {
     ) -> Swarm {
         let control_every = ((1.0 / control_hz) / physics_dt).round().max(1.0) as usize;
         Swarm {
+            scans: vec![0.0; beams * robots.len()],
+            beams,
             robots,
             formation,
             controller,
-            scan: vec![0.0; beams],
             control_every,
             tick: 0,
         }
@@ -149,8 +152,9 @@ impl Swarm {
                 world.set_command(r, vt, vr);
                 continue;
             }
-            world.scan(r, &mut self.scan);
-            let z = zones(&self.scan);
+            let scan = &mut self.scans[i * self.beams..(i + 1) * self.beams];
+            world.scan(r, scan);
+            let z = zones(scan);
             let (dist, ang) = range_bearing(world.robot_pose(r), self.formation.target_of(i));
             let (vt, vr) = self.controller.command(z, dist, ang);
             world.set_command(r, vt, vr);
@@ -182,6 +186,12 @@ impl Swarm {
             self.tick += 1;
             world.step();
         }
+    }
+
+    /// Robot `i`'s last LiDAR scan (m per beam, as its controller read it; zeros
+    /// before the first control period of the swarm's life).
+    pub fn last_scan(&self, i: usize) -> &[f64] {
+        &self.scans[i * self.beams..(i + 1) * self.beams]
     }
 
     /// Reset the control phase (at episode start).

@@ -181,7 +181,8 @@ pub struct EpisodeStats {
 }
 
 /// Which case of equation (7) a step fell into (for tests and logs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum RewardCase {
     /// The box reached the goal: +100.
     Goal,
@@ -197,6 +198,29 @@ impl RewardCase {
     /// Index into `EpisodeStats::case_steps` (the declaration order).
     pub fn index(self) -> usize {
         self as usize
+    }
+
+    /// Every case, in declaration order.
+    pub const ALL: [RewardCase; 4] = [
+        RewardCase::Goal,
+        RewardCase::Approach,
+        RewardCase::Push,
+        RewardCase::Other,
+    ];
+
+    /// The lower-case name used in trace files and the viewer.
+    pub fn name(self) -> &'static str {
+        match self {
+            RewardCase::Goal => "goal",
+            RewardCase::Approach => "approach",
+            RewardCase::Push => "push",
+            RewardCase::Other => "other",
+        }
+    }
+
+    /// The case with this [`RewardCase::name`].
+    pub fn from_name(name: &str) -> Option<RewardCase> {
+        RewardCase::ALL.into_iter().find(|c| c.name() == name)
     }
 }
 

@@ -350,3 +350,41 @@ fn a_nan_input_is_refused_with_its_row_and_column_unless_allowed() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 3);
 }
+
+/// `eval --json` names its inputs, gives the Wilson interval, and writes null
+/// (not 0) for figures that do not exist (#21).
+#[test]
+fn eval_json_names_its_inputs_and_uses_null_for_missing_figures() {
+    // 5 macro steps: no episode can deliver its box.
+    let o = forage(
+        &[
+            "eval",
+            "--episodes",
+            "3",
+            "--steps",
+            "5",
+            "--seed",
+            "7",
+            "--json",
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["successes"], 0);
+    assert!(v["mean_success_steps"].is_null(), "{v}");
+    assert!(v["fail_distance_mean_cm"].as_f64().unwrap() > 0.0);
+    let ci = v["success_ci95"].as_array().unwrap();
+    assert_eq!(ci[0], 0.0);
+    assert!((ci[1].as_f64().unwrap() - 0.5615).abs() < 1e-3, "{v}");
+    let i = &v["inputs"];
+    assert_eq!(i["policy"], "policies/paper.json");
+    assert!(i["config"].is_null());
+    assert_eq!(
+        (i["seed"].as_u64(), i["episodes"].as_u64()),
+        (Some(7), Some(3))
+    );
+    assert_eq!(i["max_steps"], 5);
+    assert!(i["git_commit"].as_str().is_some_and(|c| !c.is_empty()));
+    assert!(i["wall_time_s"].as_f64().unwrap() > 0.0);
+}

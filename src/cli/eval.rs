@@ -38,6 +38,9 @@ pub struct EpisodeArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// The policy file, when a policy drives (set by `eval`, not a flag here).
+    #[arg(skip)]
+    pub policy: Option<PathBuf>,
 }
 
 /// Run `driver` on the episodes `a` asks for in `cfg`, write the CSV if asked,
@@ -67,7 +70,8 @@ where
     let s = Summary::of(&stats);
     a.csv.write(&stats)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&s)?);
+        let report = json_report(&s, a, cfg, what, t0.elapsed().as_secs_f64());
+        println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         for line in header {
             println!("{line}");
@@ -77,11 +81,55 @@ where
     Ok(())
 }
 
+/// The summary as JSON with what produced it under `inputs`, and null (not 0)
+/// for a figure that does not exist (the failure distance when nothing failed,
+/// the mean steps of wins when nothing succeeded).
+fn json_report(
+    s: &Summary,
+    a: &EpisodeArgs,
+    cfg: &Config,
+    what: &str,
+    wall: f64,
+) -> serde_json::Value {
+    let mut v = serde_json::to_value(s).expect("a summary serialises");
+    let fails = s.episodes - s.successes;
+    if fails == 0 {
+        for k in ["fail_distance_mean_cm", "fail_distance_std_cm", "cv"] {
+            v[k] = serde_json::Value::Null;
+        }
+    } else if fails == 1 {
+        v["fail_distance_std_cm"] = serde_json::Value::Null;
+    }
+    if s.successes == 0 {
+        v["mean_success_steps"] = serde_json::Value::Null;
+    }
+    v["inputs"] = serde_json::json!({
+        "command": what,
+        "policy": a.policy.as_ref().map(|p| p.display().to_string()),
+        "config": a.setting.config.as_ref().map(|p| p.display().to_string()),
+        "rules": cfg.swarm.rules,
+        "robots": cfg.swarm.robots,
+        "box_size_m": cfg.world.boxes.size,
+        "box_mass_kg": cfg.world.boxes.mass,
+        "boxes": cfg.task.boxes,
+        "max_steps": cfg.task.max_steps,
+        "engine": cfg.world.physics.engine.name(),
+        "seed": a.run.seed,
+        "episodes": a.run.episodes,
+        "git_commit": crate::train::run::GIT_COMMIT,
+        "wall_time_s": wall,
+    });
+    v
+}
+
 /// Print a summary as the human-readable block `eval` and `baseline` share.
 pub fn print_summary(s: &Summary, wall: f64) {
     println!("episodes           {}", s.episodes);
+    let ci = s.success_ci95.map_or(String::new(), |[lo, hi]| {
+        format!("  (95 % CI {:.1}–{:.1} %)", 100.0 * lo, 100.0 * hi)
+    });
     println!(
-        "success            {} / {} = {:.1} %",
+        "success            {} / {} = {:.1} %{ci}",
         s.successes,
         s.episodes,
         100.0 * s.success_rate
@@ -126,7 +174,8 @@ pub(crate) fn setting_line(cfg: &crate::config::Config) -> String {
 }
 
 /// Run `forage eval`.
-pub fn run(a: EvalArgs) -> anyhow::Result<()> {
+pub fn run(mut a: EvalArgs) -> anyhow::Result<()> {
+    a.episodes.policy = Some(a.policy.clone());
     let cfg = a.episodes.setting.config()?;
     let driver = MlpDriver::load(&a.policy)?;
     let header = [

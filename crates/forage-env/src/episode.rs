@@ -122,6 +122,22 @@ where
         .collect()
 }
 
+/// The 95 % Wilson score interval [low, high] of `k` successes in `n` trials
+/// (as fractions; unlike the normal approximation it stays inside [0, 1] and
+/// is not empty at 0 or n successes); `None` when `n` is 0.
+pub fn wilson95(k: usize, n: usize) -> Option<[f64; 2]> {
+    if n == 0 {
+        return None;
+    }
+    let z = 1.959_963_984_540_054_f64;
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = z * z;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = z / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    Some([(centre - half).max(0.0), (centre + half).min(1.0)])
+}
+
 /// The paper's per-setting figures.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -131,6 +147,9 @@ pub struct Summary {
     pub successes: usize,
     /// successes / episodes (0–1).
     pub success_rate: f64,
+    /// Its 95 % Wilson score interval [low, high] (0–1); null with no episodes.
+    #[serde(default)]
+    pub success_ci95: Option<[f64; 2]>,
     /// Mean final box–goal distance of the failed episodes (cm); 0 if none failed.
     pub fail_distance_mean_cm: f64,
     /// Its sample standard deviation (cm, n − 1); 0 with fewer than two failures.
@@ -218,6 +237,7 @@ impl Summary {
             } else {
                 0.0
             },
+            success_ci95: wilson95(successes, episodes),
             fail_distance_mean_cm: fm,
             fail_distance_std_cm: fs,
             cv: if fm > 0.0 { fs / fm * 100.0 } else { 0.0 },

@@ -139,3 +139,25 @@ fn a_bad_trace_csv_names_line_and_column() {
         .to_string();
     assert!(e.contains("x.csv") && e.contains("episode"), "{e}");
 }
+
+#[test]
+fn wilson_intervals_match_published_values() {
+    // Newcombe (1998), table I: 81/263 -> 0.2553-0.3662; 15/148 -> 0.0624-0.1605.
+    let [lo, hi] = wilson95(81, 263).unwrap();
+    assert!(
+        (lo - 0.2553).abs() < 5e-5 && (hi - 0.3662).abs() < 5e-5,
+        "{lo} {hi}"
+    );
+    let [lo, hi] = wilson95(15, 148).unwrap();
+    assert!(
+        (lo - 0.0624).abs() < 5e-5 && (hi - 0.1605).abs() < 5e-5,
+        "{lo} {hi}"
+    );
+    // 0 of 10 and 10 of 10: one-sided, inside [0, 1], not empty.
+    let [lo, hi] = wilson95(0, 10).unwrap();
+    assert!(lo == 0.0 && (hi - 0.2775).abs() < 5e-5, "{lo} {hi}");
+    let [lo, hi] = wilson95(10, 10).unwrap();
+    assert!((lo - 0.7225).abs() < 5e-5 && hi == 1.0, "{lo} {hi}");
+    assert_eq!(wilson95(0, 0), None);
+    assert_eq!(Summary::of(&[]).success_ci95, None);
+}

@@ -135,7 +135,10 @@ pub fn wilson95(k: usize, n: usize) -> Option<[f64; 2]> {
     let z2 = z * z;
     let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
     let half = z / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-    Some([(centre - half).max(0.0), (centre + half).min(1.0)])
+    // At 0 and n successes the bound is exactly 0 or 1; rounding would miss it.
+    let lo = if k == 0.0 { 0.0 } else { centre - half };
+    let hi = if k == n { 1.0 } else { centre + half };
+    Some([lo.max(0.0), hi.min(1.0)])
 }
 
 /// The paper's per-setting figures.

@@ -213,7 +213,8 @@ impl Driver for ScriptedDriver {
         let closed = fc.radius_min;
         // A U whose edge robots reach past the held box's centre encloses it;
         // a pair side by side behind the box does not, and never opens.
-        let encloses = closed * shape.edge.cos() > shape.hold(closed, r, s);
+        let hold_closed = shape.hold(closed, r, s);
+        let encloses = closed * shape.edge.cos() > hold_closed;
         // Open: the mouth takes the box's diagonal; closed: the smallest U.
         // The open U must still fit between the box and the nearest wall.
         let wall = env.current_box().map_or(f64::INFINITY, |id| {
@@ -277,7 +278,7 @@ impl Driver for ScriptedDriver {
             (closed * shape.edge.cos() - s * std::f64::consts::FRAC_1_SQRT_2)
                 .max(shape.hold(c_open, r, s) + 0.05)
         } else {
-            shape.hold(closed, r, s) + 0.05
+            hold_closed + 0.05
         };
         self.phase = match self.phase {
             Phase::Enter if !(on_axis && g.abs() < 1.2) => Phase::Approach,

@@ -9,6 +9,7 @@ pub mod eval;
 pub mod fuzzy;
 pub mod paper;
 pub mod render;
+pub mod select;
 pub mod sim;
 pub mod sweep;
 pub mod train;
@@ -30,6 +31,8 @@ pub enum Command {
     Fuzzy(fuzzy::FuzzyArgs),
     /// Train a formation policy with CMA-ES (the paper's setting by default).
     Train(Box<train::TrainArgs>),
+    /// Ship the best session of a run whose sessions ran as separate jobs (`train --session K`).
+    Select(select::SelectArgs),
     /// Evaluate a trained policy: success rate, failed box–goal distance, CV.
     Eval(eval::EvalArgs),
     /// Run the scripted formation driver (no learning), the reference to beat.
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(a) => bench::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Train(a) => train::run(*a),
+        Command::Select(a) => select::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Baseline(a) => baseline::run(a),
         Command::Render(a) => render::run(a),

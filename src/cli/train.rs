@@ -1,13 +1,15 @@
 //! `forage train`: learn a formation policy with CMA-ES (the paper's method),
 //! sep-CMA-ES, OpenAI-ES, PGPE or PPO.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
 use super::common::SettingArgs;
 use crate::progress::{progress, with_threads};
 use crate::train::cmaes::Covariance;
-use crate::train::sessions::{session_dir, train_sessions, DEFAULT_SESSIONS};
+use crate::train::sessions::{
+    session_dir, train_session, train_sessions, SessionsOutcome, DEFAULT_SESSIONS,
+};
 use crate::train::{EsParams, PpoTrainOptions, Strategy, TrainOptions, DEFAULT_ITERATIONS};
 
 /// The CMA-ES defaults, the one place they are written (`TrainOptions::default`).
@@ -134,6 +136,12 @@ pub struct TrainArgs {
     /// reports its best training session. Default 5 (cmaes), 1 (the others).
     #[arg(long)]
     pub sessions: Option<usize>,
+    /// Run only session K (1..=--sessions) of the multi-session run in --out,
+    /// exactly as the whole run would (same folder session-K/, same seed), so
+    /// that sessions can run as separate jobs (a SLURM array,
+    /// docs/CLUSTER.md); `forage select RUN_DIR` then ships the winner.
+    #[arg(long, value_name = "K")]
+    pub session: Option<usize>,
     /// Continue a killed run in --out from its last checkpoint (a finished
     /// run: nothing to do; more --iterations extend it only if it was trained
     /// with --keep-checkpoints).
@@ -220,6 +228,9 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         1
     };
     let sessions = a.sessions.unwrap_or(default_sessions);
+    if let Some(k) = a.session {
+        return run_one_session(&a, &cfg, &opts, sessions, k);
+    }
     let total = (sessions * a.iterations) as u64;
     let pb = progress(total, "train");
     let t0 = std::time::Instant::now();
@@ -245,42 +256,96 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
     println!("run folder      {}", a.out.display());
     println!("iterations      {} per session", a.iterations);
     if outcome.scores.is_empty() {
-        if let Some(f) = crate::train::final_pick(&a.out)? {
-            println!(
-                "best.json       iteration {}: {:.0} % on {} re-validation episodes ({:.0} % on its validation)",
-                f.iteration,
-                100.0 * f.success,
-                a.final_episodes,
-                100.0 * f.validation_success
-            );
-        }
+        print_final_pick(&a.out, a.final_episodes)?;
     } else {
-        for (i, s) in outcome.scores.iter().enumerate() {
-            let reval = s.revalidation_success.map_or_else(String::new, |r| {
-                format!(", {:.0} % re-validation", 100.0 * r)
-            });
-            println!(
-                "session {:<7} seed {}, iteration {}{reval}: {:.0} % on {} selection episodes (mean return {:.1}){}",
-                s.session,
-                s.seed,
-                s.iteration,
-                100.0 * s.success,
-                a.final_episodes,
-                s.mean_return,
-                if i == outcome.winner { "  <- best.json" } else { "" }
-            );
-        }
-        let w = &outcome.scores[outcome.winner];
-        println!(
-            "best.json       session {} ({}), copied with its log.csv and curve.png",
-            w.session,
-            session_dir(&a.out, w.session).display()
-        );
+        print_outcome(&a.out, &outcome, a.final_episodes);
     }
     println!("this session    {:.1} s wall", t0.elapsed().as_secs_f64());
     println!(
         "evaluate with   forage eval --policy {}",
         a.out.join("best.json").display()
+    );
+    Ok(())
+}
+
+/// The re-validation line of a single run folder, if it ran one.
+fn print_final_pick(dir: &Path, final_episodes: usize) -> anyhow::Result<()> {
+    if let Some(f) = crate::train::final_pick(dir)? {
+        println!(
+            "best.json       iteration {}: {:.0} % on {} re-validation episodes ({:.0} % on its validation)",
+            f.iteration,
+            100.0 * f.success,
+            final_episodes,
+            100.0 * f.validation_success
+        );
+    }
+    Ok(())
+}
+
+/// Every session's selection score and the winner: what a multi-session
+/// `forage train` and `forage select` print.
+pub fn print_outcome(out: &Path, outcome: &SessionsOutcome, final_episodes: usize) {
+    for (i, s) in outcome.scores.iter().enumerate() {
+        let reval = s.revalidation_success.map_or_else(String::new, |r| {
+            format!(", {:.0} % re-validation", 100.0 * r)
+        });
+        println!(
+            "session {:<7} seed {}, iteration {}{reval}: {:.0} % on {} selection episodes (mean return {:.1}){}",
+            s.session,
+            s.seed,
+            s.iteration,
+            100.0 * s.success,
+            final_episodes,
+            s.mean_return,
+            if i == outcome.winner { "  <- best.json" } else { "" }
+        );
+    }
+    let w = &outcome.scores[outcome.winner];
+    println!(
+        "best.json       session {} ({}), copied with its log.csv and curve.png",
+        w.session,
+        session_dir(out, w.session).display()
+    );
+}
+
+/// `forage train --session K`: one session of a multi-session run.
+fn run_one_session(
+    a: &TrainArgs,
+    cfg: &crate::config::Config,
+    opts: &TrainOptions,
+    sessions: usize,
+    k: usize,
+) -> anyhow::Result<()> {
+    let pb = progress(a.iterations as u64, &format!("train session {k}"));
+    let t0 = std::time::Instant::now();
+    with_threads(a.threads, || {
+        train_session(
+            cfg,
+            opts,
+            sessions,
+            k,
+            &a.out,
+            a.resume,
+            &mut |_, row, it| {
+                pb.set_position(it as u64);
+                pb.set_message(format!(
+                    "reward mean {:.0} max {:.0} success {:.0} %",
+                    row.mean_reward,
+                    row.max_reward,
+                    100.0 * row.success_rate
+                ));
+            },
+        )
+    })??;
+    pb.finish_and_clear();
+    let dir = session_dir(&a.out, k);
+    println!("run folder      {}", dir.display());
+    println!("iterations      {}", a.iterations);
+    print_final_pick(&dir, a.final_episodes)?;
+    println!("this session    {:.1} s wall", t0.elapsed().as_secs_f64());
+    println!(
+        "then            forage select {}   (once all {sessions} sessions have finished)",
+        a.out.display()
     );
     Ok(())
 }

@@ -591,22 +591,14 @@ pub fn train(
     let sizes = opts.sizes();
     let prog_path = run.path("checkpoint.json");
     let (mut es, mut prog) = if resume && prog_path.exists() {
-        let stored: TrainOptions = serde_json::from_str(
-            &std::fs::read_to_string(run.path("train.json"))
-                .with_context(|| format!("{}: cannot read train.json to resume", out.display()))?,
-        )
-        .with_context(|| format!("{}/train.json", out.display()))?;
+        let stored = read_options(out)?;
         let same = TrainOptions {
             iterations: opts.iterations,
             keep_checkpoints: opts.keep_checkpoints,
             ..stored.clone()
         } == *opts;
         check_resumable(out, same, &stored, cfg)?;
-        let prog: Progress = serde_json::from_str(
-            &std::fs::read_to_string(&prog_path)
-                .with_context(|| format!("cannot read {}", prog_path.display()))?,
-        )
-        .with_context(|| format!("{}: corrupt checkpoint", prog_path.display()))?;
+        let prog = read_progress(out)?;
         if prog.checkpoints_removed {
             if prog.iterations_done >= opts.iterations {
                 // Finished: every file of the run is in place; nothing to do.
@@ -819,15 +811,42 @@ fn remove_stale_bases(dir: &Path, keep: &str) {
     }
 }
 
-/// The finalist re-validation result of a finished run folder, if it has one.
-pub fn final_pick(out: &Path) -> anyhow::Result<Option<FinalScore>> {
+/// The options a run folder was started with (its `train.json`).
+pub fn read_options(out: &Path) -> anyhow::Result<TrainOptions> {
+    let path = out.join("train.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("{}: cannot read train.json", out.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}", path.display()))
+}
+
+/// The progress record of a run folder (its `checkpoint.json`).
+fn read_progress(out: &Path) -> anyhow::Result<Progress> {
     let path = out.join("checkpoint.json");
-    let prog: Progress = serde_json::from_str(
+    serde_json::from_str(
         &std::fs::read_to_string(&path)
             .with_context(|| format!("cannot read {}", path.display()))?,
     )
-    .with_context(|| format!("{}: corrupt checkpoint", path.display()))?;
-    Ok(prog.final_pick)
+    .with_context(|| format!("{}: corrupt checkpoint", path.display()))
+}
+
+/// The finalist re-validation result of a finished run folder, if it has one.
+pub fn final_pick(out: &Path) -> anyhow::Result<Option<FinalScore>> {
+    Ok(read_progress(out)?.final_pick)
+}
+
+/// Whether the run in `out`, trained with `opts`, has finished: every
+/// iteration done (or the step budget spent) and, if it had finalists to
+/// re-validate, their re-validation done. False before its first checkpoint.
+pub fn finished(out: &Path, opts: &TrainOptions) -> anyhow::Result<bool> {
+    if !out.join("checkpoint.json").exists() {
+        return Ok(false);
+    }
+    let p = read_progress(out)?;
+    let steps: u64 = p.log.iter().map(|r| r.sim_steps).sum();
+    let done = p.iterations_done >= opts.iterations
+        || (opts.max_sim_steps > 0 && steps >= opts.max_sim_steps);
+    let revalidated = p.final_pick.is_some() || opts.final_episodes == 0 || p.finalists.is_empty();
+    Ok(done && revalidated)
 }
 
 /// One row of `finalists.csv`.

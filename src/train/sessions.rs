@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 
-use super::cmaes::{final_pick, train, TrainOptions};
+use super::cmaes::{final_pick, finished, read_options, train, TrainOptions};
 use super::randomize::EnvSource;
 use super::run::{read_log, write_atomic, write_csv, LogRow};
 use super::score::{better_validation, score, success_and_return};
@@ -99,20 +99,192 @@ pub fn train_sessions(
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
     for k in 1..=sessions {
-        let dir = session_dir(out, k);
-        let o = TrainOptions {
-            seed: session_seed(opts.seed, k),
-            ..opts.clone()
-        };
-        // A session not started yet starts fresh without a "no checkpoint" note.
-        let resume_k = resume && dir.join("checkpoint.json").exists();
-        train(cfg, &o, &dir, resume_k, &mut |row, it| on_iter(k, row, it))?;
+        run_session(cfg, opts, k, out, resume, on_iter)?;
     }
+    finish(cfg, opts, sessions, out)
+}
+
+/// Train (or resume) session `k` of the run in `out` into [`session_dir`].
+fn run_session(
+    cfg: &Config,
+    opts: &TrainOptions,
+    k: usize,
+    out: &Path,
+    resume: bool,
+    on_iter: OnSessionIteration,
+) -> anyhow::Result<()> {
+    let dir = session_dir(out, k);
+    let o = TrainOptions {
+        seed: session_seed(opts.seed, k),
+        ..opts.clone()
+    };
+    // A session not started yet starts fresh without a "no checkpoint" note.
+    let resume_k = resume && dir.join("checkpoint.json").exists();
+    train(cfg, &o, &dir, resume_k, &mut |row, it| on_iter(k, row, it))?;
+    Ok(())
+}
+
+/// Select the winner of the finished sessions and write the run folder's top
+/// level: what a multi-session run ends with, in-process or [`select_sessions`].
+fn finish(
+    cfg: &Config,
+    opts: &TrainOptions,
+    sessions: usize,
+    out: &Path,
+) -> anyhow::Result<SessionsOutcome> {
     let outcome = select(cfg, opts, sessions, out)?;
     // Only now: a resume with another config fails in session 1 first.
     write_atomic(&out.join("config.toml"), cfg.to_toml().as_bytes())?;
     write_outcome(out, &outcome, opts.final_episodes)?;
     Ok(outcome)
+}
+
+/// `jobs.json` at the top of a run folder whose sessions run as separate jobs
+/// (`forage train --session K`): what `forage select` needs besides the
+/// sessions' own folders.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Jobs {
+    /// Sessions of the run.
+    sessions: usize,
+    /// The run seed (session 1's seed; the others' are derived from it).
+    seed: u64,
+}
+
+/// The name of the file of [`Jobs`].
+const JOBS_FILE: &str = "jobs.json";
+
+/// Train (or resume) session `k` alone of a `sessions`-session run in `out`,
+/// exactly as the in-process run trains it (same folder, seed and files), so
+/// that sessions can run as separate jobs (a SLURM array); `forage select`
+/// ([`select_sessions`]) then ships the winner.
+pub fn train_session(
+    cfg: &Config,
+    opts: &TrainOptions,
+    sessions: usize,
+    k: usize,
+    out: &Path,
+    resume: bool,
+    on_iter: OnSessionIteration,
+) -> anyhow::Result<()> {
+    if sessions < 2 {
+        bail!(
+            "--session needs --sessions N with N >= 2 (got {sessions}): one session is a plain run"
+        );
+    }
+    if k == 0 || k > sessions {
+        bail!("--session {k}: expected 1..={sessions} (--sessions {sessions})");
+    }
+    if opts.final_episodes == 0 {
+        bail!("--sessions {sessions} needs --final-episodes > 0 to choose between the sessions");
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
+    let jobs = Jobs {
+        sessions,
+        seed: opts.seed,
+    };
+    let path = out.join(JOBS_FILE);
+    // Every job writes the same record (atomically, so concurrent jobs are
+    // safe); a job of another run in the same folder is refused.
+    if let Some(old) = read_jobs(out)? {
+        if old != jobs {
+            bail!(
+                "{}: this run folder holds a run of {} sessions with seed {}, not {} with seed {}",
+                path.display(),
+                old.sessions,
+                old.seed,
+                sessions,
+                opts.seed
+            );
+        }
+    } else {
+        write_atomic(&path, serde_json::to_string_pretty(&jobs)?.as_bytes())?;
+    }
+    run_session(cfg, opts, k, out, resume, on_iter)
+}
+
+/// `jobs.json` of a run folder, if it has one.
+fn read_jobs(out: &Path) -> anyhow::Result<Option<Jobs>> {
+    let path = out.join(JOBS_FILE);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(Some(
+        serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?,
+    ))
+}
+
+/// `forage select RUN_DIR`: choose the winner of a multi-session run whose
+/// sessions have all finished, exactly as the in-process run does, and write
+/// the same top-level files (`best.json`, `sessions.csv`, ...). The sessions
+/// and the run seed come from `jobs.json` (written by `--session K`), else
+/// from the `session-K` folders present and session 1's seed. Every session
+/// must have the same config and options but its seed.
+pub fn select_sessions(out: &Path) -> anyhow::Result<SessionsOutcome> {
+    let (sessions, seed) = match read_jobs(out)? {
+        Some(j) => (j.sessions, j.seed),
+        None => {
+            let n = (1..)
+                .take_while(|&k| session_dir(out, k).join("train.json").exists())
+                .count();
+            if n < 2 {
+                bail!(
+                    "{}: not a multi-session run folder (no {JOBS_FILE}, and {} session-K folders with a train.json)",
+                    out.display(),
+                    n
+                );
+            }
+            (n, read_options(&session_dir(out, 1))?.seed)
+        }
+    };
+    let mut first: Option<(Config, TrainOptions)> = None;
+    for k in 1..=sessions {
+        let dir = session_dir(out, k);
+        if !dir.join("train.json").exists() {
+            bail!(
+                "{}: session {k} of {sessions} has not started (run `forage train --session {k}` first)",
+                dir.display()
+            );
+        }
+        let cfg = Config::load(&dir.join("config.toml"))?;
+        let o = read_options(&dir)?;
+        if o.seed != session_seed(seed, k) {
+            bail!(
+                "{}: seed {} is not session {k}'s seed {} of a run with seed {seed}",
+                dir.display(),
+                o.seed,
+                session_seed(seed, k)
+            );
+        }
+        if !finished(&dir, &o)? {
+            bail!(
+                "{}: session {k} has not finished (resume it with `forage train --session {k} --resume`)",
+                dir.display()
+            );
+        }
+        let run_opts = TrainOptions { seed, ..o };
+        match &first {
+            None => first = Some((cfg, run_opts)),
+            Some((c0, o0)) => {
+                if *o0 != run_opts {
+                    bail!(
+                        "{}: session {k} was trained with other options than session 1",
+                        dir.display()
+                    );
+                }
+                if *c0 != cfg {
+                    bail!(
+                        "{}: session {k}'s config.toml differs from session 1's",
+                        dir.display()
+                    );
+                }
+            }
+        }
+    }
+    let (cfg, opts) = first.expect("at least two sessions");
+    finish(&cfg, &opts, sessions, out)
 }
 
 /// Score every session's `best.json` on the common selection episodes.

@@ -13,6 +13,13 @@ use rayon::prelude::*;
 use crate::err;
 use crate::scenario::Scenario;
 
+/// Most envs in one `VecEnv`: each is a whole world, so a mistaken count raises
+/// rather than exhausting memory.
+const MAX_ENVS: usize = 1 << 16;
+
+/// Most worker threads of a `VecEnv`'s pool (more only cost memory and switches).
+const MAX_THREADS: usize = 1024;
+
 /// One environment and the seed its next unseeded reset uses.
 #[derive(Clone)]
 pub(crate) struct Slot {
@@ -272,8 +279,15 @@ impl VecEnv {
     #[new]
     #[pyo3(signature = (scenario, n, autoreset="next_step", threads=0))]
     fn new(scenario: &Scenario, n: usize, autoreset: &str, threads: usize) -> PyResult<VecEnv> {
-        if n == 0 {
-            return Err(err("num_envs = 0: expected at least 1 environment"));
+        if !(1..=MAX_ENVS).contains(&n) {
+            return Err(err(format!(
+                "num_envs = {n}: expected 1 to {MAX_ENVS} environments"
+            )));
+        }
+        if threads > MAX_THREADS {
+            return Err(err(format!(
+                "threads = {threads}: expected 0 (one per core) to {MAX_THREADS}"
+            )));
         }
         let mode = match autoreset {
             "next_step" => Autoreset::NextStep,

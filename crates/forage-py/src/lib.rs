@@ -20,6 +20,11 @@ pyo3::create_exception!(
     "An error reported by forage's Rust core; the message names the file, field or argument."
 );
 
+/// Most elements one call may allocate for a caller-chosen size (seeds, network
+/// parameters): a mistaken size then raises instead of aborting the interpreter
+/// when the allocation fails.
+pub(crate) const MAX_ELEMENTS: usize = 10_000_000;
+
 /// A `ForageError` with `e`'s whole message (its context chain included).
 pub(crate) fn err(e: impl std::fmt::Display) -> PyErr {
     ForageError::new_err(e.to_string())
@@ -27,8 +32,13 @@ pub(crate) fn err(e: impl std::fmt::Display) -> PyErr {
 
 /// The evaluation episode seeds `forage eval --seed SEED --episodes N` runs.
 #[pyfunction]
-fn eval_seeds(seed: u64, n: usize) -> Vec<u64> {
-    forage_env::episode::eval_seeds(seed, n)
+fn eval_seeds(seed: u64, n: usize) -> PyResult<Vec<u64>> {
+    if n > MAX_ELEMENTS {
+        return Err(err(format!(
+            "n = {n}: at most {MAX_ELEMENTS} seeds at once"
+        )));
+    }
+    Ok(forage_env::episode::eval_seeds(seed, n))
 }
 
 /// The seed of the episode after one of seed `seed` when an env is reset without a seed.

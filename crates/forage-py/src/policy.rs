@@ -6,7 +6,7 @@ use forage_env::task::foraging::{ACT_DIM, OBS_DIM};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-use crate::err;
+use crate::{err, MAX_ELEMENTS};
 
 /// A formation policy (the Rust half of `forage.Policy`).
 #[pyclass(module = "forage._forage")]
@@ -48,6 +48,15 @@ impl Policy {
                 })
                 .collect::<PyResult<_>>()?,
         };
+        // Mlp allocates its parameters at once: refuse an absurd size first.
+        match Mlp::checked_count_params(sizes) {
+            Some(n) if n <= MAX_ELEMENTS => {}
+            _ => {
+                return Err(err(format!(
+                    "layer sizes {sizes:?}: more than {MAX_ELEMENTS} parameters"
+                )))
+            }
+        }
         let mut mlp = Mlp::with_activations(sizes, &acts).map_err(err)?;
         match params {
             Some(p) => {

@@ -72,16 +72,31 @@ impl RobotEnv {
                 fuzzy.len()
             )));
         }
-        if control_periods == 0 {
-            return Err(err("control_periods = 0: expected at least 1"));
-        }
         // One step = `control_periods` control periods: the same task with a
         // shorter macro step, and the episode as long in seconds as the paper's.
         let t = &scenario.template;
-        let physics = control_periods * t.swarm.control_every();
+        let every = t.swarm.control_every();
+        let episode = scenario
+            .cfg
+            .task
+            .max_steps
+            .checked_mul(t.physics_per_macro())
+            .ok_or_else(|| {
+                err(format!(
+                    "max_steps = {}: too long an episode for the robot level",
+                    scenario.cfg.task.max_steps
+                ))
+            })?;
+        let most = episode.div_ceil(every);
+        if !(1..=most).contains(&control_periods) {
+            return Err(err(format!(
+                "control_periods = {control_periods}: expected 1 to {most} (a step is at most the whole episode)"
+            )));
+        }
+        let physics = control_periods * every;
         let mut task = scenario.cfg.task.clone();
         task.macro_step = physics as f64 * t.world.dt();
-        task.max_steps = (scenario.cfg.task.max_steps * t.physics_per_macro()).div_ceil(physics);
+        task.max_steps = episode.div_ceil(physics);
         let cfg = &scenario.cfg;
         let env = Foraging::new(&cfg.world, &cfg.swarm, &task).map_err(err)?;
         let driver = match formation_policy {

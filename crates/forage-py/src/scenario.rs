@@ -17,6 +17,50 @@ pub struct Scenario {
     pub(crate) template: Foraging,
 }
 
+/// Refuse a list where the config has a table: serde reads a struct from a JSON
+/// array field by field, so `{"task": [1]}` would silently set the first field.
+fn tables_are_tables(json: &str) -> Result<(), forage_env::EnvError> {
+    fn walk(
+        given: &serde_json::Value,
+        shape: &serde_json::Value,
+        at: &str,
+    ) -> Result<(), forage_env::EnvError> {
+        let serde_json::Value::Object(table) = shape else {
+            return Ok(());
+        };
+        let serde_json::Value::Object(given) = given else {
+            let what = if at.is_empty() { "config" } else { at };
+            let kind = match given {
+                serde_json::Value::Array(_) => "a list",
+                serde_json::Value::String(_) => "a string",
+                serde_json::Value::Number(_) => "a number",
+                serde_json::Value::Bool(_) => "a bool",
+                _ => "null",
+            };
+            return Err(forage_env::EnvError::Invalid(format!(
+                "config: {what} must be a table (a dict), not {kind}"
+            )));
+        };
+        for (k, v) in given {
+            if let Some(s) = table.get(k) {
+                let sub = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                walk(v, s, &sub)?;
+            }
+        }
+        Ok(())
+    }
+    // Not JSON, or unknown keys: Config::from_json_str reports those.
+    let Ok(given) = serde_json::from_str::<serde_json::Value>(json) else {
+        return Ok(());
+    };
+    let shape = serde_json::to_value(Config::default()).expect("a Config always serialises");
+    walk(&given, &shape, "")
+}
+
 /// `config` with the keyword overrides, the way `forage eval --config ... --robots ...` builds it.
 #[allow(clippy::too_many_arguments)]
 fn build(
@@ -28,7 +72,10 @@ fn build(
 ) -> Result<(Config, Foraging), forage_env::EnvError> {
     let mut cfg = match (config_path, config_json) {
         (Some(p), _) => Config::load(Path::new(p))?,
-        (None, Some(j)) => Config::from_json_str(j, "config")?,
+        (None, Some(j)) => {
+            tables_are_tables(j)?;
+            Config::from_json_str(j, "config")?
+        }
         (None, None) => Config::default(),
     };
     if let Some(r) = rules {

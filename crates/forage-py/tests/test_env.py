@@ -2,6 +2,7 @@
 and the same trajectories as `forage eval`."""
 import csv
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -171,3 +172,68 @@ def test_same_episodes_as_forage_eval(forage_bin, root, tmp_path):
         assert s["final_distance_cm"] == float(row["final_distance_cm"])
         assert s["return"] == float(row["return"])
         assert s["push_steps"] == int(row["push_steps"])
+
+
+def test_reset_options():
+    env = forage.ForagingEnv(max_steps=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.reset(seed=1, options={})
+        env.reset(seed=1, options=None)
+    with pytest.warns(UserWarning, match=r"reset options \['sed'\] ignored"):
+        obs, info = env.reset(seed=2, options={"sed": 7})
+    assert info["episode_seed"] == 2
+    with pytest.raises(TypeError, match="options must be a dict"):
+        env.reset(seed=1, options=[("seed", 1)])
+
+
+def test_config_dict_shapes_are_checked():
+    # serde would read a list as the table's fields in order; refuse it.
+    with pytest.raises(forage.ForageError, match=r"config: task must be a table \(a dict\), not a list"):
+        forage.ForagingEnv(config={"task": [1]})
+    with pytest.raises(forage.ForageError, match=r"config: world\.boxes must be a table \(a dict\), not a number"):
+        forage.ForagingEnv(config={"world": {"boxes": 3}})
+    with pytest.raises(forage.ForageError, match="config: Out of range float values"):
+        forage.ForagingEnv(config={"world": {"boxes": {"mass": float("nan")}}})
+    with pytest.raises(forage.ForageError, match="config: object .* is not a number"):
+        forage.ForagingEnv(config={"task": {"max_steps": object()}})
+    # numpy scalars are numbers; lists where the config has lists are fine.
+    env = forage.ForagingEnv(config={"task": {"max_steps": np.int64(9)}, "world": {"boxes": {"mass": np.float32(1.5)}}})
+    assert env.scenario.max_steps == 9 and "mass = 1.5" in env.scenario.to_toml()
+
+
+BAD_CALLS = {
+    "eval_seeds n too large": lambda: forage.eval_seeds(1, 10**12),
+    "policy too large": lambda: forage.Policy(sizes=(6, 10**7, 10**7, 3)),
+    "policy size overflow": lambda: forage.Policy(sizes=(6, 2**62, 2**62, 3)),
+    "render too wide": lambda: _rendered(forage.ForagingEnv(render_mode="rgb_array", render_width=100_000)),
+    "render zero width": lambda: _rendered(forage.ForagingEnv(render_mode="rgb_array", render_width=0)),
+    "negative seed": lambda: forage.ForagingEnv().reset(seed=-1),
+    "seed above 64 bits": lambda: forage.ForagingEnv().reset(seed=2**64),
+    "action of strings": lambda: _stepped(forage.ForagingEnv(), ["a", "b", "c"]),
+    "action None": lambda: _stepped(forage.ForagingEnv(), None),
+    "robots 1e30": lambda: forage.ForagingEnv(robots=1e30),
+    "engine empty": lambda: forage.ForagingEnv(engine=""),
+    "rules a directory": lambda: forage.ForagingEnv(rules="/"),
+    "policy file a directory": lambda: forage.Policy.load("/"),
+}
+
+
+def _rendered(env):
+    env.reset(seed=0)
+    return env.render()
+
+
+def _stepped(env, a):
+    env.reset(seed=0)
+    return env.step(a)
+
+
+@pytest.mark.parametrize("name", list(BAD_CALLS))
+def test_bad_calls_raise_exceptions_not_panics(name):
+    """Each raises an ordinary exception: a Rust panic would be pyo3's PanicException
+    (a BaseException, so it escapes pytest.raises(Exception)), and an allocation of
+    an absurd size would abort the interpreter."""
+    with pytest.raises(Exception) as e:
+        BAD_CALLS[name]()
+    assert type(e.value).__name__ != "PanicException"

@@ -89,3 +89,13 @@ def test_policy_trained_in_python_runs_in_forage_eval(forage_bin, tmp_path):
         forage.Policy(sizes=(6, 0, 3))
     with pytest.raises(forage.ForageError, match=r"params\[0\] = NaN"):
         forage.Policy(sizes=(6, 3), params=np.full(21, np.nan))
+
+
+def test_sizes_that_cannot_be_allocated_raise():
+    with pytest.raises(forage.ForageError, match=r"layer sizes \[6, 10000000, 3\]: more than 10000000 parameters"):
+        forage.Policy(sizes=(6, 10**7, 3))
+    with pytest.raises(forage.ForageError, match="more than 10000000 parameters"):
+        forage.Policy(sizes=(6, 2**62, 2**62, 3))
+    with pytest.raises(forage.ForageError, match="n = 1000000000000: at most 10000000 seeds"):
+        forage.eval_seeds(1, 10**12)
+    assert forage.eval_seeds(1, 3) == forage.eval_seeds(1, 5)[:3]

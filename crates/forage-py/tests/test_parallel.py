@@ -78,3 +78,20 @@ def test_bad_parallel_input_raises(tmp_path):
         ForagingParallelEnv(fuzzy_robots=[5])
     with pytest.raises(forage.ForageError, match="nope.json"):
         ForagingParallelEnv(fuzzy_robots=[0], formation_policy=tmp_path / "nope.json")
+
+
+def test_step_without_agents_and_bad_step_lengths_raise():
+    env = ForagingParallelEnv(max_steps=1)
+    with pytest.raises(forage.ForageError, match="step with no live agents: call reset"):
+        env.step({})
+    env.reset(seed=1)
+    while env.agents:
+        env.step({a: np.zeros(2) for a in env.agents})
+    with pytest.raises(forage.ForageError, match="step with no live agents"):
+        env.step({})
+    for bad in (0, 11, 2**63):  # 1 macro step of 2/3 s = 10 control periods
+        with pytest.raises(forage.ForageError, match=rf"control_periods = {bad}: expected 1 to 10 "):
+            ForagingParallelEnv(max_steps=1, control_periods=bad)
+    assert len(ForagingParallelEnv(max_steps=1, control_periods=10).reset(seed=0)[0]) == 3
+    with pytest.raises(forage.ForageError, match="too long an episode"):
+        ForagingParallelEnv(max_steps=1e30)

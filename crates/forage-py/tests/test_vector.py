@@ -1,6 +1,8 @@
 """ForagingVectorEnv: Gymnasium's vector conventions, equality with N single envs
 (through gymnasium's own SyncVectorEnv) in every autoreset mode, thread-count
 independence, and bad input."""
+import csv
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -8,6 +10,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import forage
 from forage.vector import ForagingVectorEnv
+from conftest import run_cli
 
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
 
@@ -120,3 +123,36 @@ def test_bad_vector_input_raises():
         v.step(np.zeros((3, 3)))
     with pytest.raises(forage.ForageError, match="num_envs = 0"):
         ForagingVectorEnv(0, autoreset_mode="next_step")
+    with pytest.raises(forage.ForageError, match="num_envs = 100000: expected 1 to 65536"):
+        ForagingVectorEnv(100_000, autoreset_mode="next_step")
+    with pytest.raises(forage.ForageError, match=r"threads = 5000: expected 0 \(one per core\) to 1024"):
+        ForagingVectorEnv(2, autoreset_mode="next_step", threads=5000)
+    with pytest.warns(UserWarning, match=r"reset options \['mask'\] ignored: this env's options are 'reset_mask'"):
+        v.reset(seed=0, options={"mask": np.ones(3, dtype=bool)})
+
+
+def test_same_episodes_as_forage_eval(forage_bin, root, tmp_path):
+    """The vector env, all episodes in one batch, reproduces `forage eval
+    --episodes-csv` exactly (the single env is compared with it in test_env.py)."""
+    out = tmp_path / "eps.csv"
+    run_cli(forage_bin, "eval", "--episodes", "6", "--seed", "5", "--episodes-csv", str(out))
+    rows = list(csv.DictReader(out.open()))
+    seeds = [int(r["seed"]) for r in rows]
+    assert seeds == forage.eval_seeds(5, 6)
+    policy = forage.Policy.load(root / "policies" / "paper.json")
+    v = ForagingVectorEnv(6, autoreset_mode="next_step", threads=2)
+    obs, _ = v.reset(seed=seeds)
+    stats = [None] * 6
+    live = np.ones(6, dtype=bool)
+    while live.any():
+        obs, _, term, trunc, info = v.step(policy.act(obs))
+        for i in np.flatnonzero(live & (term | trunc)):
+            stats[i] = {k: info["episode_stats"][k][i] for k in info["episode_stats"] if not k.startswith("_")}
+        live &= ~(term | trunc)
+    for s, row in zip(stats, rows):
+        assert s["seed"] == int(row["seed"])
+        assert s["steps"] == int(row["steps"])
+        assert bool(s["success"]) == (row["success"] == "true")
+        assert s["final_distance_cm"] == float(row["final_distance_cm"])
+        assert s["return"] == float(row["return"])
+    assert len({s["steps"] for s in stats}) > 1, "want episodes of different lengths in one batch"

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from typing import Any, Optional, Union
 
 import gymnasium as gym
@@ -59,7 +60,10 @@ def Scenario(
     field on an unknown key or an impossible value."""
     path = json_text = None
     if isinstance(config, dict):
-        json_text = json.dumps(config)
+        try:
+            json_text = json.dumps(config, allow_nan=False, default=_json_scalar)
+        except (TypeError, ValueError) as e:
+            raise ForageError(f"config: {e}") from None
     elif config is not None:
         path = os.fspath(config)
     return _forage.Scenario(
@@ -73,6 +77,27 @@ def Scenario(
         boxes=boxes,
         max_steps=max_steps,
     )
+
+
+def _json_scalar(x):
+    # numpy scalars (np.float64 is a float already; np.int64, np.bool_ are not).
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"{type(x).__name__} {x!r} is not a number, string, bool, list or dict")
+
+
+def _check_options(options: Optional[dict], allowed=()) -> None:
+    """Warn of reset options this env does not know: a misspelt one would otherwise
+    be ignored without a word (raising would break PettingZoo's API test, which
+    passes an arbitrary option)."""
+    if options is None:
+        return
+    if not isinstance(options, dict):
+        raise TypeError(f"options must be a dict or None, not {type(options).__name__}")
+    unknown = sorted(set(options) - set(allowed), key=str)
+    if unknown:
+        known = ", ".join(repr(k) for k in allowed) or "none"
+        warnings.warn(f"reset options {unknown} ignored: this env's options are {known}", stacklevel=3)
 
 
 def _scenario_of(scenario, kwargs) -> _forage.Scenario:
@@ -170,7 +195,9 @@ class ForagingEnv(gym.Env):
         self.episode_seed: Optional[int] = None
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
-        """Start an episode; ``seed`` is the episode seed (see the class doc)."""
+        """Start an episode; ``seed`` is the episode seed (see the class doc). There are
+        no ``options``: any key is ignored with a warning."""
+        _check_options(options)
         super().reset(seed=seed)
         if seed is None and not self._seeded:
             seed = int(self.np_random.integers(0, 2**63))

@@ -11,7 +11,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
-from . import _forage, _scenario_of, _stats, ConfigArg
+from . import _forage, _check_options, _scenario_of, _stats, ConfigArg
 
 
 class ForagingParallelEnv(ParallelEnv):
@@ -109,7 +109,8 @@ class ForagingParallelEnv(ParallelEnv):
         return {a: rows[k] for k, a in enumerate(self.possible_agents)}
 
     def reset(self, seed: Optional[int] = None, options: Optional[dict] = None):
-        """Start an episode (``seed``: the episode seed; None continues the chain)."""
+        """Start an episode (``seed``: the episode seed; None continues the chain; no ``options``)."""
+        _check_options(options)
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
         elif not self._seeded:
@@ -124,6 +125,8 @@ class ForagingParallelEnv(ParallelEnv):
 
     def step(self, actions: dict):
         """One step; ``actions`` maps every live agent to its (v_trans, v_rot)."""
+        if not self.agents:
+            raise _forage.ForageError("step with no live agents: call reset() first (before the first episode, or after one ended)")
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"no action for {missing}")
@@ -150,4 +153,4 @@ class ForagingParallelEnv(ParallelEnv):
         return self._core.state()
 
     def close(self):
-        pass
+        """Nothing to release: the Rust world is freed with the env."""

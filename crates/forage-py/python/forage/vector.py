@@ -8,7 +8,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from gymnasium.utils import seeding
 
-from . import _forage, _action_space, _observation_space, _scenario_of, _stats, ConfigArg
+from . import _forage, _action_space, _check_options, _observation_space, _scenario_of, _stats, ConfigArg
 
 _MODES = {
     AutoresetMode.NEXT_STEP: "next_step",
@@ -98,7 +98,9 @@ class ForagingVectorEnv(VectorEnv):
         seed: Union[int, Sequence[Optional[int]], None] = None,
         options: Optional[dict] = None,
     ):
-        """Reset every env (or those of ``options["reset_mask"]``); see the class doc for seeds."""
+        """Reset every env (or those of ``options["reset_mask"]``, the one option); see
+        the class doc for seeds."""
+        _check_options(options, ("reset_mask",))
         n = self.num_envs
         if isinstance(seed, (int, np.integer)):
             self._np_random, self._np_random_seed = seeding.np_random(int(seed))

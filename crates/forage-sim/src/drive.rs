@@ -118,19 +118,22 @@ pub fn wheel_forces(
 ///
 /// The torque is predicted first, to get the spin over the step: the body frame for
 /// the forces is the heading at mid-step, which is the direction of the exact chord
-/// of equation (1). Both engines call this, so they drive with the same model.
+/// of equation (1). Both engines call this, so they drive with the same model;
+/// `sin_cos` is the engine's (the library's on rapier, a cheaper one on the fast
+/// engine).
 pub fn body_forces(
     rc: &RobotConfig,
     dt: f64,
     (vl, vr): (f64, f64),
     (vx, vy, omega, theta): (f64, f64, f64, f64),
     integral: &mut DriveIntegral,
+    sin_cos: fn(f64) -> (f64, f64),
 ) -> (f64, f64, f64) {
     let (_, w_t) = wheels_to_twist(vl, vr, rc.wheel_base);
     let tau = rc.drive_time_constant.max(dt);
     let w_pred = omega + (w_t - omega) * (dt / tau);
     let phi = theta + 0.5 * w_pred * dt;
-    let (s, c) = phi.sin_cos();
+    let (s, c) = sin_cos(phi);
     let v_fwd = vx * c + vy * s;
     let v_lat = -vx * s + vy * c;
     let f = wheel_forces(rc, dt, vl, vr, v_fwd, v_lat, omega, integral);

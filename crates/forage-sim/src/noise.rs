@@ -1,16 +1,24 @@
 //! Noise models: the LiDAR beam mixture and multiplicative wheel-speed noise.
 //!
-//! All randomness comes from the world's seeded stream (see `World::reseed`), drawn
-//! in a fixed order, so one seed gives one trajectory.
+//! All randomness comes from the world's seeded streams (see `World::reseed`), drawn
+//! in a fixed order, so one seed gives one trajectory. The functions take any
+//! generator: the rapier engine draws from [`SimRng`], the fast engine from
+//! [`FastRng`] (see `World`).
 use crate::config::{ActuatorNoiseConfig, LidarNoiseConfig};
-use rand::RngExt;
+use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
 
-/// The seeded random stream every episode draws from.
+/// The seeded random stream of the rapier engine's episodes (ChaCha8), and the
+/// generator for commands in tests and benches.
 pub type SimRng = rand_chacha::ChaCha8Rng;
 
+/// The seeded random stream of the fast engine's episodes: xoshiro256++, about a
+/// third of ChaCha8's instructions per draw (the noise is ~600 draws per macro step).
+pub type FastRng = rand_xoshiro::Xoshiro256PlusPlus;
+
 /// One standard-normal draw.
-pub fn std_normal(rng: &mut SimRng) -> f64 {
+#[inline]
+pub fn std_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     StandardNormal.sample(rng)
 }
 
@@ -19,11 +27,12 @@ pub fn std_normal(rng: &mut SimRng) -> f64 {
 /// sigma_hit_rel·range), z_short an exponential short reading in [0, true range],
 /// z_max a max-range dropout, z_rand a uniform reading in [0, range_max]. The result
 /// is always in [0, range_max].
-pub fn lidar_reading(
+#[inline]
+pub fn lidar_reading<R: Rng + ?Sized>(
     cfg: &LidarNoiseConfig,
     true_range: f64,
     range_max: f64,
-    rng: &mut SimRng,
+    rng: &mut R,
 ) -> f64 {
     let u: f64 = rng.random();
     let z = if u < cfg.z_hit {
@@ -43,7 +52,7 @@ pub fn lidar_reading(
 }
 
 /// Per-wheel bias factors for one robot and episode: (b_l, b_r), each ~ N(0, std).
-pub fn wheel_bias(cfg: &ActuatorNoiseConfig, rng: &mut SimRng) -> (f64, f64) {
+pub fn wheel_bias<R: Rng + ?Sized>(cfg: &ActuatorNoiseConfig, rng: &mut R) -> (f64, f64) {
     if !cfg.enabled {
         return (0.0, 0.0);
     }
@@ -56,11 +65,12 @@ pub fn wheel_bias(cfg: &ActuatorNoiseConfig, rng: &mut SimRng) -> (f64, f64) {
 /// The wheel speeds a robot actually gets this step: command · (1 + bias) · (1 + ε),
 /// ε ~ N(0, wheel_noise_std) per wheel. Always draws two normals when enabled, so the
 /// stream does not depend on the commands.
-pub fn noisy_wheels(
+#[inline]
+pub fn noisy_wheels<R: Rng + ?Sized>(
     cfg: &ActuatorNoiseConfig,
     cmd: (f64, f64),
     bias: (f64, f64),
-    rng: &mut SimRng,
+    rng: &mut R,
 ) -> (f64, f64) {
     if !cfg.enabled {
         return cmd;

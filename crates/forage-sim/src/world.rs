@@ -12,7 +12,7 @@ use crate::config::{PhysicsEngine, WorldConfig};
 use crate::drive::{self, command_to_wheels};
 use crate::fast::FastWorld;
 use crate::lidar::beam_offsets;
-use crate::noise::{self, SimRng};
+use crate::noise::{self, FastRng, SimRng};
 use crate::rapier::RapierWorld;
 use crate::snapshot::{BoxShot, RobotShot, Snapshot};
 use rand::SeedableRng;
@@ -95,19 +95,56 @@ pub struct World {
     robots: Vec<Robot>,
     boxes: Vec<BoxBody>,
     beams: Vec<f64>,
-    /// Wheel biases and per-step wheel noise (stream 0 of the episode seed).
-    rng: SimRng,
-    /// LiDAR noise (stream 1 of the episode seed): extra scans never change motion.
-    lidar_rng: SimRng,
+    streams: Streams,
     time: f64,
     steps: u64,
 }
 
-/// Stream `stream` of the episode seed `seed`.
-fn episode_stream(seed: u64, stream: u64) -> SimRng {
-    let mut r = SimRng::seed_from_u64(seed);
-    r.set_stream(stream);
-    r
+/// An episode's two random streams, both from its seed: `motion` (wheel biases and
+/// per-step wheel noise) and `lidar` (LiDAR noise: extra scans never change
+/// motion). The rapier engine keeps ChaCha8 (streams 0 and 1), the generator its
+/// published results were measured with; the fast engine draws from xoshiro256++
+/// (the LiDAR stream 2¹²⁸ draws further on), a third of the instructions per draw.
+#[derive(Clone)]
+#[allow(clippy::large_enum_variant)] // one per world; a box would cost a pointer chase per draw
+enum Streams {
+    ChaCha { motion: SimRng, lidar: SimRng },
+    Xoshiro { motion: FastRng, lidar: FastRng },
+}
+
+impl Streams {
+    fn new(engine: PhysicsEngine, seed: u64) -> Streams {
+        match engine {
+            PhysicsEngine::Rapier => {
+                let stream = |k| {
+                    let mut r = SimRng::seed_from_u64(seed);
+                    r.set_stream(k);
+                    r
+                };
+                Streams::ChaCha {
+                    motion: stream(0),
+                    lidar: stream(1),
+                }
+            }
+            PhysicsEngine::Fast => {
+                let motion = FastRng::seed_from_u64(seed);
+                let mut lidar = motion.clone();
+                lidar.jump();
+                Streams::Xoshiro { motion, lidar }
+            }
+        }
+    }
+}
+
+/// Runs `$body` with `$r` bound to stream `$field` of `$streams`, whichever
+/// generator it is (one `match`, outside the draws).
+macro_rules! with_stream {
+    ($streams:expr, $field:ident, $r:ident => $body:expr) => {
+        match &mut $streams {
+            Streams::ChaCha { $field: $r, .. } => $body,
+            Streams::Xoshiro { $field: $r, .. } => $body,
+        }
+    };
 }
 
 /// The four walls as boxes (centre x, centre y, half-extent x, half-extent y): their
@@ -170,8 +207,7 @@ impl World {
             robots: Vec::new(),
             boxes: Vec::new(),
             beams: beam_offsets(&cfg.lidar),
-            rng: episode_stream(0, 0),
-            lidar_rng: episode_stream(0, 1),
+            streams: Streams::new(cfg.physics.engine, 0),
             time: 0.0,
             steps: 0,
         }
@@ -190,7 +226,8 @@ impl World {
     pub fn add_robot(&mut self, pose: Pose) -> RobotId {
         let (r, m) = (self.cfg.robot.radius, self.cfg.robot.mass);
         on_engine!(mut self, e => e.add_robot(pose, r, m));
-        let bias = noise::wheel_bias(&self.cfg.noise.actuator, &mut self.rng);
+        let an = &self.cfg.noise.actuator;
+        let bias = with_stream!(self.streams, motion, g => noise::wheel_bias(an, g));
         self.robots.push(Robot {
             wheels: (0.0, 0.0),
             bias,
@@ -232,10 +269,10 @@ impl World {
     /// wheel bias come from `seed` only. Actuator and LiDAR noise use separate
     /// streams, so how often robots scan never changes how they move.
     pub fn reseed(&mut self, seed: u64) {
-        self.rng = episode_stream(seed, 0);
-        self.lidar_rng = episode_stream(seed, 1);
-        for i in 0..self.robots.len() {
-            self.robots[i].bias = noise::wheel_bias(&self.cfg.noise.actuator, &mut self.rng);
+        self.streams = Streams::new(self.engine(), seed);
+        let an = &self.cfg.noise.actuator;
+        for r in &mut self.robots {
+            r.bias = with_stream!(self.streams, motion, g => noise::wheel_bias(an, g));
         }
     }
 
@@ -269,12 +306,16 @@ impl World {
         let dt = self.cfg.physics.dt;
         let rc = &self.cfg.robot;
         let an = &self.cfg.noise.actuator;
+        let sin_cos = match self.engine {
+            Engine::Rapier(_) => f64::sin_cos,
+            Engine::Fast(_) => crate::fast::sin_cos,
+        };
         for (i, r) in self.robots.iter_mut().enumerate() {
-            let wheels = noise::noisy_wheels(an, r.wheels, r.bias, &mut self.rng);
+            let wheels = with_stream!(self.streams, motion, g => noise::noisy_wheels(an, r.wheels, r.bias, g));
             let Some(state) = on_engine!(self, e => e.robot_state(i)) else {
                 continue;
             };
-            let (fx, fy, t) = drive::body_forces(rc, dt, wheels, state, &mut r.integral);
+            let (fx, fy, t) = drive::body_forces(rc, dt, wheels, state, &mut r.integral, sin_cos);
             on_engine!(mut self, e => e.set_robot_force(i, fx, fy, t));
         }
         for (k, bx) in self.boxes.iter().enumerate() {
@@ -323,9 +364,12 @@ impl World {
         let ln = &self.cfg.noise.lidar;
         if ln.enabled {
             let range = self.cfg.lidar.range_max;
-            for o in out.iter_mut().take(self.beams.len()) {
-                *o = noise::lidar_reading(ln, *o, range, &mut self.lidar_rng);
-            }
+            let n = self.beams.len();
+            with_stream!(self.streams, lidar, g => {
+                for o in out.iter_mut().take(n) {
+                    *o = noise::lidar_reading(ln, *o, range, g);
+                }
+            });
         }
     }
 

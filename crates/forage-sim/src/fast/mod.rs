@@ -14,7 +14,8 @@
 //! substeps each integrate the velocities (the explicit forces set by
 //! [`crate::World`]), apply the warm start, solve the contacts with a soft
 //! (spring–damper) bias, integrate the positions and relax without bias; after the
-//! substeps a restitution pass. The softness, the largest corrective speed and the
+//! substeps a restitution pass. Bodies that no contact touches in a step take the
+//! substeps' motion in closed form instead (the same symplectic Euler, summed). The softness, the largest corrective speed and the
 //! speculative margin are rapier's defaults at `length_unit = 0.1` (what the rapier
 //! engine runs with): contacts 30 Hz (60 Hz against walls), damping ratio 10, at
 //! most 0.3 m/s of push-out, contacts from 2 mm apart. Friction is Coulomb, solved
@@ -25,6 +26,9 @@
 //! lists have grown to the scene; one thread, a fixed order: deterministic.
 pub(crate) mod contact;
 pub(crate) mod lidar;
+mod trig;
+
+pub(crate) use trig::sin_cos;
 
 use crate::config::WorldConfig;
 use crate::world::Pose;
@@ -85,6 +89,9 @@ pub(crate) struct Body {
     /// Radius of the bounding circle (m).
     pub bound: f64,
     pub enabled: bool,
+    /// In at least one contact this step (solved by substeps; else integrated in
+    /// closed form).
+    touched: bool,
     fx: f64,
     fy: f64,
     torque: f64,
@@ -297,7 +304,7 @@ impl FastWorld {
 
     fn add(&mut self, pose: Pose, shape: Shape, mass: f64, inertia: f64, bound: f64) -> u32 {
         let th = wrap(pose.theta);
-        let (s, c) = th.sin_cos();
+        let (s, c) = sin_cos(th);
         self.bodies.push(Body {
             x: pose.x,
             y: pose.y,
@@ -312,6 +319,7 @@ impl FastWorld {
             shape,
             bound,
             enabled: true,
+            touched: false,
             fx: 0.0,
             fy: 0.0,
             torque: 0.0,
@@ -361,7 +369,7 @@ impl FastWorld {
         b.x = pose.x;
         b.y = pose.y;
         b.th = wrap(pose.theta);
-        (b.s, b.c) = b.th.sin_cos();
+        (b.s, b.c) = sin_cos(b.th);
         b.vx = 0.0;
         b.vy = 0.0;
         b.w = 0.0;
@@ -447,7 +455,7 @@ impl FastWorld {
         let own = self.robots[i] as usize;
         let me = &self.bodies[own];
         let (ox, oy) = (me.x, me.y);
-        let (s, c) = me.th.sin_cos();
+        let (s, c) = sin_cos(me.th);
         let Walls { hw, hh } = self.walls;
         let n = out.len().min(self.beams.len()).min(MAX_BEAMS);
         let mut dirs = [(0.0, 0.0); MAX_BEAMS];
@@ -495,57 +503,80 @@ impl FastWorld {
         let n = self.bodies.len();
         let mut cursor = 0;
         let mut manifold = Manifold::default();
+        let Walls { hw, hh } = self.walls;
         for i in 0..n {
-            if !self.bodies[i].enabled {
+            let (xi, yi, reach_i, enabled) = {
+                let b = &self.bodies[i];
+                (b.x, b.y, b.bound + MARGIN, b.enabled)
+            };
+            if !enabled {
                 continue;
             }
-            // A body clear of every wall by its bounding radius skips the wall tests.
-            let bi = self.bodies[i];
-            let reach = bi.bound + MARGIN;
-            let near_wall =
-                bi.x.abs() + reach > self.walls.hw || bi.y.abs() + reach > self.walls.hh;
-            for j in i + 1..n + 4 {
-                let slot = if j < n {
-                    i * n + j
+            // The broad phase: bodies whose bounding circles (plus the margin)
+            // overlap, walls the body's circle reaches (in the walls' order: +y, −y,
+            // +x, −x). A pair outside it starts afresh.
+            for j in i + 1..n {
+                let bj = &self.bodies[j];
+                let (dx, dy) = (bj.x - xi, bj.y - yi);
+                let reach = reach_i + bj.bound;
+                let slot = i * n + j;
+                if bj.enabled && dx * dx + dy * dy <= reach * reach {
+                    self.pair_contacts(i, j, slot, &mut cursor, &mut manifold);
                 } else {
-                    n * n + 4 * i + (j - n)
-                };
-                // The broad phase: bodies whose bounding circles (plus the margin)
-                // overlap, walls near the body. A pair outside it starts afresh.
-                let near = if j < n {
-                    let bj = &self.bodies[j];
-                    let (dx, dy) = (bj.x - bi.x, bj.y - bi.y);
-                    let reach = bi.bound + bj.bound + MARGIN;
-                    bj.enabled && dx * dx + dy * dy <= reach * reach
-                } else {
-                    near_wall
-                };
-                if !near {
                     self.pairs[slot].valid = false;
-                    continue;
-                }
-                let (a, b, _) = self.pair_ids(i, j, n, slot);
-                if !self.recyclable(a, b, slot) {
-                    self.full_update(i, j, n, slot, &mut manifold);
-                }
-                let (a, b, pair) = self.pair_ids(i, j, n, slot);
-                let st = self.pairs[slot];
-                for f in &st.pts[..st.n] {
-                    let key = pair | f.feature as u64;
-                    let mut c = self.prepare_frozen(a, b, f, &st);
-                    c.key = key;
-                    while cursor < self.old.len() && self.old[cursor].key < key {
-                        cursor += 1;
-                    }
-                    if cursor < self.old.len() && self.old[cursor].key == key {
-                        c.normal_impulse = self.old[cursor].normal_impulse;
-                        c.tangent_impulse = self.old[cursor].tangent_impulse;
-                    } else if self.restitution > 0.0 {
-                        c.restitution_seed = self.restitution * self.approach(&c).min(0.0);
-                    }
-                    self.contacts.push(c);
                 }
             }
+            let near = [
+                yi + reach_i > hh,
+                reach_i - yi > hh,
+                xi + reach_i > hw,
+                reach_i - xi > hw,
+            ];
+            for (k, near) in near.into_iter().enumerate() {
+                let slot = n * n + 4 * i + k;
+                if near {
+                    self.pair_contacts(i, n + k, slot, &mut cursor, &mut manifold);
+                } else {
+                    self.pairs[slot].valid = false;
+                }
+            }
+        }
+    }
+
+    /// Pair (i, j)'s contacts (j ≥ body count: wall j − n) this step, recycled or
+    /// made afresh, warm-started from `self.old` (merged from `cursor` on: keys
+    /// ascend) and appended to `self.contacts`.
+    fn pair_contacts(
+        &mut self,
+        i: usize,
+        j: usize,
+        slot: usize,
+        cursor: &mut usize,
+        manifold: &mut Manifold,
+    ) {
+        let n = self.bodies.len();
+        let (a, b, _) = self.pair_ids(i, j, n, slot);
+        if !self.recyclable(a, b, slot) {
+            self.full_update(i, j, n, slot, manifold);
+        }
+        let (a, b, pair) = self.pair_ids(i, j, n, slot);
+        for k in 0..self.pairs[slot].n {
+            let st = &self.pairs[slot];
+            let f = &st.pts[k];
+            let key = pair | f.feature as u64;
+            let mut c = self.prepare_frozen(a, b, f, st);
+            c.key = key;
+            let old = &self.old;
+            while *cursor < old.len() && old[*cursor].key < key {
+                *cursor += 1;
+            }
+            if *cursor < old.len() && old[*cursor].key == key {
+                c.normal_impulse = old[*cursor].normal_impulse;
+                c.tangent_impulse = old[*cursor].tangent_impulse;
+            } else if self.restitution > 0.0 {
+                c.restitution_seed = self.restitution * self.approach(&c).min(0.0);
+            }
+            self.contacts.push(c);
         }
     }
 
@@ -729,18 +760,59 @@ impl FastWorld {
     pub(crate) fn step(&mut self) {
         for b in &mut self.bodies {
             (b.x0, b.y0, b.th0, b.qc, b.qs) = (b.x, b.y, b.th, 1.0, 0.0);
+            b.touched = false;
         }
         self.collide();
-        let h = self.dt / self.substeps as f64;
+        for k in 0..self.contacts.len() {
+            let c = &self.contacts[k];
+            let (a, b, is_static) = (c.a as usize, c.b as usize, c.is_static);
+            self.bodies[a].touched = true;
+            if !is_static {
+                self.bodies[b].touched = true;
+            }
+        }
+        let n = self.substeps as f64;
+        let h = self.dt / n;
+        // A body no contact touches moves under its constant forces alone: the
+        // substeps' symplectic Euler in closed form (v_k = v₀ + k·h·a,
+        // x_n = x₀ + n·h·v₀ + h²·a·n(n+1)/2), the same motion in a few operations.
+        let (t, q) = (self.dt, h * h * n * (n + 1.0) / 2.0);
+        for b in self.bodies.iter_mut().filter(|b| b.enabled && !b.touched) {
+            let (ax, ay, al) = (b.fx * b.inv_m, b.fy * b.inv_m, b.torque * b.inv_i);
+            b.x += t * b.vx + q * ax;
+            b.y += t * b.vy + q * ay;
+            b.th += t * b.w + q * al;
+            b.vx += t * ax;
+            b.vy += t * ay;
+            b.w += t * al;
+        }
+        if !self.contacts.is_empty() {
+            self.solve_contacts(h);
+        }
+        if self.restitution > 0.0 {
+            self.apply_restitution();
+        }
+        for b in &mut self.bodies {
+            b.th = wrap(b.th);
+            // Discs need no orientation in contacts; a scan takes its own sin_cos.
+            if let Shape::Square(_) = b.shape {
+                (b.s, b.c) = sin_cos(b.th);
+            }
+        }
+    }
+
+    /// The substeps for the bodies in contact: integrate the velocities, warm
+    /// start, solve with bias, integrate the positions, relax.
+    fn solve_contacts(&mut self, h: f64) {
         for _ in 0..self.substeps {
-            for b in self.bodies.iter_mut().filter(|b| b.enabled) {
+            for b in self.bodies.iter_mut().filter(|b| b.enabled && b.touched) {
                 b.vx += h * b.fx * b.inv_m;
                 b.vy += h * b.fy * b.inv_m;
                 b.w += h * b.torque * b.inv_i;
             }
             self.warm_start();
             self.solve(h, true);
-            for b in self.bodies.iter_mut().filter(|b| b.enabled) {
+            for b in self.bodies.iter_mut().filter(|b| b.enabled && b.touched) {
                 b.x += h * b.vx;
                 b.y += h * b.vy;
                 b.th += h * b.w;
@@ -752,16 +824,6 @@ impl FastWorld {
                 b.qs = d * (1.0 - d2 / 6.0);
             }
             self.solve(h, false);
-        }
-        if self.restitution > 0.0 {
-            self.apply_restitution();
-        }
-        for b in &mut self.bodies {
-            b.th = wrap(b.th);
-            // Discs need no orientation in contacts; a scan takes its own sin_cos.
-            if let Shape::Square(_) = b.shape {
-                (b.s, b.c) = b.th.sin_cos();
-            }
         }
     }
 

@@ -35,7 +35,7 @@ def main() -> None:
     model.save(f"{a.out}/ppo")
 
     env = gym.make("forage/Foraging-v0", engine=a.engine)
-    wins = 0
+    wins, rets, reached = 0, [], 0
     for s in forage.eval_seeds(1, a.eval_episodes):
         obs, _ = env.reset(seed=s)
         done = False
@@ -43,9 +43,13 @@ def main() -> None:
             act, _ = model.predict(obs, deterministic=True)
             obs, r, term, trunc, info = env.step(np.asarray(act, dtype=np.float64))
             done = term or trunc
-        wins += info["episode_stats"]["success"]
-    print(f"success {wins} / {a.eval_episodes} on the first episodes of `forage eval --seed 1`")
-
+        st = info["episode_stats"]
+        wins += st["success"]
+        rets.append(st["return"])
+        reached += st["reached_box_step"] >= 0
+    print(f"on the first {a.eval_episodes} episodes of `forage eval --seed 1 --engine {a.engine}`: "
+          f"success {wins} / {a.eval_episodes}, mean return {np.mean(rets):.1f}, "
+          f"reached the box {reached} / {a.eval_episodes}")
 
 if __name__ == "__main__":
     main()

@@ -10,7 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import forage
-from conftest import run_cli
+from conftest import read_png, run_cli
 
 
 def test_check_env_passes():
@@ -72,6 +72,28 @@ def test_render_rgb_array():
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[1] == 200 and frame.shape[2] == 3
     # Arena, nest, robots and box in several colours, not a blank image.
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 10
+
+
+def test_render_is_the_cli_renderers_frame(forage_bin, root, tmp_path):
+    """rgb_array is the picture `forage render` draws of the same episode at the same
+    step, pixel for pixel, except the CLI's caption in the top-left corner."""
+    run_cli(forage_bin, "render", "--policy", "policies/paper.json", "--steps", "20", "--seed", "1",
+            "--snapshots", "1", "--no-gif", "--out", str(tmp_path))
+    snaps = sorted(tmp_path.glob("snapshot_*.png"))
+    assert [p.name for p in snaps] == ["snapshot_020.png"]
+    cli = read_png(snaps[0])
+    env = forage.ForagingEnv(max_steps=20, render_mode="rgb_array", render_width=cli.shape[1])
+    policy = forage.Policy.load(root / "policies" / "paper.json")
+    obs, _ = env.reset(seed=forage.eval_seeds(1, 1)[0])
+    for _ in range(20):
+        obs, *_ = env.step(policy.act(obs))
+    frame = env.render()
+    assert frame.shape == cli.shape
+    differ = (frame != cli).any(axis=2)
+    ys, xs = np.nonzero(differ)
+    # The caption (one line of text) is the only difference.
+    assert differ.any() and ys.max() < 30 and xs.max() < 300, (ys.max(), xs.max())
+    np.testing.assert_array_equal(frame[30:], cli[30:])
 
 
 def test_config_path_dict_and_overrides_agree(root):

@@ -156,3 +156,25 @@ def test_same_episodes_as_forage_eval(forage_bin, root, tmp_path):
         assert s["final_distance_cm"] == float(row["final_distance_cm"])
         assert s["return"] == float(row["return"])
     assert len({s["steps"] for s in stats}) > 1, "want episodes of different lengths in one batch"
+
+
+def test_gymnasium_vector_wrappers_accept_it():
+    """Gymnasium ships no checker for vector envs; its own vector wrappers are the
+    next best check of the VectorEnv contract (spaces, infos, autoreset metadata).
+    RecordEpisodeStatistics must count the same returns as the env's own stats."""
+    from gymnasium.wrappers.vector import ClipAction, NormalizeObservation, RecordEpisodeStatistics
+
+    v = RecordEpisodeStatistics(NormalizeObservation(ClipAction(
+        ForagingVectorEnv(3, autoreset_mode="next_step", max_steps=4))))
+    obs, _ = v.reset(seed=2)
+    assert obs.shape == (3, 6)
+    rng = np.random.default_rng(3)
+    seen = 0
+    for _ in range(5):
+        obs, rew, term, trunc, info = v.step(rng.uniform(-2, 2, size=(3, 3)))
+        if "episode" in info:
+            m = info["_episode"]
+            np.testing.assert_allclose(info["episode"]["r"][m], info["episode_stats"]["return"][m])
+            assert list(info["episode"]["l"][m]) == [4] * int(m.sum())
+            seen += int(m.sum())
+    assert seen == 3

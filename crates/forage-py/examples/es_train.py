@@ -16,8 +16,8 @@ forage JSON, which `forage eval --policy` runs:
 Defaults: a 6 → 16 tanh → 3 network (163 parameters), population 32, 2 episodes of
 the paper's 700 macro steps per candidate, 100 generations, the fast engine: about
 6 minutes on 2 busy cores. What it learns in that budget is to bring the swarm to
-the box (0 → 100 % of held-out episodes), not yet to push it home: see
-docs/PYTHON.md for the measured run.
+the box (from never to 66–100 % of held-out episodes), not yet to push it home:
+see docs/PYTHON.md for the measured runs.
 """
 from __future__ import annotations
 

@@ -6,6 +6,7 @@ use clap::Args;
 
 use crate::progress::with_threads;
 use crate::train::sessions::select_sessions;
+use crate::train::team::with_team;
 
 /// Arguments of `forage select`.
 #[derive(Args, Debug)]
@@ -20,12 +21,26 @@ pub struct SelectArgs {
 /// Run `forage select`.
 pub fn run(a: SelectArgs) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
-    let outcome = with_threads(a.threads, || select_sessions(&a.run_dir))??;
+    with_team(|team| {
+        let outcome = with_threads(a.threads, || select_sessions(team, &a.run_dir))??;
+        if team.is_root() {
+            print(&a, &outcome, t0)?;
+        }
+        Ok(())
+    })
+}
+
+/// What `forage select` prints (rank 0).
+fn print(
+    a: &SelectArgs,
+    outcome: &crate::train::sessions::SessionsOutcome,
+    t0: std::time::Instant,
+) -> anyhow::Result<()> {
     let episodes =
         crate::train::cmaes::read_options(&crate::train::sessions::session_dir(&a.run_dir, 1))?
             .final_episodes;
     println!("run folder      {}", a.run_dir.display());
-    super::train::print_outcome(&a.run_dir, &outcome, episodes);
+    super::train::print_outcome(&a.run_dir, outcome, episodes);
     println!("selection       {:.1} s wall", t0.elapsed().as_secs_f64());
     println!(
         "evaluate with   forage eval --policy {}",

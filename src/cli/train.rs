@@ -8,8 +8,9 @@ use super::common::SettingArgs;
 use crate::progress::{progress, with_threads};
 use crate::train::cmaes::Covariance;
 use crate::train::sessions::{
-    session_dir, train_session, train_sessions, SessionsOutcome, DEFAULT_SESSIONS,
+    session_dir, train_session, train_sessions_on, SessionsOutcome, DEFAULT_SESSIONS,
 };
+use crate::train::team::{with_team, Team};
 use crate::train::{EsParams, PpoTrainOptions, Strategy, TrainOptions, DEFAULT_ITERATIONS};
 
 /// The CMA-ES defaults, the one place they are written (`TrainOptions::default`).
@@ -228,16 +229,28 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         1
     };
     let sessions = a.sessions.unwrap_or(default_sessions);
+    with_team(|team| run_es(team, &a, &cfg, &opts, sessions))
+}
+
+/// `forage train` with an evolution strategy, on the ranks of `team` (rank 0 prints).
+fn run_es(
+    team: &dyn Team,
+    a: &TrainArgs,
+    cfg: &crate::config::Config,
+    opts: &TrainOptions,
+    sessions: usize,
+) -> anyhow::Result<()> {
     if let Some(k) = a.session {
-        return run_one_session(&a, &cfg, &opts, sessions, k);
+        return run_one_session(team, a, cfg, opts, sessions, k);
     }
     let total = (sessions * a.iterations) as u64;
-    let pb = progress(total, "train");
+    let pb = bar(team, total, "train");
     let t0 = std::time::Instant::now();
     let outcome = with_threads(a.threads, || {
-        train_sessions(
-            &cfg,
-            &opts,
+        train_sessions_on(
+            team,
+            cfg,
+            opts,
             sessions,
             &a.out,
             a.resume,
@@ -253,7 +266,11 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         )
     })??;
     pb.finish_and_clear();
+    if !team.is_root() {
+        return Ok(());
+    }
     println!("run folder      {}", a.out.display());
+    print_ranks(team, a.threads);
     println!("iterations      {} per session", a.iterations);
     if outcome.scores.is_empty() {
         print_final_pick(&a.out, a.final_episodes)?;
@@ -266,6 +283,27 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         a.out.join("best.json").display()
     );
     Ok(())
+}
+
+/// A progress bar on rank 0, hidden on the others.
+fn bar(team: &dyn Team, len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = progress(len, what);
+    if !team.is_root() {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    pb
+}
+
+/// How the run was spread, when over more than one process.
+fn print_ranks(team: &dyn Team, threads: usize) {
+    if team.size() > 1 {
+        let t = if threads == 0 {
+            "all cores".to_string()
+        } else {
+            format!("{threads} thread(s)")
+        };
+        println!("ranks           {} MPI processes, {t} each", team.size());
+    }
 }
 
 /// The re-validation line of a single run folder, if it ran one.
@@ -310,16 +348,18 @@ pub fn print_outcome(out: &Path, outcome: &SessionsOutcome, final_episodes: usiz
 
 /// `forage train --session K`: one session of a multi-session run.
 fn run_one_session(
+    team: &dyn Team,
     a: &TrainArgs,
     cfg: &crate::config::Config,
     opts: &TrainOptions,
     sessions: usize,
     k: usize,
 ) -> anyhow::Result<()> {
-    let pb = progress(a.iterations as u64, &format!("train session {k}"));
+    let pb = bar(team, a.iterations as u64, &format!("train session {k}"));
     let t0 = std::time::Instant::now();
     with_threads(a.threads, || {
         train_session(
+            team,
             cfg,
             opts,
             sessions,
@@ -338,8 +378,12 @@ fn run_one_session(
         )
     })??;
     pb.finish_and_clear();
+    if !team.is_root() {
+        return Ok(());
+    }
     let dir = session_dir(&a.out, k);
     println!("run folder      {}", dir.display());
+    print_ranks(team, a.threads);
     println!("iterations      {}", a.iterations);
     print_final_pick(&dir, a.final_episodes)?;
     println!("this session    {:.1} s wall", t0.elapsed().as_secs_f64());
@@ -435,6 +479,12 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
     if a.randomize.is_some() {
         anyhow::bail!("--randomize is CMA-ES only: PPO trains on the one setting of --config");
     }
+    with_team(|team| {
+        if team.size() > 1 {
+            anyhow::bail!("--algo ppo trains on one process: run it without mpirun");
+        }
+        Ok(())
+    })?;
     let cfg = a.setting.config()?;
     let p = &a.ppo;
     let d = PpoTrainOptions::default();

@@ -19,7 +19,8 @@ use super::run::{
     check_resumable, mean_or, wall_seconds, write_atomic, write_csv, write_log, LogRow, RunDir,
     GIT_COMMIT,
 };
-use super::score::{better_validation, score, score_each, success_and_return};
+use super::score::{better_validation, score_each_on, score_on, success_and_return};
+use super::team::{agree, hash_f64s, Solo, Team};
 use crate::config::Config;
 use crate::episode::{episode_seed, SeedDomain};
 use crate::learn::cmaes::{CmaEs, CmaMode, CmaOptions};
@@ -575,13 +576,36 @@ pub fn train(
     resume: bool,
     on_iter: OnIteration,
 ) -> anyhow::Result<Vec<LogRow>> {
+    train_on(&Solo, cfg, opts, out, resume, on_iter)
+}
+
+/// [`train`] on the ranks of `team` (every rank calls it with the same
+/// arguments): each generation's and validation's episodes are split between
+/// the ranks and their results gathered, every rank runs the same optimiser
+/// (checked after every generation), and rank 0 alone writes the run folder.
+/// The result is the one-process run's, bit for bit, for any number of
+/// ranks, and a run killed on one number of ranks resumes on any other. On
+/// resume every rank reads the checkpoint, so `out` must be on a file system
+/// they all see.
+pub fn train_on(
+    team: &dyn Team,
+    cfg: &Config,
+    opts: &TrainOptions,
+    out: &Path,
+    resume: bool,
+    on_iter: OnIteration,
+) -> anyhow::Result<Vec<LogRow>> {
+    let root = team.is_root();
     if opts.iterations == 0 {
         bail!("--iterations 0: a run needs at least one iteration to have a policy to ship");
     }
     let run = RunDir {
         dir: out.to_path_buf(),
     };
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
+    if root {
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("cannot create `{}`", out.display()))?;
+    }
     if opts.algo != Strategy::Cmaes && opts.cma != Covariance::Full {
         bail!(
             "the covariance (--cma) is CMA-ES's: it does not apply to {}",
@@ -599,6 +623,8 @@ pub fn train(
         } == *opts;
         check_resumable(out, same, &stored, cfg)?;
         let prog = read_progress(out)?;
+        // Every rank must start from the same checkpoint (one call in each branch).
+        agree(team, prog.iterations_done as u64 + 1, "the iterations done")?;
         if prog.checkpoints_removed {
             if prog.iterations_done >= opts.iterations {
                 // Finished: every file of the run is in place; nothing to do.
@@ -617,17 +643,20 @@ pub fn train(
         let es = Search::load(opts.algo, &run.path(&prog.cma_file))?;
         (es, prog)
     } else {
-        if resume {
+        agree(team, 0, "the iterations done")?;
+        if resume && root {
             eprintln!(
                 "note: no checkpoint in {}, starting a new run",
                 out.display()
             );
         }
-        write_atomic(&run.path("config.toml"), cfg.to_toml().as_bytes())?;
-        write_atomic(
-            &run.path("train.json"),
-            serde_json::to_string_pretty(opts)?.as_bytes(),
-        )?;
+        if root {
+            write_atomic(&run.path("config.toml"), cfg.to_toml().as_bytes())?;
+            write_atomic(
+                &run.path("train.json"),
+                serde_json::to_string_pretty(opts)?.as_bytes(),
+            )?;
+        }
         let mut mlp = Mlp::new(&sizes);
         mlp.init(opts.seed);
         if let Some(path) = &opts.init {
@@ -645,7 +674,14 @@ pub fn train(
         (es, Progress::fresh(mlp.flat().to_vec()))
     };
     let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
-    write_log(&run, &prog.log)?;
+    agree(
+        team,
+        hash_f64s(es.mean()),
+        "the optimiser's mean at the start",
+    )?;
+    if root {
+        write_log(&run, &prog.log)?;
+    }
     let steps_done = |log: &[LogRow]| log.iter().map(|r| r.sim_steps).sum::<u64>();
     while prog.iterations_done < opts.iterations
         && (opts.max_sim_steps == 0 || steps_done(&prog.log) < opts.max_sim_steps)
@@ -662,13 +698,18 @@ pub fn train(
                     .collect()
             })
             .collect();
-        let stats = score_each(&envs, &sizes, &cands, &seeds);
+        let stats = score_each_on(team, &envs, &sizes, &cands, &seeds)?;
         let returns: Vec<f64> = stats
             .iter()
             .map(|eps| mean(eps.iter().map(|s| s.ret)))
             .collect();
         let fitness: Vec<f64> = returns.iter().map(|r| -r).collect();
         es.tell(&fitness)?;
+        agree(
+            team,
+            hash_f64s(es.mean()),
+            &format!("the optimiser's mean after generation {it}"),
+        )?;
         let (bi, &br) = returns
             .iter()
             .enumerate()
@@ -678,7 +719,9 @@ pub fn train(
             prog.best_fitness = br;
             prog.best_params = cands[bi].clone();
             prog.best_iteration = it;
-            policy_file(&sizes, &cands[bi], cfg, opts, it, br).save(run.path("best.json"))?;
+            if root {
+                policy_file(&sizes, &cands[bi], cfg, opts, it, br).save(run.path("best.json"))?;
+            }
         }
         let (mut val_success, mut val_return) = (f64::NAN, f64::NAN);
         // A run shorter than one validation period still validates once, at its
@@ -702,7 +745,7 @@ pub fn train(
             if incumbent {
                 pair.push(prog.best_params.clone());
             }
-            let vstats = score(&envs, &sizes, &pair, &vseeds);
+            let vstats = score_on(team, &envs, &sizes, &pair, &vseeds)?;
             if incumbent {
                 // Pool the incumbent's new episodes with its earlier ones.
                 let (old, n_old) = (prog.best_validation.expect("incumbent"), prog.best_episodes);
@@ -730,7 +773,10 @@ pub fn train(
                     prog.best_fitness = v.1;
                     prog.best_params = params.clone();
                     prog.best_iteration = it;
-                    policy_file(&sizes, params, cfg, opts, it, v.1).save(run.path("best.json"))?;
+                    if root {
+                        policy_file(&sizes, params, cfg, opts, it, v.1)
+                            .save(run.path("best.json"))?;
+                    }
                 }
             }
             if let Some(b) = prog.best_validation {
@@ -751,24 +797,31 @@ pub fn train(
         prog.log.push(row.clone());
         prog.iterations_done = it;
         prog.final_pick = None;
-        // Optimiser state under a new name first, then the progress that names
-        // it, then drop the old state: a kill at any point leaves a consistent pair.
-        let old = std::mem::replace(&mut prog.cma_file, es.save(&run, it)?);
-        write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
-        if !old.is_empty() {
-            let _ = std::fs::remove_file(run.path(&old));
-        }
-        es.remove_stale(&run);
-        policy_file(&sizes, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
-        write_log(&run, &prog.log)?;
-        if it % 10 == 0 {
-            draw_curve(&run, &prog.log, prog.best_marker(), opts)?;
+        if root {
+            // Optimiser state under a new name first, then the progress that names
+            // it, then drop the old state: a kill at any point leaves a consistent pair.
+            let old = std::mem::replace(&mut prog.cma_file, es.save(&run, it)?);
+            write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
+            if !old.is_empty() {
+                let _ = std::fs::remove_file(run.path(&old));
+            }
+            es.remove_stale(&run);
+            policy_file(&sizes, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
+            write_log(&run, &prog.log)?;
+            if it % 10 == 0 {
+                draw_curve(&run, &prog.log, prog.best_marker(), opts)?;
+            }
         }
         on_iter(&row, it);
     }
     if prog.final_pick.is_none() && opts.final_episodes > 0 && !prog.finalists.is_empty() {
-        revalidate_finalists(&run, &envs, &sizes, cfg, opts, &mut prog)?;
-        write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
+        revalidate_finalists(team, &run, &envs, &sizes, cfg, opts, &mut prog)?;
+        if root {
+            write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
+        }
+    }
+    if !root {
+        return Ok(prog.log);
     }
     draw_curve(&run, &prog.log, prog.best_marker(), opts)?;
     if !opts.keep_checkpoints {
@@ -867,6 +920,7 @@ struct FinalistRow {
 /// never selected on, write the winner to `best.json` and every score to
 /// `finalists.csv`.
 fn revalidate_finalists(
+    team: &dyn Team,
     run: &RunDir,
     envs: &EnvSource,
     sizes: &[usize],
@@ -880,7 +934,7 @@ fn revalidate_finalists(
         .map(|e| episode_seed(SeedDomain::Validation, opts.seed, 1, e))
         .collect();
     let params: Vec<Vec<f64>> = prog.finalists.iter().map(|f| f.params.clone()).collect();
-    let stats = score(envs, sizes, &params, &seeds);
+    let stats = score_on(team, envs, sizes, &params, &seeds)?;
     let scores: Vec<FinalScore> = prog
         .finalists
         .iter()
@@ -914,7 +968,9 @@ fn revalidate_finalists(
             chosen: i == win,
         })
         .collect();
-    write_csv(&run.path("finalists.csv"), &rows)?;
+    if team.is_root() {
+        write_csv(&run.path("finalists.csv"), &rows)?;
+    }
     let w = scores[win].clone();
     let mut file = policy_file(
         sizes,
@@ -930,7 +986,9 @@ fn revalidate_finalists(
         "mean_return": w.mean_return,
         "finalists": scores.len(),
     });
-    file.save(run.path("best.json"))?;
+    if team.is_root() {
+        file.save(run.path("best.json"))?;
+    }
     prog.best_params = prog.finalists[win].params.clone();
     prog.best_iteration = w.iteration;
     prog.best_fitness = w.mean_return;

@@ -12,9 +12,10 @@ pub mod randomize;
 pub mod run;
 pub mod score;
 pub mod sessions;
+pub mod team;
 
 pub use cmaes::{
-    final_pick, train, EsParams, FinalScore, Strategy, TrainOptions, DEFAULT_ITERATIONS,
+    final_pick, train, train_on, EsParams, FinalScore, Strategy, TrainOptions, DEFAULT_ITERATIONS,
     PAPER_SIZES,
 };
 pub use ppo::{train_ppo, PpoTrainOptions};

@@ -1,8 +1,10 @@
 //! Scoring parameter vectors on episodes: what every trainer's selection and
 //! validation rests on.
+use anyhow::bail;
 use rayon::prelude::*;
 
 use super::randomize::EnvSource;
+use super::team::{share, Solo, Team};
 use crate::driver::MlpDriver;
 use crate::episode::run_episode;
 use crate::policy::Mlp;
@@ -16,8 +18,20 @@ pub fn score(
     candidates: &[Vec<f64>],
     seeds: &[u64],
 ) -> Vec<Vec<EpisodeStats>> {
+    score_on(&Solo, envs, sizes, candidates, seeds).expect("one process gathers from itself")
+}
+
+/// [`score`] with the episodes split over the ranks of `team` (a collective
+/// call); every rank gets every result.
+pub fn score_on(
+    team: &dyn Team,
+    envs: &EnvSource,
+    sizes: &[usize],
+    candidates: &[Vec<f64>],
+    seeds: &[u64],
+) -> anyhow::Result<Vec<Vec<EpisodeStats>>> {
     let each = vec![seeds.to_vec(); candidates.len()];
-    score_each(envs, sizes, candidates, &each)
+    score_each_on(team, envs, sizes, candidates, &each)
 }
 
 /// Score candidate `c` on `seeds[c]`, in parallel over (candidate, episode)
@@ -28,10 +42,24 @@ pub fn score_each(
     candidates: &[Vec<f64>],
     seeds: &[Vec<u64>],
 ) -> Vec<Vec<EpisodeStats>> {
+    score_each_on(&Solo, envs, sizes, candidates, seeds).expect("one process gathers from itself")
+}
+
+/// [`score_each`] with the (candidate, episode) pairs split over the ranks
+/// of `team`, each rank a contiguous block ([`share`]), gathered in order: the
+/// same results as one process, for any number of ranks.
+pub fn score_each_on(
+    team: &dyn Team,
+    envs: &EnvSource,
+    sizes: &[usize],
+    candidates: &[Vec<f64>],
+    seeds: &[Vec<u64>],
+) -> anyhow::Result<Vec<Vec<EpisodeStats>>> {
     let jobs: Vec<(usize, usize)> = (0..candidates.len())
         .flat_map(|c| (0..seeds[c].len()).map(move |e| (c, e)))
         .collect();
-    let results: Vec<EpisodeStats> = jobs
+    let mine = &jobs[share(jobs.len(), team.rank(), team.size())];
+    let mut results: Vec<EpisodeStats> = mine
         .par_iter()
         .map(|&(c, e)| {
             let mut mlp = Mlp::new(sizes);
@@ -42,6 +70,27 @@ pub fn score_each(
             run_episode(&mut env, &mut driver, seed, None)
         })
         .collect();
+    if team.size() > 1 {
+        let words: Vec<u64> = results.iter().flat_map(encode).collect();
+        let all = team.all_gather(&words)?;
+        if all.len() != jobs.len() * STATS_WORDS {
+            bail!(
+                "gathered {} episode results from {} ranks, expected {}",
+                all.len() / STATS_WORDS,
+                team.size(),
+                jobs.len()
+            );
+        }
+        results = all.chunks(STATS_WORDS).map(decode).collect();
+        // Each result carries its seed: a rank that played other episodes is caught here.
+        if let Some(j) = (0..jobs.len()).find(|&j| results[j].seed != seeds[jobs[j].0][jobs[j].1]) {
+            bail!(
+                "episode {j} came back with seed {} instead of {}: the ranks are not running the same generation",
+                results[j].seed,
+                seeds[jobs[j].0][jobs[j].1]
+            );
+        }
+    }
     let mut out = Vec::with_capacity(candidates.len());
     let mut rest = results.as_slice();
     for s in seeds {
@@ -49,7 +98,52 @@ pub fn score_each(
         out.push(head.to_vec());
         rest = tail;
     }
-    out
+    Ok(out)
+}
+
+/// Words of one episode's result on the wire (88 bytes).
+pub const STATS_WORDS: usize = 11;
+
+/// An episode's result as words, bit for bit.
+fn encode(s: &EpisodeStats) -> [u64; STATS_WORDS] {
+    // Destructured, so that a new field cannot be forgotten here.
+    let EpisodeStats {
+        seed,
+        success,
+        delivered,
+        steps,
+        final_distance,
+        ret,
+        case_steps: c,
+        reached_box,
+    } = *s;
+    [
+        seed,
+        success as u64,
+        delivered as u64,
+        steps as u64,
+        final_distance.to_bits(),
+        ret.to_bits(),
+        c[0] as u64,
+        c[1] as u64,
+        c[2] as u64,
+        c[3] as u64,
+        reached_box.map_or(u64::MAX, |k| k as u64),
+    ]
+}
+
+/// The inverse of [`encode`].
+fn decode(w: &[u64]) -> EpisodeStats {
+    EpisodeStats {
+        seed: w[0],
+        success: w[1] != 0,
+        delivered: w[2] as usize,
+        steps: w[3] as usize,
+        final_distance: f64::from_bits(w[4]),
+        ret: f64::from_bits(w[5]),
+        case_steps: [w[6] as usize, w[7] as usize, w[8] as usize, w[9] as usize],
+        reached_box: (w[10] != u64::MAX).then_some(w[10] as usize),
+    }
 }
 
 /// (success rate, mean return) of some episodes: what a validation scores.
@@ -62,4 +156,30 @@ pub fn success_and_return(st: &[EpisodeStats]) -> (f64, f64) {
 /// higher return.
 pub fn better_validation(a: (f64, f64), b: (f64, f64)) -> bool {
     a.0 > b.0 || (a.0 == b.0 && a.1 > b.1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn episode_results_cross_the_wire_bit_for_bit() {
+        let s = EpisodeStats {
+            seed: u64::MAX - 3,
+            success: true,
+            delivered: 2,
+            steps: 391,
+            final_distance: 0.1 + 0.2,
+            ret: -f64::MIN_POSITIVE,
+            case_steps: [1, 2, 3, 385],
+            reached_box: Some(17),
+        };
+        assert_eq!(decode(&encode(&s)), s);
+        let t = EpisodeStats {
+            reached_box: None,
+            success: false,
+            ..s.clone()
+        };
+        assert_eq!(decode(&encode(&t)), t);
+    }
 }

@@ -15,10 +15,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 
-use super::cmaes::{final_pick, finished, read_options, train, TrainOptions};
+use super::cmaes::{final_pick, finished, read_options, train_on, TrainOptions};
 use super::randomize::EnvSource;
 use super::run::{read_log, write_atomic, write_csv, LogRow};
-use super::score::{better_validation, score, success_and_return};
+use super::score::{better_validation, score_on, success_and_return};
+use super::team::{from_root, Solo, Team};
 use crate::config::Config;
 use crate::episode::{episode_seed, SeedDomain};
 use crate::policy::PolicyFile;
@@ -84,11 +85,27 @@ pub fn train_sessions(
     resume: bool,
     on_iter: OnSessionIteration,
 ) -> anyhow::Result<SessionsOutcome> {
+    train_sessions_on(&Solo, cfg, opts, sessions, out, resume, on_iter)
+}
+
+/// [`train_sessions`] on the ranks of `team` (see [`train_on`]): each session
+/// in turn on all of them.
+pub fn train_sessions_on(
+    team: &dyn Team,
+    cfg: &Config,
+    opts: &TrainOptions,
+    sessions: usize,
+    out: &Path,
+    resume: bool,
+    on_iter: OnSessionIteration,
+) -> anyhow::Result<SessionsOutcome> {
     if sessions == 0 {
         bail!("--sessions 0: expected at least one training session");
     }
     if sessions == 1 {
-        train(cfg, opts, out, resume, &mut |row, it| on_iter(1, row, it))?;
+        train_on(team, cfg, opts, out, resume, &mut |row, it| {
+            on_iter(1, row, it)
+        })?;
         return Ok(SessionsOutcome {
             scores: Vec::new(),
             winner: 0,
@@ -97,15 +114,19 @@ pub fn train_sessions(
     if opts.final_episodes == 0 {
         bail!("--sessions {sessions} needs --final-episodes > 0 to choose between the sessions");
     }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
-    for k in 1..=sessions {
-        run_session(cfg, opts, k, out, resume, on_iter)?;
+    if team.is_root() {
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("cannot create `{}`", out.display()))?;
     }
-    finish(cfg, opts, sessions, out)
+    for k in 1..=sessions {
+        run_session(team, cfg, opts, k, out, resume, on_iter)?;
+    }
+    finish(team, cfg, opts, sessions, out)
 }
 
 /// Train (or resume) session `k` of the run in `out` into [`session_dir`].
 fn run_session(
+    team: &dyn Team,
     cfg: &Config,
     opts: &TrainOptions,
     k: usize,
@@ -120,22 +141,27 @@ fn run_session(
     };
     // A session not started yet starts fresh without a "no checkpoint" note.
     let resume_k = resume && dir.join("checkpoint.json").exists();
-    train(cfg, &o, &dir, resume_k, &mut |row, it| on_iter(k, row, it))?;
+    train_on(team, cfg, &o, &dir, resume_k, &mut |row, it| {
+        on_iter(k, row, it)
+    })?;
     Ok(())
 }
 
 /// Select the winner of the finished sessions and write the run folder's top
 /// level: what a multi-session run ends with, in-process or [`select_sessions`].
 fn finish(
+    team: &dyn Team,
     cfg: &Config,
     opts: &TrainOptions,
     sessions: usize,
     out: &Path,
 ) -> anyhow::Result<SessionsOutcome> {
-    let outcome = select(cfg, opts, sessions, out)?;
-    // Only now: a resume with another config fails in session 1 first.
-    write_atomic(&out.join("config.toml"), cfg.to_toml().as_bytes())?;
-    write_outcome(out, &outcome, opts.final_episodes)?;
+    let outcome = select(team, cfg, opts, sessions, out)?;
+    if team.is_root() {
+        // Only now: a resume with another config fails in session 1 first.
+        write_atomic(&out.join("config.toml"), cfg.to_toml().as_bytes())?;
+        write_outcome(out, &outcome, opts.final_episodes)?;
+    }
     Ok(outcome)
 }
 
@@ -159,6 +185,7 @@ const JOBS_FILE: &str = "jobs.json";
 /// that sessions can run as separate jobs (a SLURM array); `forage select`
 /// ([`select_sessions`]) then ships the winner.
 pub fn train_session(
+    team: &dyn Team,
     cfg: &Config,
     opts: &TrainOptions,
     sessions: usize,
@@ -178,7 +205,6 @@ pub fn train_session(
     if opts.final_episodes == 0 {
         bail!("--sessions {sessions} needs --final-episodes > 0 to choose between the sessions");
     }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
     let jobs = Jobs {
         sessions,
         seed: opts.seed,
@@ -197,10 +223,12 @@ pub fn train_session(
                 opts.seed
             );
         }
-    } else {
+    } else if team.is_root() {
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("cannot create `{}`", out.display()))?;
         write_atomic(&path, serde_json::to_string_pretty(&jobs)?.as_bytes())?;
     }
-    run_session(cfg, opts, k, out, resume, on_iter)
+    run_session(team, cfg, opts, k, out, resume, on_iter)
 }
 
 /// `jobs.json` of a run folder, if it has one.
@@ -222,7 +250,7 @@ fn read_jobs(out: &Path) -> anyhow::Result<Option<Jobs>> {
 /// and the run seed come from `jobs.json` (written by `--session K`), else
 /// from the `session-K` folders present and session 1's seed. Every session
 /// must have the same config and options but its seed.
-pub fn select_sessions(out: &Path) -> anyhow::Result<SessionsOutcome> {
+pub fn select_sessions(team: &dyn Team, out: &Path) -> anyhow::Result<SessionsOutcome> {
     let (sessions, seed) = match read_jobs(out)? {
         Some(j) => (j.sessions, j.seed),
         None => {
@@ -284,11 +312,12 @@ pub fn select_sessions(out: &Path) -> anyhow::Result<SessionsOutcome> {
         }
     }
     let (cfg, opts) = first.expect("at least two sessions");
-    finish(&cfg, &opts, sessions, out)
+    finish(team, &cfg, &opts, sessions, out)
 }
 
 /// Score every session's `best.json` on the common selection episodes.
 fn select(
+    team: &dyn Team,
     cfg: &Config,
     opts: &TrainOptions,
     sessions: usize,
@@ -296,23 +325,21 @@ fn select(
 ) -> anyhow::Result<SessionsOutcome> {
     let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
     let sizes = opts.sizes();
-    let files: Vec<PolicyFile> = (1..=sessions)
-        .map(|k| PolicyFile::load(session_dir(out, k).join("best.json")))
-        .collect::<Result<_, _>>()?;
-    let params: Vec<Vec<f64>> = files.iter().map(|f| f.params.clone()).collect();
+    let winners = session_winners(team, sessions, out)?;
+    let params: Vec<Vec<f64>> = winners.iter().map(|w| w.params.clone()).collect();
     let seeds: Vec<u64> = (0..opts.final_episodes as u64)
         .map(|e| episode_seed(SeedDomain::Validation, opts.seed, SELECTION_GROUP, e))
         .collect();
-    let stats = score(&envs, &sizes, &params, &seeds);
+    let stats = score_on(team, &envs, &sizes, &params, &seeds)?;
     let mut scores = Vec::with_capacity(sessions);
-    for (i, (file, st)) in files.iter().zip(&stats).enumerate() {
+    for (i, (w, st)) in winners.iter().zip(&stats).enumerate() {
         let k = i + 1;
         let (success, mean_return) = success_and_return(st);
         scores.push(SessionScore {
             session: k,
             seed: session_seed(opts.seed, k),
-            iteration: file.metadata["iteration"].as_u64().unwrap_or(0) as usize,
-            revalidation_success: final_pick(&session_dir(out, k))?.map(|f| f.success),
+            iteration: w.iteration,
+            revalidation_success: w.revalidation_success,
             success,
             mean_return,
         });
@@ -325,6 +352,48 @@ fn select(
         }
     }
     Ok(SessionsOutcome { scores, winner })
+}
+
+/// What selection needs of one session's winner.
+struct SessionWinner {
+    params: Vec<f64>,
+    iteration: usize,
+    revalidation_success: Option<f64>,
+}
+
+/// Every session's winner, read by rank 0 and sent to the others (so that no
+/// rank but 0 reads what rank 0 has just written, whatever the file system).
+fn session_winners(
+    team: &dyn Team,
+    sessions: usize,
+    out: &Path,
+) -> anyhow::Result<Vec<SessionWinner>> {
+    // Per session: iteration, revalidation (bits, or u64::MAX for none), n, params.
+    let mut words = Vec::new();
+    if team.is_root() {
+        for k in 1..=sessions {
+            let dir = session_dir(out, k);
+            let file = PolicyFile::load(dir.join("best.json"))?;
+            let reval = final_pick(&dir)?.map(|f| f.success);
+            words.push(file.metadata["iteration"].as_u64().unwrap_or(0));
+            words.push(reval.map_or(u64::MAX, f64::to_bits));
+            words.push(file.params.len() as u64);
+            words.extend(file.params.iter().map(|x| x.to_bits()));
+        }
+    }
+    let words = from_root(team, &words)?;
+    let mut rest = words.as_slice();
+    let mut winners = Vec::with_capacity(sessions);
+    for _ in 0..sessions {
+        let n = rest[2] as usize;
+        winners.push(SessionWinner {
+            iteration: rest[0] as usize,
+            revalidation_success: (rest[1] != u64::MAX).then(|| f64::from_bits(rest[1])),
+            params: rest[3..3 + n].iter().map(|&b| f64::from_bits(b)).collect(),
+        });
+        rest = &rest[3 + n..];
+    }
+    Ok(winners)
 }
 
 /// One row of `sessions.csv`.

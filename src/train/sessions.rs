@@ -183,7 +183,11 @@ const JOBS_FILE: &str = "jobs.json";
 /// Train (or resume) session `k` alone of a `sessions`-session run in `out`,
 /// exactly as the in-process run trains it (same folder, seed and files), so
 /// that sessions can run as separate jobs (a SLURM array); `forage select`
-/// ([`select_sessions`]) then ships the winner.
+/// ([`select_sessions`]) then ships the winner. On the ranks of `team`
+/// like [`train_sessions_on`].
+// train_sessions_on's seven arguments plus the session: a struct for them
+// would be used by this one call.
+#[allow(clippy::too_many_arguments)]
 pub fn train_session(
     team: &dyn Team,
     cfg: &Config,

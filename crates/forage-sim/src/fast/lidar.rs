@@ -5,29 +5,6 @@
 //! inside a shape hits it at distance 0.
 use super::{Body, Shape};
 
-/// Distance along the unit ray (ox, oy) + t·(dx, dy) to the first wall, from
-/// inside the arena [−hw, hw] × [−hh, hh]: where the ray leaves that rectangle,
-/// which is a point on the wall boxes' inner faces (their corners overlap, so no
-/// ray escapes between them). `None` if the origin is not strictly inside.
-#[inline]
-pub(super) fn walls(hw: f64, hh: f64, ox: f64, oy: f64, dx: f64, dy: f64) -> Option<f64> {
-    if !(ox.abs() < hw && oy.abs() < hh) {
-        return None;
-    }
-    let mut t = f64::INFINITY;
-    if dx > 0.0 {
-        t = t.min((hw - ox) / dx);
-    } else if dx < 0.0 {
-        t = t.min((-hw - ox) / dx);
-    }
-    if dy > 0.0 {
-        t = t.min((hh - oy) / dy);
-    } else if dy < 0.0 {
-        t = t.min((-hh - oy) / dy);
-    }
-    Some(t)
-}
-
 /// Ray against an axis-aligned box centred (cx, cy) with half extents (ex, ey):
 /// entry distance (0 from inside), or ∞.
 #[inline]
@@ -58,23 +35,53 @@ pub(super) fn aabb(
     lo
 }
 
-/// Lower each `out[k]` to the entry distance of ray (ox, oy) + t·dirs[k] into the
-/// body's shape (0 from inside), where it hits.
+/// `t[k]` = the distance along each unit ray (ox, oy) + t·(dx[k], dy[k]) to the
+/// first wall, from an origin strictly inside the arena [−hw, hw] × [−hh, hh]:
+/// where the ray leaves that rectangle, a point on the wall boxes' inner faces
+/// (their corners overlap, so no ray escapes between them). No branches: a zero
+/// component gives (±h − o)/±0 = +∞, which the `min` ignores.
 #[inline]
-pub(super) fn body_all(b: &Body, ox: f64, oy: f64, dirs: &[(f64, f64)], out: &mut [f64]) {
+pub(super) fn walls_all<const N: usize>(
+    hw: f64,
+    hh: f64,
+    ox: f64,
+    oy: f64,
+    dx: &[f64; N],
+    dy: &[f64; N],
+    t: &mut [f64; N],
+) {
+    for k in 0..N {
+        let tx = (hw.copysign(dx[k]) - ox) / dx[k];
+        let ty = (hh.copysign(dy[k]) - oy) / dy[k];
+        t[k] = f64::INFINITY.min(tx).min(ty);
+    }
+}
+
+/// Lower each `t[k]` to the entry distance of ray (ox, oy) + t·(dx[k], dy[k])
+/// into the body's shape (0 from inside), where it hits.
+#[inline]
+pub(super) fn body_all<const N: usize>(
+    b: &Body,
+    ox: f64,
+    oy: f64,
+    dx: &[f64; N],
+    dy: &[f64; N],
+    t: &mut [f64; N],
+) {
     let (mx, my) = (ox - b.x, oy - b.y);
     match b.shape {
         Shape::Disc(r) => {
             let c = mx * mx + my * my - r * r;
             if c <= 0.0 {
-                out.iter_mut().for_each(|o| *o = 0.0);
+                *t = [0.0; N];
                 return;
             }
-            for (o, &(dx, dy)) in out.iter_mut().zip(dirs) {
-                let p = mx * dx + my * dy;
+            for k in 0..N {
+                let p = mx * dx[k] + my * dy[k];
                 let disc = p * p - c;
+                let hit = -p - disc.max(0.0).sqrt();
                 if p < 0.0 && disc >= 0.0 {
-                    *o = o.min(-p - disc.sqrt());
+                    t[k] = t[k].min(hit);
                 }
             }
         }
@@ -86,13 +93,13 @@ pub(super) fn body_all(b: &Body, ox: f64, oy: f64, dirs: &[(f64, f64)], out: &mu
             // that grazes a corner (the corners lie on the circle).
             let r = b.bound * (1.0 + 1e-9) + 1e-12;
             let cb = mx * mx + my * my - r * r;
-            for (o, &(dx, dy)) in out.iter_mut().zip(dirs) {
-                let p = mx * dx + my * dy;
+            for k in 0..N {
+                let p = mx * dx[k] + my * dy[k];
                 if cb > 0.0 && (p >= 0.0 || p * p < cb) {
                     continue;
                 }
-                let (ldx, ldy) = (c * dx + s * dy, -s * dx + c * dy);
-                *o = o.min(aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy)));
+                let (ldx, ldy) = (c * dx[k] + s * dy[k], -s * dx[k] + c * dy[k]);
+                t[k] = t[k].min(aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy)));
             }
         }
     }

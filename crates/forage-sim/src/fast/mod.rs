@@ -53,8 +53,10 @@ const RECYCLE_DISTANCE: f64 = 0.005;
 /// ... and while neither body turned more than acos(0.98) since (rapier's bound on
 /// the world-frozen arms), in rad.
 const RECYCLE_TURN: f64 = 0.200_334_842_323_119_7;
-/// Beams a scan handles (the config holds exactly 13).
-const MAX_BEAMS: usize = 32;
+/// Beams a scan handles: the 13 that `WorldConfig::validate` requires, so the
+/// scan's loops have a fixed length the compiler unrolls (measured: fewer
+/// instructions than 16 padded lanes); a longer `out` keeps its tail.
+const MAX_BEAMS: usize = crate::config::N_BEAMS;
 /// Wall ids follow the body ids in contact keys.
 const WALL: u32 = 1 << 15;
 /// Feature bit of a disc–square manifold generated square first (the solver's
@@ -216,6 +218,9 @@ pub(crate) struct FastWorld {
     wall_extent: [f64; 4],
     /// Beam directions (cos, sin) relative to the heading.
     beams: Vec<(f64, f64)>,
+    /// The same in [`MAX_BEAMS`] lanes (the last beam repeated past the end of a
+    /// shorter, unvalidated list).
+    beam_lanes: [(f64, f64); MAX_BEAMS],
     dt: f64,
     substeps: usize,
     friction: f64,
@@ -243,6 +248,7 @@ impl Clone for FastWorld {
             wall_centre: self.wall_centre,
             wall_extent: self.wall_extent,
             beams: self.beams.clone(),
+            beam_lanes: self.beam_lanes,
             dt: self.dt,
             substeps: self.substeps,
             friction: self.friction,
@@ -271,6 +277,16 @@ fn wrap(a: f64) -> f64 {
 impl FastWorld {
     /// Walls only.
     pub(crate) fn new(cfg: &WorldConfig) -> FastWorld {
+        let beams: Vec<(f64, f64)> = crate::lidar::beam_offsets(&cfg.lidar)
+            .iter()
+            .map(|a| (a.cos(), a.sin()))
+            .collect();
+        let mut beam_lanes = [(1.0, 0.0); MAX_BEAMS];
+        for (k, lane) in beam_lanes.iter_mut().enumerate() {
+            if let Some(&d) = beams.get(k).or(beams.last()) {
+                *lane = d;
+            }
+        }
         let substeps = cfg.physics.solver_iterations.max(1);
         let h = cfg.physics.dt / substeps as f64;
         FastWorld {
@@ -289,10 +305,8 @@ impl FastWorld {
                 [0, 1, 2, 3].map(|k| (w[k].0, w[k].1))
             },
             wall_extent: crate::world::wall_boxes(cfg).map(|w| w.2.hypot(w.3)),
-            beams: crate::lidar::beam_offsets(&cfg.lidar)
-                .iter()
-                .map(|a| (a.cos(), a.sin()))
-                .collect(),
+            beams,
+            beam_lanes,
             dt: cfg.physics.dt,
             substeps,
             friction: cfg.physics.contact_friction,
@@ -451,6 +465,10 @@ impl FastWorld {
     /// Exact beam distances from robot `i`'s centre (see [`crate::World::scan_exact`]):
     /// the nearest other enabled body or wall along each beam, capped at `range`.
     /// `_beams` are the same offsets as `self.beams` (precomputed as unit vectors).
+    /// Every test runs over all [`MAX_BEAMS`] lanes (fixed-length loops the
+    /// compiler unrolls, no per-beam branches for the walls); only the first `n`
+    /// are written out. Each lane does the same operations as the per-beam loop it
+    /// replaced, so the readings are bit for bit the same.
     pub(crate) fn scan_exact(&mut self, i: usize, _beams: &[f64], range: f64, out: &mut [f64]) {
         let own = self.robots[i] as usize;
         let me = &self.bodies[own];
@@ -458,22 +476,28 @@ impl FastWorld {
         let (s, c) = sin_cos(me.th);
         let Walls { hw, hh } = self.walls;
         let n = out.len().min(self.beams.len()).min(MAX_BEAMS);
-        let mut dirs = [(0.0, 0.0); MAX_BEAMS];
-        for ((d, o), &(bc, bs)) in dirs.iter_mut().zip(out.iter_mut()).zip(&self.beams).take(n) {
-            *d = (c * bc - s * bs, s * bc + c * bs);
-            *o = match lidar::walls(hw, hh, ox, oy, d.0, d.1) {
-                Some(t) => t,
-                None => self.wall_boxes_ray(ox, oy, d.0, d.1),
-            };
+        let (mut dx, mut dy) = ([0.0; MAX_BEAMS], [0.0; MAX_BEAMS]);
+        for k in 0..MAX_BEAMS {
+            let (bc, bs) = self.beam_lanes[k];
+            dx[k] = c * bc - s * bs;
+            dy[k] = s * bc + c * bs;
+        }
+        let mut t = [0.0; MAX_BEAMS];
+        if ox.abs() < hw && oy.abs() < hh {
+            lidar::walls_all(hw, hh, ox, oy, &dx, &dy, &mut t);
+        } else {
+            for k in 0..n {
+                t[k] = self.wall_boxes_ray(ox, oy, dx[k], dy[k]);
+            }
         }
         // Body by body over all beams: each shape's per-scan terms once.
         for (j, b) in self.bodies.iter().enumerate() {
             if j != own && b.enabled {
-                lidar::body_all(b, ox, oy, &dirs[..n], &mut out[..n]);
+                lidar::body_all(b, ox, oy, &dx, &dy, &mut t);
             }
         }
-        for o in &mut out[..n] {
-            *o = o.min(range);
+        for (o, t) in out[..n].iter_mut().zip(t) {
+            *o = t.min(range);
         }
     }
 

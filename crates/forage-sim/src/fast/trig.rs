@@ -49,7 +49,11 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() > 1e5 || x.is_nan() {
         return x.sin_cos();
     }
-    let k = (x * std::f64::consts::FRAC_2_PI).round();
+    // Round to the nearest integer by adding and subtracting 1.5·2⁵²: two adds,
+    // where `round` is a library call without SSE4.1 (ties go to even: either
+    // quadrant is right at ±π/4).
+    const SHIFTER: f64 = 6_755_399_441_055_744.0;
+    let k = (x * std::f64::consts::FRAC_2_PI + SHIFTER) - SHIFTER;
     let r = (x - k * PIO2_HI) - k * PIO2_LO;
     let (s, c) = (kernel_sin(r), kernel_cos(r));
     match (k as i64) & 3 {

@@ -5,7 +5,7 @@ use clap::Args;
 
 use super::common::{EpisodesCsvArg, RunArgs, SettingArgs};
 use crate::config::Config;
-use crate::driver::{Driver, MlpDriver};
+use crate::driver::{load_policy_or_shipped, Driver, MlpDriver};
 use crate::episode::eval_seeds;
 use crate::episode::Summary;
 use crate::progress::run_episodes;
@@ -14,9 +14,10 @@ use crate::task::Foraging;
 /// Arguments of `forage eval`.
 #[derive(Args, Debug)]
 pub struct EvalArgs {
-    /// Policy file (JSON) written by `forage train`.
-    #[arg(long, default_value = "policies/paper.json")]
-    pub policy: PathBuf,
+    /// Policy file (JSON) written by `forage train` [default: policies/paper.json,
+    /// or, where the current folder has no such file, the copy built into forage].
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
     #[command(flatten)]
     pub episodes: EpisodeArgs,
 }
@@ -38,9 +39,9 @@ pub struct EpisodeArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// The policy file, when a policy drives (set by `eval`, not a flag here).
+    /// The policy as reports name it, when a policy drives (set by `eval`, not a flag here).
     #[arg(skip)]
-    pub policy: Option<PathBuf>,
+    pub policy: Option<String>,
 }
 
 /// Run `driver` on the episodes `a` asks for in `cfg`, write the CSV if asked,
@@ -105,7 +106,7 @@ fn json_report(
     }
     v["inputs"] = serde_json::json!({
         "command": what,
-        "policy": a.policy.as_ref().map(|p| p.display().to_string()),
+        "policy": a.policy,
         "config": a.setting.config.as_ref().map(|p| p.display().to_string()),
         "rules": cfg.swarm.rules,
         "robots": cfg.swarm.robots,
@@ -175,12 +176,10 @@ pub(crate) fn setting_line(cfg: &crate::config::Config) -> String {
 
 /// Run `forage eval`.
 pub fn run(mut a: EvalArgs) -> anyhow::Result<()> {
-    a.episodes.policy = Some(a.policy.clone());
     let cfg = a.episodes.setting.config()?;
-    let driver = MlpDriver::load(&a.policy)?;
-    let header = [
-        format!("policy             {}", a.policy.display()),
-        setting_line(&cfg),
-    ];
+    let (file, name) = load_policy_or_shipped(a.policy.as_deref())?;
+    let driver = MlpDriver::from_file(&file)?;
+    let header = [format!("policy             {name}"), setting_line(&cfg)];
+    a.episodes.policy = Some(name);
     evaluate(&a.episodes, &cfg, &driver, "eval", &header)
 }

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod common;
 pub mod compare;
 pub mod eval;
+pub mod export;
 pub mod fuzzy;
 pub mod paper;
 pub mod render;
@@ -35,6 +36,8 @@ pub enum Command {
     Select(select::SelectArgs),
     /// Evaluate a trained policy: success rate, failed box–goal distance, CV.
     Eval(eval::EvalArgs),
+    /// Write a policy as an ONNX model and/or safetensors weights (docs/POLICY.md).
+    Export(export::ExportArgs),
     /// Run the scripted formation driver (no learning), the reference to beat.
     Baseline(baseline::BaselineArgs),
     /// Record one episode and draw it: final state with paths, snapshots, GIF.
@@ -59,6 +62,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(a) => train::run(*a),
         Command::Select(a) => select::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Export(a) => export::run(a),
         Command::Baseline(a) => baseline::run(a),
         Command::Render(a) => render::run(a),
         Command::Sweep(a) => sweep::run(a),

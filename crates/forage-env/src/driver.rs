@@ -43,9 +43,38 @@ impl MlpDriver {
 
     /// Load a policy file.
     pub fn load(path: &std::path::Path) -> Result<MlpDriver, EnvError> {
-        let f = PolicyFile::load(path)?;
-        let mlp = f.mlp()?;
-        MlpDriver::new(mlp, f.obs_norm.clone())
+        MlpDriver::from_file(&PolicyFile::load(path)?)
+    }
+
+    /// The driver of a policy file already read.
+    pub fn from_file(f: &PolicyFile) -> Result<MlpDriver, EnvError> {
+        MlpDriver::new(f.mlp()?, f.obs_norm.clone())
+    }
+}
+
+/// Where the shipped policy lives in a checkout: the default `--policy`.
+pub const PAPER_POLICY_PATH: &str = "policies/paper.json";
+
+/// The shipped policy (`policies/paper.json`), compiled in so that an installed
+/// `forage eval` runs from any folder (issue #21).
+pub const PAPER_POLICY_JSON: &str = include_str!("../../../policies/paper.json");
+
+/// The policy at `path`; without a path, [`PAPER_POLICY_PATH`] under the
+/// current folder if there is such a file (a checkout: what the command always
+/// did), else the copy compiled in. Also returns how reports name it: the path,
+/// or `policies/paper.json (built in)`.
+pub fn load_policy_or_shipped(
+    path: Option<&std::path::Path>,
+) -> Result<(PolicyFile, String), EnvError> {
+    let checkout = std::path::Path::new(PAPER_POLICY_PATH);
+    match path {
+        Some(p) => Ok((PolicyFile::load(p)?, p.display().to_string())),
+        None if checkout.is_file() => Ok((PolicyFile::load(checkout)?, PAPER_POLICY_PATH.into())),
+        None => {
+            let label = format!("{PAPER_POLICY_PATH} (built in)");
+            let f = PolicyFile::from_json(PAPER_POLICY_JSON, std::path::Path::new(&label))?;
+            Ok((f, label))
+        }
     }
 }
 

@@ -1,12 +1,16 @@
 //! The policy network: a small fully connected MLP over `f64` whose parameters
 //! live in one flat vector (what CMA-ES evolves), with an allocation-free
 //! single-input forward pass and a batched forward/backward pass (for PPO),
-//! plus the JSON policy file format.
+//! plus the JSON policy file format and its exports (ONNX, safetensors).
 
 mod file;
 mod mlp;
+pub mod onnx;
+mod tensors;
 
 pub use file::{
     write_atomic, Architecture, ObsNorm, PolicyError, PolicyFile, POLICY_FORMAT, POLICY_VERSION,
 };
 pub use mlp::{Activation, BatchWorkspace, Mlp, MlpError, Scratch, DEFAULT_SIZES};
+pub use onnx::{ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT};
+pub use tensors::LayerParams;

@@ -276,7 +276,7 @@ pub fn run_compare(a: &CompareOptions) -> anyhow::Result<String> {
                 for algo in &algos {
                     k += 1;
                     let what = format!("[{k}/{n}] {} seed {seed}", algo.label());
-                    eprintln!("{what}: {}", algo.dir(&a.out, seed).display());
+                    tracing::info!("{what}: {}", algo.dir(&a.out, seed).display());
                     train_one(cfg, algo, seed, a, &what)?;
                 }
             }
@@ -287,7 +287,7 @@ pub fn run_compare(a: &CompareOptions) -> anyhow::Result<String> {
             for &seed in &a.seeds {
                 if logged(&algo.dir(&a.out, seed)) == 0 {
                     // --plot-only over an unfinished comparison.
-                    eprintln!(
+                    tracing::warn!(
                         "note: no run {}, left out",
                         algo.dir(&a.out, seed).display()
                     );

@@ -9,6 +9,7 @@ fn main() {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = forage::cli::Cli::parse();
+    forage::progress::init_logging(cli.quiet, cli.verbose);
     if let Err(e) = forage::cli::run(cli) {
         eprintln!("error: {e:#}");
         std::process::exit(1);

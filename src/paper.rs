@@ -81,7 +81,7 @@ fn bar(len: u64, what: &str, quiet: bool) -> indicatif::ProgressBar {
 /// hidden altogether when stderr is not a terminal, e.g. in a log file).
 fn say(o: &PaperOptions, stages: &[(String, f64)]) {
     if let (false, Some((name, t))) = (o.quiet, stages.last()) {
-        eprintln!("{name}: done in {t:.1} s");
+        tracing::info!("{name}: done in {t:.1} s");
     }
 }
 

@@ -388,3 +388,80 @@ fn eval_json_names_its_inputs_and_uses_null_for_missing_figures() {
     assert!(i["git_commit"].as_str().is_some_and(|c| !c.is_empty()));
     assert!(i["wall_time_s"].as_f64().unwrap() > 0.0);
 }
+
+/// Issue #21: a training under nohup or SLURM (stderr not a terminal, as
+/// here) prints one plain progress line per `--progress-every` iterations and
+/// at the end; `-q` prints none, `-v` adds a debug line per iteration.
+#[test]
+fn training_prints_plain_progress_lines_when_stderr_is_not_a_terminal() {
+    let dir = scratch("progress-lines");
+    let run = |name: &str, extra: &[&str]| {
+        let mut args = vec!["--iterations", "4", "--sessions", "1"];
+        args.extend_from_slice(extra);
+        let o = tiny_train(&dir.join(name), &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let o = run("default", &["--progress-every", "2"]);
+    let e = stderr(&o);
+    let lines: Vec<&str> = e.lines().filter(|l| l.starts_with("train ")).collect();
+    assert_eq!(lines.len(), 2, "{e}");
+    assert!(
+        lines[0].starts_with("train 2/4: session 1/1: reward mean "),
+        "{e}"
+    );
+    assert!(
+        lines[1].starts_with("train 4/4: ") && lines[1].ends_with(" s elapsed)"),
+        "{e}"
+    );
+    assert!(!e.contains("iteration 1:"), "debug lines without -v: {e}");
+
+    let q = run("quiet", &["--progress-every", "1", "-q"]);
+    assert_eq!(stderr(&q), "", "-q printed on stderr");
+    // The report on stdout is the same with and without -q.
+    assert!(String::from_utf8_lossy(&q.stdout).contains("best.json"));
+
+    let v = run("verbose", &["--progress-every", "0", "-v"]);
+    let e = stderr(&v);
+    let debug = e.lines().filter(|l| l.contains(": iteration ")).count();
+    assert_eq!(debug, 4, "{e}");
+    assert_eq!(
+        e.lines().filter(|l| l.starts_with("train ")).count(),
+        1,
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue #21: an installed `forage` runs its main job from any folder: outside
+/// a checkout, `eval` and `export` without `--policy` use the built-in copy of
+/// policies/paper.json, and say so.
+#[test]
+fn eval_and_export_run_from_a_folder_without_the_checkout() {
+    let dir = scratch("any-folder");
+    let run = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_forage"))
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let out = run(&["eval", "--episodes", "2", "--threads", "1"]);
+    assert!(
+        out.contains("policy             policies/paper.json (built in)"),
+        "{out}"
+    );
+    let out = run(&["export", "--onnx", "p.onnx"]);
+    assert!(out.contains("policies/paper.json (built in)"), "{out}");
+    // The built-in copy is the checkout's file: the same export, byte for byte.
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/paper.json");
+    let shipped = shipped.display().to_string();
+    run(&["export", "--policy", &shipped, "--onnx", "q.onnx"]);
+    assert_eq!(
+        std::fs::read(dir.join("p.onnx")).unwrap(),
+        std::fs::read(dir.join("q.onnx")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

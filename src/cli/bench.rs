@@ -17,7 +17,7 @@ pub struct BenchArgs {
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let opts = crate::bench::BenchOptions::new(a.quick);
     // The report goes to stdout in one piece; say on stderr that work is under way.
-    eprintln!(
+    tracing::info!(
         "forage bench: measuring sim, fuzzy, policy, CMA-ES, the other strategies, episodes (about {})…",
         if a.quick { "10 s" } else { "1.5 min" }
     );

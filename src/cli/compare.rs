@@ -52,7 +52,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<()> {
     };
     let table = run_compare(&o)?;
     print!("{table}");
-    eprintln!(
+    tracing::info!(
         "wrote {}, {}/summary.md, {}/summary.json",
         o.png.display(),
         o.out.display(),

@@ -21,6 +21,13 @@ pub mod train;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Print only warnings and errors on stderr: no progress bars or lines, no notes.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// Print more on stderr: -v debug detail (e.g. each CMA-ES / ES iteration's
+    /// steps, time and validation), -vv trace.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
 }
 
 /// The subcommands.

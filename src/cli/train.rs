@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::common::SettingArgs;
-use crate::progress::{progress, with_threads};
+use crate::progress::{with_threads, RunProgress};
 use crate::train::cmaes::Covariance;
 use crate::train::sessions::{
     session_dir, train_session, train_sessions_on, SessionsOutcome, DEFAULT_SESSIONS,
@@ -70,6 +70,11 @@ pub struct TrainArgs {
     /// Worker threads (0 = all cores); results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Where stderr is not a terminal (nohup, SLURM, a pipe: the bar is hidden
+    /// there), print one plain progress line every N iterations and at the end
+    /// (0: only at the end). `-q` hides them.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub progress_every: u64,
     /// CMA-ES covariance: full (the paper) or sep (diagonal).
     #[arg(long, value_enum, default_value_t = cma().cma)]
     pub cma: Covariance,
@@ -244,7 +249,7 @@ fn run_es(
         return run_one_session(team, a, cfg, opts, sessions, k);
     }
     let total = (sessions * a.iterations) as u64;
-    let pb = bar(team, total, "train");
+    let pb = run_progress(team, total, "train", a.progress_every);
     let t0 = std::time::Instant::now();
     let outcome = with_threads(a.threads, || {
         train_sessions_on(
@@ -255,17 +260,19 @@ fn run_es(
             &a.out,
             a.resume,
             &mut |k, row, it| {
-                pb.set_position(((k - 1) * a.iterations + it) as u64);
-                pb.set_message(format!(
-                    "session {k}/{sessions}: reward mean {:.0} max {:.0} success {:.0} %",
-                    row.mean_reward,
-                    row.max_reward,
-                    100.0 * row.success_rate
-                ));
+                pb.set(
+                    ((k - 1) * a.iterations + it) as u64,
+                    format!(
+                        "session {k}/{sessions}: reward mean {:.0} max {:.0} success {:.0} %",
+                        row.mean_reward,
+                        row.max_reward,
+                        100.0 * row.success_rate
+                    ),
+                );
             },
         )
     })??;
-    pb.finish_and_clear();
+    pb.finish();
     if !team.is_root() {
         return Ok(());
     }
@@ -286,12 +293,13 @@ fn run_es(
 }
 
 /// A progress bar on rank 0, hidden on the others.
-fn bar(team: &dyn Team, len: u64, what: &str) -> indicatif::ProgressBar {
-    let pb = progress(len, what);
-    if !team.is_root() {
-        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+fn run_progress(team: &dyn Team, len: u64, what: &str, every: u64) -> RunProgress {
+    let pb = RunProgress::new(len, what, every);
+    if team.is_root() {
+        pb
+    } else {
+        pb.silent()
     }
-    pb
 }
 
 /// How the run was spread, when over more than one process.
@@ -355,7 +363,12 @@ fn run_one_session(
     sessions: usize,
     k: usize,
 ) -> anyhow::Result<()> {
-    let pb = bar(team, a.iterations as u64, &format!("train session {k}"));
+    let pb = run_progress(
+        team,
+        a.iterations as u64,
+        &format!("train session {k}"),
+        a.progress_every,
+    );
     let t0 = std::time::Instant::now();
     with_threads(a.threads, || {
         train_session(
@@ -367,17 +380,19 @@ fn run_one_session(
             &a.out,
             a.resume,
             &mut |_, row, it| {
-                pb.set_position(it as u64);
-                pb.set_message(format!(
-                    "reward mean {:.0} max {:.0} success {:.0} %",
-                    row.mean_reward,
-                    row.max_reward,
-                    100.0 * row.success_rate
-                ));
+                pb.set(
+                    it as u64,
+                    format!(
+                        "reward mean {:.0} max {:.0} success {:.0} %",
+                        row.mean_reward,
+                        row.max_reward,
+                        100.0 * row.success_rate
+                    ),
+                );
             },
         )
     })??;
-    pb.finish_and_clear();
+    pb.finish();
     if !team.is_root() {
         return Ok(());
     }
@@ -507,20 +522,22 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
             ..d.ppo
         },
     };
-    let pb = progress(a.iterations as u64, "train ppo");
+    let pb = RunProgress::new(a.iterations as u64, "train ppo", a.progress_every);
     let t0 = std::time::Instant::now();
     let log = with_threads(a.threads, || {
         train_ppo(&cfg, &opts, &a.out, a.resume, &mut |row, it| {
-            pb.set_position(it as u64);
-            pb.set_message(format!(
-                "reward mean {:.0} max {:.0} success {:.0} %",
-                row.mean_reward,
-                row.max_reward,
-                100.0 * row.success_rate
-            ));
+            pb.set(
+                it as u64,
+                format!(
+                    "reward mean {:.0} max {:.0} success {:.0} %",
+                    row.mean_reward,
+                    row.max_reward,
+                    100.0 * row.success_rate
+                ),
+            );
         })
     })??;
-    pb.finish_and_clear();
+    pb.finish();
     println!("run folder      {}", a.out.display());
     println!("updates         {}", log.len());
     println!(

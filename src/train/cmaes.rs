@@ -645,7 +645,7 @@ pub fn train_on(
     } else {
         agree(team, 0, "the iterations done")?;
         if resume && root {
-            eprintln!(
+            tracing::warn!(
                 "note: no checkpoint in {}, starting a new run",
                 out.display()
             );
@@ -811,6 +811,20 @@ pub fn train_on(
             if it % 10 == 0 {
                 draw_curve(&run, &prog.log, prog.best_marker(), opts)?;
             }
+        }
+        if root {
+            tracing::debug!(
+                "{}: iteration {it}: {} candidates, {} macro steps, {:.2} s, validation success {}",
+                out.display(),
+                cands.len(),
+                row.sim_steps,
+                row.wall_seconds,
+                if val_success.is_nan() {
+                    "-".to_string()
+                } else {
+                    format!("{:.0} %", 100.0 * val_success)
+                }
+            );
         }
         on_iter(&row, it);
     }

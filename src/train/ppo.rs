@@ -296,7 +296,7 @@ pub fn train_ppo(
         ck
     } else {
         if resume {
-            eprintln!(
+            tracing::warn!(
                 "note: no checkpoint in {}, starting a new run",
                 out.display()
             );

@@ -1,7 +1,8 @@
 //! The microscopic controllers and the formation on the real simulator.
 use forage::config::Config;
+use forage::sim::RobotId;
 use forage::sim::{Pose, World};
-use forage::swarm::{range_bearing, Controller, Formation, Swarm};
+use forage::swarm::{range_bearing, Controller, Formation, Swarm, Unstick};
 use rand::{RngExt, SeedableRng};
 
 fn quiet_world() -> (Config, World) {
@@ -106,4 +107,55 @@ fn three_robots_settle_into_the_u() {
         let (d, _) = range_bearing(w.robot_pose(r), s.formation.target_of(i));
         assert!(d < 0.12, "robot {i} is {d:.3} m from its slot");
     }
+}
+
+/// A pose as (x, y, θ).
+type Xyt = (f64, f64, f64);
+
+/// Two robots of an 8-robot run (scripted baseline, seed 7, episode 3) jammed
+/// head-on at the left wall, each chasing a slot past the other: `(pose,
+/// slot)` as the trace has them at macro step 300.
+const JAM: [(Xyt, (f64, f64)); 2] = [
+    ((-2.40, -1.45, -1.96), (-1.92, -1.23)),
+    ((-2.32, -1.64, 1.96), (-2.24, -1.34)),
+];
+
+/// Seconds until both jammed robots are within 0.1 m of their slots (None:
+/// not within `limit` s), with or without backing out of jams.
+fn unjam_time(unstick: Unstick, limit: f64) -> Option<f64> {
+    let (_, mut w) = quiet_world();
+    let mut swarms: Vec<(RobotId, Swarm)> = JAM
+        .iter()
+        .map(|&((x, y, th), slot)| {
+            let r = w.add_robot(Pose::new(x, y, th));
+            let f = Formation::new(Pose::new(slot.0, slot.1, 0.0), 0.0001, 1.0, 1);
+            let s =
+                Swarm::new(vec![r], f, Controller::paper(), 15.0, w.dt(), 13).with_unstick(unstick);
+            (r, s)
+        })
+        .collect();
+    let every = swarms[0].1.control_every();
+    for k in 0..(limit / w.dt()) as usize {
+        if k % every == 0 {
+            for (_, s) in swarms.iter_mut() {
+                s.control(&mut w, &[]);
+            }
+        }
+        w.step();
+        let home = swarms
+            .iter()
+            .all(|(r, s)| range_bearing(w.robot_pose(*r), s.formation.target_of(0)).0 < 0.1);
+        if home {
+            return Some(k as f64 * w.dt());
+        }
+    }
+    None
+}
+
+#[test]
+fn robots_jammed_head_on_back_out_and_reach_their_slots() {
+    // The paper's rules never reverse: the jam lasts.
+    assert_eq!(unjam_time(Unstick::OFF, 60.0), None);
+    let t = unjam_time(Unstick::default(), 60.0);
+    assert!(t.is_some(), "still jammed after 60 s with [swarm.unstick]");
 }

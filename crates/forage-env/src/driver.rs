@@ -272,7 +272,9 @@ impl Driver for ScriptedDriver {
         let back = shape.dirs.iter().map(|d| -c_open * d.0).fold(0.0, f64::max);
         let front_open = (c_open * shape.edge.cos()).max(shape.hold(c_open, r, s));
         let stand = front_open + s * std::f64::consts::FRAC_1_SQRT_2 + 0.1;
-        let needed = stand + back + r + 0.1;
+        // The closest orbit on which no robot of the open U touches the box.
+        let clear = s * std::f64::consts::FRAC_1_SQRT_2 + r + c_open + 0.05;
+        let needed = clear.max(stand) + back + r + 0.1;
         // Push toward the goal where the U fits behind the box; otherwise the
         // direction nearest to it that has the room (the box near a wall is
         // first pushed off it), or failing all, the roomiest.
@@ -334,9 +336,7 @@ impl Driver for ScriptedDriver {
                 // Circle the box far enough that no robot touches it (half-diagonal
                 // + robot + open radius + 0.3 m): a touched box is pushed away and
                 // chased. Near a wall, come in closer so the U still fits behind it.
-                let orbit = (s * std::f64::consts::FRAC_1_SQRT_2 + r + c_open + 0.3)
-                    .min(room - back - r - 0.1)
-                    .max(stand);
+                let orbit = (clear + 0.25).min(room - back - r - 0.1).max(stand);
                 // Orbit toward the point behind the box (as seen from the goal), at
                 // most `step` rad of the orbit at a time, so the formation never
                 // cuts across the box.

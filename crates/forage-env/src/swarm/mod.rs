@@ -25,6 +25,88 @@ pub struct SwarmConfig {
     pub control_hz: f64,
     /// The formation's shape and limits.
     pub formation: FormationConfig,
+    /// Backing out of deadlocks (`[swarm.unstick]`).
+    pub unstick: Unstick,
+}
+
+/// `[swarm.unstick]`: a robot whose controller asks it to drive but that has
+/// not moved for `after` seconds (pressed head-on against another robot or a
+/// wall: the paper's rules never reverse, and "front is emer → vtrans is
+/// medium" keeps both wheels pushing, so such a jam lasts for ever) reverses at
+/// `speed` for `backoff` seconds, turning toward its slot. Not in the paper
+/// (docs/DESIGN-DECISIONS.md, "Deadlocks").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Unstick {
+    /// Seconds without moving (2 cm, 0.15 rad) before backing out; 0 = never.
+    pub after: f64,
+    /// Seconds of reversing.
+    pub backoff: f64,
+    /// Reverse speed (m/s).
+    pub speed: f64,
+}
+
+impl Default for Unstick {
+    fn default() -> Self {
+        Unstick {
+            after: 3.0,
+            backoff: 1.0,
+            speed: 0.1,
+        }
+    }
+}
+
+impl Unstick {
+    /// Off: the paper's behaviour.
+    pub const OFF: Unstick = Unstick {
+        after: 0.0,
+        backoff: 0.0,
+        speed: 0.0,
+    };
+
+    fn validate(&self) -> Result<(), EnvError> {
+        let f = |name: &str, v: f64, ok: bool, what: &str| {
+            if v.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(EnvError::Invalid(format!(
+                    "swarm.unstick.{name} = {v}: expected {what}"
+                )))
+            }
+        };
+        f(
+            "after",
+            self.after,
+            self.after >= 0.0,
+            "seconds >= 0 (0 = off)",
+        )?;
+        f("backoff", self.backoff, self.backoff >= 0.0, "seconds >= 0")?;
+        f(
+            "speed",
+            self.speed,
+            (0.0..=1.0).contains(&self.speed),
+            "0 to 1 m/s",
+        )
+    }
+}
+
+/// One robot's watch for a jam: where it was when the watch began, for how
+/// many control periods, and how many periods of reversing are left.
+#[derive(Clone, Copy, Debug)]
+struct Jam {
+    anchor: Pose,
+    periods: usize,
+    backoff: usize,
+}
+
+impl Default for Jam {
+    fn default() -> Self {
+        Jam {
+            anchor: Pose::new(0.0, 0.0, 0.0),
+            periods: 0,
+            backoff: 0,
+        }
+    }
 }
 
 impl Default for SwarmConfig {
@@ -34,6 +116,7 @@ impl Default for SwarmConfig {
             rules: String::new(),
             control_hz: 15.0,
             formation: FormationConfig::default(),
+            unstick: Unstick::default(),
         }
     }
 }
@@ -53,6 +136,7 @@ impl SwarmConfig {
                 self.control_hz
             )));
         }
+        self.unstick.validate()?;
         self.formation.validate()
     }
 
@@ -92,7 +176,10 @@ pub struct Swarm {
     scans: Vec<f64>,
     beams: usize,
     control_every: usize,
+    dt: f64,
     tick: usize,
+    unstick: Unstick,
+    jams: Vec<Jam>,
 }
 
 impl Swarm {
@@ -114,8 +201,17 @@ impl Swarm {
             formation,
             controller,
             control_every,
+            dt: physics_dt,
             tick: 0,
+            unstick: Unstick::OFF,
+            jams: Vec::new(),
         }
+    }
+
+    /// The same swarm, backing out of jams as `unstick` says (off by default).
+    pub fn with_unstick(mut self, unstick: Unstick) -> Swarm {
+        self.unstick = unstick;
+        self
     }
 
     /// Physics steps per control period (sensing + fuzzy control).
@@ -147,7 +243,8 @@ impl Swarm {
     /// `Some((vtrans, vrot))` in `commands` is driven by that instead (and does
     /// not scan); robots past the end of `commands` run their controller.
     pub fn control(&mut self, world: &mut World, commands: &[Option<(f64, f64)>]) {
-        for (i, &r) in self.robots.iter().enumerate() {
+        for i in 0..self.robots.len() {
+            let r = self.robots[i];
             if let Some(&Some((vt, vr))) = commands.get(i) {
                 world.set_command(r, vt, vr);
                 continue;
@@ -155,10 +252,46 @@ impl Swarm {
             let scan = &mut self.scans[i * self.beams..(i + 1) * self.beams];
             world.scan(r, scan);
             let z = zones(scan);
-            let (dist, ang) = range_bearing(world.robot_pose(r), self.formation.target_of(i));
+            let pose = world.robot_pose(r);
+            let (dist, ang) = range_bearing(pose, self.formation.target_of(i));
             let (vt, vr) = self.controller.command(z, dist, ang);
+            let (vt, vr) = self.unjam(i, pose, vt, vr, ang);
             world.set_command(r, vt, vr);
         }
+    }
+
+    /// Robot `i`'s command after the jam watch: the controller's own, or
+    /// reversing while turning its front toward the slot (bearing `ang`).
+    fn unjam(&mut self, i: usize, pose: Pose, vt: f64, vr: f64, ang: f64) -> (f64, f64) {
+        let u = self.unstick;
+        if u.after <= 0.0 {
+            return (vt, vr);
+        }
+        let period = self.control_every as f64 * self.dt;
+        if self.jams.len() <= i {
+            self.jams.resize(i + 1, Jam::default());
+        }
+        let jam = &mut self.jams[i];
+        if jam.backoff > 0 {
+            jam.backoff -= 1;
+            jam.anchor = pose;
+            jam.periods = 0;
+            // Reversing with ω of the bearing's sign swings the front toward it.
+            return (-u.speed, 1.0f64.copysign(ang));
+        }
+        let moved = (pose.x - jam.anchor.x).hypot(pose.y - jam.anchor.y) > 0.02
+            || wrap_angle(pose.theta - jam.anchor.theta).abs() > 0.15;
+        if moved || vt < 0.02 || jam.periods == 0 {
+            jam.anchor = pose;
+            jam.periods = 1;
+            return (vt, vr);
+        }
+        jam.periods += 1;
+        if jam.periods as f64 * period >= u.after {
+            jam.backoff = (u.backoff / period).round() as usize;
+            jam.periods = 0;
+        }
+        (vt, vr)
     }
 
     /// Advance the world by `physics_steps` physics steps under the formation
@@ -197,5 +330,6 @@ impl Swarm {
     /// Reset the control phase (at episode start).
     pub fn reset_clock(&mut self) {
         self.tick = 0;
+        self.jams.clear();
     }
 }

@@ -336,7 +336,8 @@ impl Foraging {
             swarm.control_hz,
             prepared.dt(),
             beams,
-        );
+        )
+        .with_unstick(swarm.unstick);
         let physics_per_macro = (task.macro_step / prepared.dt()).round().max(1.0) as usize;
         Foraging {
             task: task.clone(),

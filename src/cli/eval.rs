@@ -135,11 +135,20 @@ pub fn print_summary(s: &Summary, wall: f64) {
         s.episodes,
         100.0 * s.success_rate
     );
-    println!(
-        "failed: box–goal   {:.2} ± {:.2} cm (CV {:.2})",
-        s.fail_distance_mean_cm, s.fail_distance_std_cm, s.cv
-    );
-    println!("mean steps (wins)  {:.1}", s.mean_success_steps);
+    // A figure that does not exist is a dash, not 0 (the JSON has null).
+    if s.successes < s.episodes {
+        println!(
+            "failed: box–goal   {:.2} ± {:.2} cm (CV {:.2})",
+            s.fail_distance_mean_cm, s.fail_distance_std_cm, s.cv
+        );
+    } else {
+        println!("failed: box–goal   — (no episode failed)");
+    }
+    if s.successes > 0 {
+        println!("mean steps (wins)  {:.1}", s.mean_success_steps);
+    } else {
+        println!("mean steps (wins)  — (no episode succeeded)");
+    }
     println!("mean return        {:.1}", s.mean_return);
     println!(
         "reached the box    {:.1} % of episodes",

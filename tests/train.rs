@@ -1,5 +1,7 @@
 //! CMA-ES training: resume continues exactly, results do not depend on threads,
 //! and the run folder holds what it promises.
+mod common;
+use common::strip_wall;
 use std::path::Path;
 
 use forage::config::Config;
@@ -38,21 +40,6 @@ fn run(dir: &Path, c: &Config, o: &TrainOptions, resume: bool, threads: usize) -
         .build()
         .unwrap();
     pool.install(|| train(c, o, dir, resume, &mut |_, _| {}).unwrap())
-}
-
-/// Rows without the wall time, as text (NaN ≠ NaN, but "NaN" = "NaN").
-fn strip_wall(log: &[LogRow]) -> Vec<String> {
-    log.iter()
-        .map(|r| {
-            format!(
-                "{:?}",
-                LogRow {
-                    wall_seconds: 0.0,
-                    ..r.clone()
-                }
-            )
-        })
-        .collect()
 }
 
 fn params(p: &Path) -> Vec<f64> {

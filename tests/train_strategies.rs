@@ -2,6 +2,8 @@
 //! training loop: a killed run (a panic in-process, or `kill -9` of the
 //! binary) resumes to the same policy, whatever the thread count, with each
 //! variance-control option.
+mod common;
+use common::strip_wall;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
@@ -36,21 +38,6 @@ fn run_on(threads: usize, f: impl FnOnce() -> Vec<LogRow> + Send) -> Vec<LogRow>
         .build()
         .unwrap()
         .install(f)
-}
-
-/// Rows without the wall time, as text (NaN ≠ NaN, but "NaN" = "NaN").
-fn strip_wall(log: &[LogRow]) -> Vec<String> {
-    log.iter()
-        .map(|r| {
-            format!(
-                "{:?}",
-                LogRow {
-                    wall_seconds: 0.0,
-                    ..r.clone()
-                }
-            )
-        })
-        .collect()
 }
 
 fn params(p: &Path) -> Vec<f64> {

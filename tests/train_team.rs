@@ -2,12 +2,14 @@
 //! `LocalTeam` stands in for MPI ranks (threads of this process), so the
 //! splitting, gathering and rank-0-only writing are tested without MPI.
 //! (`scripts/mpi-test.sh` runs the same under `mpirun` with `--features mpi`.)
+mod common;
+use common::strip_wall;
 use std::path::Path;
 
 use forage::config::Config;
 use forage::train::sessions::{train_sessions, train_sessions_on};
 use forage::train::team::{LocalTeam, Team};
-use forage::train::{train, train_on, LogRow, TrainOptions};
+use forage::train::{train, train_on, TrainOptions};
 
 fn tiny() -> (Config, TrainOptions) {
     let mut c = Config::default();
@@ -26,21 +28,6 @@ fn tiny() -> (Config, TrainOptions) {
         ..TrainOptions::default()
     };
     (c, o)
-}
-
-/// Rows without the wall time, as text (NaN ≠ NaN, but "NaN" = "NaN").
-fn strip_wall(log: &[LogRow]) -> Vec<String> {
-    log.iter()
-        .map(|r| {
-            format!(
-                "{:?}",
-                LogRow {
-                    wall_seconds: 0.0,
-                    ..r.clone()
-                }
-            )
-        })
-        .collect()
 }
 
 /// `f` on every rank of a `size`-rank [`LocalTeam`], one thread each; every

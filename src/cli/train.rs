@@ -263,10 +263,8 @@ fn run_es(
                 pb.set(
                     ((k - 1) * a.iterations + it) as u64,
                     format!(
-                        "session {k}/{sessions}: reward mean {:.0} max {:.0} success {:.0} %",
-                        row.mean_reward,
-                        row.max_reward,
-                        100.0 * row.success_rate
+                        "session {k}/{sessions}: {}",
+                        progress_text(row.mean_reward, row.max_reward, row.success_rate)
                     ),
                 );
             },
@@ -382,12 +380,7 @@ fn run_one_session(
             &mut |_, row, it| {
                 pb.set(
                     it as u64,
-                    format!(
-                        "reward mean {:.0} max {:.0} success {:.0} %",
-                        row.mean_reward,
-                        row.max_reward,
-                        100.0 * row.success_rate
-                    ),
+                    progress_text(row.mean_reward, row.max_reward, row.success_rate),
                 );
             },
         )
@@ -528,12 +521,7 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
         train_ppo(&cfg, &opts, &a.out, a.resume, &mut |row, it| {
             pb.set(
                 it as u64,
-                format!(
-                    "reward mean {:.0} max {:.0} success {:.0} %",
-                    row.mean_reward,
-                    row.max_reward,
-                    100.0 * row.success_rate
-                ),
+                progress_text(row.mean_reward, row.max_reward, row.success_rate),
             );
         })
     })??;
@@ -558,4 +546,12 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
         a.out.join("best.json").display()
     );
     Ok(())
+}
+
+/// The progress bar's (and progress line's) text for one iteration.
+fn progress_text(mean_reward: f64, max_reward: f64, success_rate: f64) -> String {
+    format!(
+        "reward mean {mean_reward:.0} max {max_reward:.0} success {:.0} %",
+        100.0 * success_rate
+    )
 }

@@ -194,6 +194,7 @@ impl Swarm {
         beams: usize,
     ) -> Swarm {
         let control_every = ((1.0 / control_hz) / physics_dt).round().max(1.0) as usize;
+        let n = robots.len();
         Swarm {
             scans: vec![0.0; beams * robots.len()],
             beams,
@@ -204,7 +205,7 @@ impl Swarm {
             dt: physics_dt,
             tick: 0,
             unstick: Unstick::OFF,
-            jams: Vec::new(),
+            jams: vec![Jam::default(); n],
         }
     }
 
@@ -268,9 +269,6 @@ impl Swarm {
             return (vt, vr);
         }
         let period = self.control_every as f64 * self.dt;
-        if self.jams.len() <= i {
-            self.jams.resize(i + 1, Jam::default());
-        }
         let jam = &mut self.jams[i];
         if jam.backoff > 0 {
             jam.backoff -= 1;
@@ -330,6 +328,6 @@ impl Swarm {
     /// Reset the control phase (at episode start).
     pub fn reset_clock(&mut self) {
         self.tick = 0;
-        self.jams.clear();
+        self.jams.fill(Jam::default());
     }
 }

@@ -1024,6 +1024,24 @@ pub fn run_all(opts: &BenchOptions) -> BenchReport {
     }
 }
 
+impl BenchReport {
+    /// The report as `forage bench --json` prints it: the sections and, under
+    /// `inputs`, what produced them (the same keys as eval's and sweep's where
+    /// they apply).
+    pub fn to_json(&self, opts: &BenchOptions, wall_time_s: f64) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).expect("a bench report serialises");
+        v["inputs"] = serde_json::json!({
+            "command": "bench",
+            "quick": opts.quick,
+            "repeats": opts.repeats,
+            "threads": self.cpus,
+            "git_commit": crate::train::run::GIT_COMMIT,
+            "wall_time_s": wall_time_s,
+        });
+        v
+    }
+}
+
 /// A figure with thousands separators (≥ 1000) or 3 significant digits.
 fn fmt_value(v: f64) -> String {
     if v >= 1000.0 {

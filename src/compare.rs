@@ -485,21 +485,21 @@ fn table(a: &CompareOptions, algos: &[Algo], results: &[RunResult]) -> String {
     let _ = writeln!(s, "\nPer run:\n");
     let _ = writeln!(
         s,
-        "| algorithm | seed | macro steps | train return, last 10 % | peak train return | final policy: success / return | best.json: success / return |"
+        "| algorithm | seed | macro steps | train return, last 10 % | peak train return | final policy: success (95 % CI) / return | best.json: success (95 % CI) / return |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for r in results {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.1} | {:.1} | {:.1} % / {:.1} | {:.1} % / {:.1} |",
+            "| {} | {} | {} | {:.1} | {:.1} | {} / {:.1} | {} / {:.1} |",
             r.algo,
             r.seed,
             r.sim_steps,
             r.final_train_return,
             r.peak_train_return,
-            100.0 * r.final_policy.success_rate,
+            r.final_policy.success_with_ci(1),
             r.final_policy.mean_return,
-            100.0 * r.best_policy.success_rate,
+            r.best_policy.success_with_ci(1),
             r.best_policy.mean_return
         );
     }

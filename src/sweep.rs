@@ -325,7 +325,7 @@ pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| {} | episodes | success (ours) | success (paper) | fail dist. mean cm (ours) | (paper) | fail dist. std cm (ours) | (paper) | CV (ours) | CV (paper) |",
+        "| {} | episodes | success (ours, 95 % CI) | success (paper) | fail dist. mean cm (ours) | (paper) | fail dist. std cm (ours) | (paper) | CV (ours) | CV (paper) |",
         param.title()
     );
     let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
@@ -342,10 +342,10 @@ pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.0} % | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.value,
             r.summary.episodes,
-            100.0 * r.summary.success_rate,
+            r.summary.success_with_ci(0),
             p.map_or("—".into(), |p| format!("{:.0} %", p.success_pct)),
             ours(r.summary.fail_distance_mean_cm),
             opt(p.map(|p| p.fail_mean_cm), 2),
@@ -376,14 +376,19 @@ struct CsvRow {
     successes: usize,
     #[serde(serialize_with = "display")]
     success_pct: f64,
-    #[serde(serialize_with = "display")]
-    fail_distance_mean_cm: f64,
-    #[serde(serialize_with = "display")]
-    fail_distance_std_cm: f64,
-    #[serde(serialize_with = "display")]
-    cv: f64,
-    #[serde(serialize_with = "display")]
-    mean_success_steps: f64,
+    #[serde(serialize_with = "display_opt")]
+    success_ci95_low_pct: Option<f64>,
+    #[serde(serialize_with = "display_opt")]
+    success_ci95_high_pct: Option<f64>,
+    // Empty where the figure does not exist (nothing failed / nothing won).
+    #[serde(serialize_with = "display_opt")]
+    fail_distance_mean_cm: Option<f64>,
+    #[serde(serialize_with = "display_opt")]
+    fail_distance_std_cm: Option<f64>,
+    #[serde(serialize_with = "display_opt")]
+    cv: Option<f64>,
+    #[serde(serialize_with = "display_opt")]
+    mean_success_steps: Option<f64>,
     #[serde(serialize_with = "display")]
     mean_return: f64,
     #[serde(serialize_with = "display_opt")]
@@ -405,16 +410,20 @@ pub fn csv_text(rows: &[SweepRow]) -> String {
         .iter()
         .map(|r| {
             let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
+            let fails = r.summary.episodes - r.summary.successes;
             CsvRow {
                 param: r.param.name(),
                 value: r.value,
                 episodes: r.summary.episodes,
                 successes: r.summary.successes,
                 success_pct: 100.0 * r.summary.success_rate,
-                fail_distance_mean_cm: r.summary.fail_distance_mean_cm,
-                fail_distance_std_cm: r.summary.fail_distance_std_cm,
-                cv: r.summary.cv,
-                mean_success_steps: r.summary.mean_success_steps,
+                success_ci95_low_pct: r.summary.success_ci95.map(|c| 100.0 * c[0]),
+                success_ci95_high_pct: r.summary.success_ci95.map(|c| 100.0 * c[1]),
+                fail_distance_mean_cm: (fails > 0).then_some(r.summary.fail_distance_mean_cm),
+                fail_distance_std_cm: (fails > 1).then_some(r.summary.fail_distance_std_cm),
+                cv: (fails > 1).then_some(r.summary.cv),
+                mean_success_steps: (r.summary.successes > 0)
+                    .then_some(r.summary.mean_success_steps),
                 mean_return: r.summary.mean_return,
                 paper_success_pct: r.paper.map(|p| p.success_pct),
                 paper_fail_mean_cm: r.paper.map(|p| p.fail_mean_cm),

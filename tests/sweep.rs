@@ -155,6 +155,7 @@ fn the_paper_columns_are_the_papers_tables() {
             episodes: 4,
             successes: 1,
             success_rate: 0.25,
+            success_ci95: forage::episode::wilson95(1, 4),
             fail_distance_mean_cm: 100.0,
             fail_distance_std_cm: 10.0,
             cv: 10.0,
@@ -168,7 +169,7 @@ fn the_paper_columns_are_the_papers_tables() {
         seeds: vec![1, 2, 3, 4],
     };
     let md = forage::sweep::markdown_table(Param::Robots, &[row]);
-    for want in ["| 9 |", "25 %", "30 %", "258.02", "137.79", "53.40"] {
+    for want in ["| 9 |", "25 % (5–70)", "30 %", "258.02", "137.79", "53.40"] {
         assert!(md.contains(want), "{want} missing in\n{md}");
     }
 }
@@ -235,7 +236,19 @@ fn sweep_command_prints_json_rows_and_writes_csv_and_chart() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let rows = v.as_array().unwrap();
+    let i = &v["inputs"];
+    assert_eq!(i["command"], "sweep");
+    assert!(
+        i["policy"].is_null(),
+        "the baseline has no policy file: {i}"
+    );
+    assert_eq!(
+        (i["param"].as_str(), i["episodes"].as_u64()),
+        (Some("robots"), Some(2))
+    );
+    assert_eq!(i["values"], serde_json::json!([2.0, 4.0]));
+    assert!(i["git_commit"].as_str().is_some_and(|c| !c.is_empty()));
+    let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
     for (r, want) in rows.iter().zip([2.0, 4.0]) {
         for k in [
@@ -251,6 +264,10 @@ fn sweep_command_prints_json_rows_and_writes_csv_and_chart() {
             assert!(r.get(k).is_some(), "missing {k} in {r}");
         }
         assert_eq!(r["value"].as_f64(), Some(want));
+        // 20 macro steps deliver nothing: no steps of a win to report (#21).
+        assert_eq!(r["successes"], 0);
+        assert!(r["mean_success_steps"].is_null(), "{r}");
+        assert_eq!(r["success_ci95"][0], 0.0);
         assert_eq!(r["seeds"].as_array().unwrap().len(), 2);
     }
     let csv = std::fs::read_to_string(out.join("robots.csv")).unwrap();

@@ -57,7 +57,14 @@ fn quick_report_has_every_section_with_positive_figures() {
     assert!(cma.setup.contains("skipped"));
     assert!(!cma.figures.iter().any(|f| f.metric.contains("eigen")));
     // The JSON form parses back with every section.
-    let json = serde_json::to_string(&report).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let v = report.to_json(&BenchOptions::new(true), 9.5);
     assert_eq!(v["sections"].as_array().map(|a| a.len()), Some(9));
+    let i = &v["inputs"];
+    assert_eq!(
+        (i["command"].as_str(), i["quick"].as_bool()),
+        (Some("bench"), Some(true))
+    );
+    assert_eq!(i["repeats"], 3);
+    assert!(i["git_commit"].as_str().is_some_and(|c| !c.is_empty()));
+    assert_eq!(i["wall_time_s"], 9.5);
 }

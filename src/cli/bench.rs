@@ -21,9 +21,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         "forage bench: measuring sim, fuzzy, policy, CMA-ES, the other strategies, episodes (about {})…",
         if a.quick { "10 s" } else { "1.5 min" }
     );
+    let t0 = std::time::Instant::now();
     let report = crate::bench::run_all(&opts);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        let v = report.to_json(&opts, t0.elapsed().as_secs_f64());
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print!("{}", report.to_table());
     }

@@ -122,3 +122,32 @@ impl EpisodesCsvArg {
         Ok(())
     }
 }
+
+/// What produced a `--json` report (#21): the command, the policy, the config
+/// file and the setting it resolved to, the seeds, the commit and the wall time.
+pub(crate) fn inputs_json(
+    command: &str,
+    policy: Option<&str>,
+    setting: &SettingArgs,
+    cfg: &Config,
+    run: &RunArgs,
+    wall_time_s: f64,
+) -> serde_json::Value {
+    serde_json::json!({
+        "command": command,
+        "policy": policy,
+        "config": setting.config.as_ref().map(|p| p.display().to_string()),
+        "rules": cfg.swarm.rules,
+        "robots": cfg.swarm.robots,
+        "box_size_m": cfg.world.boxes.size,
+        "box_mass_kg": cfg.world.boxes.mass,
+        "boxes": cfg.task.boxes,
+        "max_steps": cfg.task.max_steps,
+        "engine": cfg.world.physics.engine.name(),
+        "seed": run.seed,
+        "episodes": run.episodes,
+        "threads": run.threads,
+        "git_commit": crate::train::run::GIT_COMMIT,
+        "wall_time_s": wall_time_s,
+    })
+}

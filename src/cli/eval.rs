@@ -3,7 +3,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{EpisodesCsvArg, RunArgs, SettingArgs};
+use super::common::{inputs_json, EpisodesCsvArg, RunArgs, SettingArgs};
 use crate::config::Config;
 use crate::driver::{load_policy_or_shipped, Driver, MlpDriver};
 use crate::episode::eval_seeds;
@@ -92,34 +92,9 @@ fn json_report(
     what: &str,
     wall: f64,
 ) -> serde_json::Value {
+    // The summary itself writes null for the figures that do not exist.
     let mut v = serde_json::to_value(s).expect("a summary serialises");
-    let fails = s.episodes - s.successes;
-    if fails == 0 {
-        for k in ["fail_distance_mean_cm", "fail_distance_std_cm", "cv"] {
-            v[k] = serde_json::Value::Null;
-        }
-    } else if fails == 1 {
-        v["fail_distance_std_cm"] = serde_json::Value::Null;
-    }
-    if s.successes == 0 {
-        v["mean_success_steps"] = serde_json::Value::Null;
-    }
-    v["inputs"] = serde_json::json!({
-        "command": what,
-        "policy": a.policy,
-        "config": a.setting.config.as_ref().map(|p| p.display().to_string()),
-        "rules": cfg.swarm.rules,
-        "robots": cfg.swarm.robots,
-        "box_size_m": cfg.world.boxes.size,
-        "box_mass_kg": cfg.world.boxes.mass,
-        "boxes": cfg.task.boxes,
-        "max_steps": cfg.task.max_steps,
-        "engine": cfg.world.physics.engine.name(),
-        "seed": a.run.seed,
-        "episodes": a.run.episodes,
-        "git_commit": crate::train::run::GIT_COMMIT,
-        "wall_time_s": wall,
-    });
+    v["inputs"] = inputs_json(what, a.policy.as_deref(), &a.setting, cfg, &a.run, wall);
     v
 }
 

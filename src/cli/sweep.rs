@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::common::{RunArgs, SettingArgs};
+use super::common::{inputs_json, RunArgs, SettingArgs};
 use crate::progress::{progress, with_threads};
 use crate::sweep::{markdown_table, parse_values, run_sweep, save_sweep, AnyDriver, Param};
 
@@ -34,7 +34,7 @@ pub struct SweepArgs {
     pub setting: SettingArgs,
     #[command(flatten)]
     pub run: RunArgs,
-    /// Print a JSON array of rows instead of a table.
+    /// Print JSON instead of a table: `inputs` (what produced it) and `rows`.
     #[arg(long)]
     pub json: bool,
     /// Folder for `<param>.csv` and `<param>.png`.
@@ -85,7 +85,18 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
         .map_or(who.clone(), |n| n.to_string_lossy().to_string());
     let (csv, png) = save_sweep(&a.out, a.param, &rows, &short)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        let mut inputs = inputs_json(
+            "sweep",
+            a.policy.as_deref().and_then(|p| p.to_str()),
+            &a.setting,
+            &base,
+            &a.run,
+            t0.elapsed().as_secs_f64(),
+        );
+        inputs["param"] = a.param.name().into();
+        inputs["values"] = values.clone().into();
+        let report = serde_json::json!({ "inputs": inputs, "rows": rows });
+        println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
             "{} — {who}, {} episodes per value, seed {}",
@@ -99,6 +110,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
         println!("wall time  {:.1} s", t0.elapsed().as_secs_f64());
         println!("wrote      {}", csv.display());
         println!("wrote      {}", png.display());
+        println!("wrote      {}", png.with_extension("svg").display());
     }
     Ok(())
 }

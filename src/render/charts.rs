@@ -1,10 +1,11 @@
 //! Charts with plotters (bitmap backend, embedded font): line charts for training curves and
 //! return-vs-steps comparisons (optional shaded bands and vertical markers — the paper's
 //! Figure 6) and grouped bar charts for sweeps (ours vs the paper — Tables 2–4 as pictures).
-//! Every `save`/chart function writes its PNG atomically.
+//! Every `save`/chart function writes its PNG, and an SVG of the same name beside it, atomically.
 use super::io::{check_size, RgbImage};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, KeyPointWeight, Ranged};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::Path;
@@ -171,6 +172,31 @@ fn finite2(p: &(f64, f64)) -> bool {
 /// Draw a line chart into an RGB image.
 pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
     check_size(c.width, c.height, "line chart")?;
+    let mut img = RgbImage::new(c.width, c.height, [255, 255, 255]);
+    draw_line_chart(
+        &BitMapBackend::with_buffer(&mut img.data, (c.width, c.height)).into_drawing_area(),
+        c,
+    )?;
+    Ok(img)
+}
+
+/// Draw a line chart as SVG text (vector: for papers and slides).
+pub fn render_line_chart_svg(c: &LineChart) -> Result<String> {
+    check_size(c.width, c.height, "line chart")?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (c.width, c.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        draw_line_chart(&root, c)?;
+    }
+    Ok(svg)
+}
+
+/// Draw a line chart on any plotters backend.
+fn draw_line_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &LineChart) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let xs = c.series.iter().flat_map(|s| {
         s.points
             .iter()
@@ -199,12 +225,9 @@ pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
         }
     };
     super::register_fonts();
-    let mut img = RgbImage::new(c.width, c.height, [255, 255, 255]);
     let fs = (c.height as f64 / 28.0).clamp(10.0, 30.0);
     {
-        let root =
-            BitMapBackend::with_buffer(&mut img.data, (c.width, c.height)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(&c.title, ("sans-serif", fs * 1.2))
             .margin(fs * 0.8)
             .x_label_area_size(fs * 2.8)
@@ -302,7 +325,7 @@ pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
         }
         root.present().map_err(pe)?;
     }
-    Ok(img)
+    Ok(())
 }
 
 /// Tick labels: integers without decimals, large numbers in k/M, others with 3 significant digits.
@@ -321,9 +344,17 @@ fn fmt_tick(v: f64) -> String {
     }
 }
 
-/// Draw a line chart and write it as a PNG, atomically.
+/// Draw a line chart and write it as a PNG and, beside it, an SVG of the same
+/// name (`curve.png`, `curve.svg`), each atomically.
 pub fn line_chart(path: &Path, c: &LineChart) -> Result<()> {
-    render_line_chart(c)?.save_png(path)
+    render_line_chart(c)?.save_png(path)?;
+    save_svg(path, &render_line_chart_svg(c)?)
+}
+
+/// Write `svg` atomically beside the PNG `png_path` (same stem, `.svg`).
+fn save_svg(png_path: &Path, svg: &str) -> Result<()> {
+    let p = png_path.with_extension("svg");
+    super::io::write_atomic(&p, svg.as_bytes())
 }
 
 /// The paper's Figure 6: mean and max reward per iteration, with an optional marked iteration.
@@ -422,6 +453,34 @@ impl Ranged for CategoryAxis {
 /// Draw a grouped bar chart into an RGB image.
 pub fn render_grouped_bar_chart(c: &BarChart) -> Result<RgbImage> {
     check_size(c.width, c.height, "bar chart")?;
+    let mut img = RgbImage::new(c.width, c.height, [255, 255, 255]);
+    draw_grouped_bar_chart(
+        &BitMapBackend::with_buffer(&mut img.data, (c.width, c.height)).into_drawing_area(),
+        c,
+    )?;
+    Ok(img)
+}
+
+/// Draw a grouped bar chart as SVG text.
+pub fn render_grouped_bar_chart_svg(c: &BarChart) -> Result<String> {
+    check_size(c.width, c.height, "bar chart")?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (c.width, c.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        draw_grouped_bar_chart(&root, c)?;
+    }
+    Ok(svg)
+}
+
+/// Draw a grouped bar chart on any plotters backend.
+fn draw_grouped_bar_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &BarChart,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let n = c.categories.len();
     if n == 0 || c.groups.is_empty() {
         bail!(
@@ -459,12 +518,9 @@ pub fn render_grouped_bar_chart(c: &BarChart) -> Result<RgbImage> {
         }
     };
     super::register_fonts();
-    let mut img = RgbImage::new(c.width, c.height, [255, 255, 255]);
     let fs = (c.height as f64 / 28.0).clamp(10.0, 30.0);
     {
-        let root =
-            BitMapBackend::with_buffer(&mut img.data, (c.width, c.height)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(&c.title, ("sans-serif", fs * 1.2))
             .margin(fs * 0.8)
             .x_label_area_size(fs * 2.8)
@@ -540,12 +596,13 @@ pub fn render_grouped_bar_chart(c: &BarChart) -> Result<RgbImage> {
             .map_err(pe)?;
         root.present().map_err(pe)?;
     }
-    Ok(img)
+    Ok(())
 }
 
-/// Draw a grouped bar chart and write it as a PNG, atomically.
+/// Draw a grouped bar chart and write it as a PNG and an SVG beside it, atomically.
 pub fn grouped_bar_chart(path: &Path, c: &BarChart) -> Result<()> {
-    render_grouped_bar_chart(c)?.save_png(path)
+    render_grouped_bar_chart(c)?.save_png(path)?;
+    save_svg(path, &render_grouped_bar_chart_svg(c)?)
 }
 
 #[cfg(test)]

@@ -141,8 +141,11 @@ pub fn wilson95(k: usize, n: usize) -> Option<[f64; 2]> {
     Some([lo.max(0.0), hi.min(1.0)])
 }
 
-/// The paper's per-setting figures.
+/// The paper's per-setting figures. In JSON a figure that does not exist is
+/// null, not 0 (the failure distance when nothing failed, its spread with one
+/// failure, the steps of a win when nothing succeeded); reading null gives 0.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(into = "SummaryJson", from = "SummaryJson")]
 pub struct Summary {
     /// Episodes run.
     pub episodes: usize,
@@ -169,6 +172,63 @@ pub struct Summary {
     /// How the macro steps of all episodes fell into the cases of equation (7).
     #[serde(default)]
     pub reward_cases: CaseShares,
+}
+
+/// [`Summary`] as JSON holds it: the figures that may not exist as options.
+#[derive(Serialize, Deserialize)]
+struct SummaryJson {
+    episodes: usize,
+    successes: usize,
+    success_rate: f64,
+    #[serde(default)]
+    success_ci95: Option<[f64; 2]>,
+    fail_distance_mean_cm: Option<f64>,
+    fail_distance_std_cm: Option<f64>,
+    cv: Option<f64>,
+    mean_success_steps: Option<f64>,
+    mean_return: f64,
+    #[serde(default)]
+    reached_box_rate: f64,
+    #[serde(default)]
+    reward_cases: CaseShares,
+}
+
+impl From<Summary> for SummaryJson {
+    fn from(s: Summary) -> SummaryJson {
+        let fails = s.episodes - s.successes;
+        let some_if = |x: f64, exists: bool| exists.then_some(x);
+        SummaryJson {
+            episodes: s.episodes,
+            successes: s.successes,
+            success_rate: s.success_rate,
+            success_ci95: s.success_ci95,
+            fail_distance_mean_cm: some_if(s.fail_distance_mean_cm, fails > 0),
+            fail_distance_std_cm: some_if(s.fail_distance_std_cm, fails > 1),
+            cv: some_if(s.cv, fails > 1),
+            mean_success_steps: some_if(s.mean_success_steps, s.successes > 0),
+            mean_return: s.mean_return,
+            reached_box_rate: s.reached_box_rate,
+            reward_cases: s.reward_cases,
+        }
+    }
+}
+
+impl From<SummaryJson> for Summary {
+    fn from(j: SummaryJson) -> Summary {
+        Summary {
+            episodes: j.episodes,
+            successes: j.successes,
+            success_rate: j.success_rate,
+            success_ci95: j.success_ci95,
+            fail_distance_mean_cm: j.fail_distance_mean_cm.unwrap_or(0.0),
+            fail_distance_std_cm: j.fail_distance_std_cm.unwrap_or(0.0),
+            cv: j.cv.unwrap_or(0.0),
+            mean_success_steps: j.mean_success_steps.unwrap_or(0.0),
+            mean_return: j.mean_return,
+            reached_box_rate: j.reached_box_rate,
+            reward_cases: j.reward_cases,
+        }
+    }
 }
 
 /// Fractions of macro steps per case of equation (7) (they sum to 1).
@@ -204,6 +264,20 @@ impl CaseShares {
 }
 
 impl Summary {
+    /// The success rate with its 95 % interval, e.g. "86 % (78–92)"; `digits`
+    /// decimals on all three.
+    pub fn success_with_ci(&self, digits: usize) -> String {
+        let p = 100.0 * self.success_rate;
+        match self.success_ci95 {
+            Some([lo, hi]) => format!(
+                "{p:.digits$} % ({:.digits$}–{:.digits$})",
+                100.0 * lo,
+                100.0 * hi
+            ),
+            None => format!("{p:.digits$} %"),
+        }
+    }
+
     /// Summarise episodes (sums taken in order, so the figures are deterministic).
     pub fn of(stats: &[EpisodeStats]) -> Summary {
         let episodes = stats.len();

@@ -26,6 +26,19 @@ fn training_curve_png() {
     training_curve(&p, &training_rows(), Some(m), "CMA-ES training").unwrap();
     let bytes = std::fs::read(&p).unwrap();
     look("training_curve.png", &bytes);
+    // The same figure as SVG beside it: a vector picture with the title and
+    // the two series as paths.
+    let svg = std::fs::read_to_string(dir.join("curve.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert!(svg.contains("CMA-ES training"));
+    for c in &PALETTE[..2] {
+        let stroke = format!("stroke=\"#{:02X}{:02X}{:02X}\"", c[0], c[1], c[2]);
+        assert!(
+            svg.lines()
+                .any(|l| l.starts_with("<polyline") && l.contains(&stroke)),
+            "no series line in {stroke}"
+        );
+    }
     let (w, h, data, ch) = decode_png(&bytes);
     assert_eq!((w, h), (800, 500));
     assert!(distinct_colours(&data, ch) > 20);
@@ -102,5 +115,15 @@ fn grouped_bars_png() {
     assert!(render_grouped_bar_chart(&bad).is_err());
     let dir = std::env::temp_dir().join(format!("forage-bars-{}", std::process::id()));
     grouped_bar_chart(&dir.join("b.png"), &c).unwrap();
+    // The SVG has one filled rectangle per bar in each group's colour (7 bars;
+    // the legend adds one of each).
+    let svg = std::fs::read_to_string(dir.join("b.svg")).unwrap();
+    let bars = |c: [u8; 3]| {
+        let fill = format!("fill=\"#{:02X}{:02X}{:02X}\"", c[0], c[1], c[2]);
+        svg.lines()
+            .filter(|l| l.starts_with("<rect") && l.contains(&fill))
+            .count()
+    };
+    assert_eq!((bars(PALETTE[0]), bars(PALETTE[1])), (5, 4), "{svg}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -161,3 +161,43 @@ fn wilson_intervals_match_published_values() {
     assert_eq!(wilson95(0, 0), None);
     assert_eq!(Summary::of(&[]).success_ci95, None);
 }
+
+#[test]
+fn summary_json_has_null_for_figures_that_do_not_exist_and_reads_back() {
+    let s = Summary {
+        episodes: 4,
+        successes: 3,
+        success_rate: 0.75,
+        success_ci95: wilson95(3, 4),
+        fail_distance_mean_cm: 120.0,
+        mean_success_steps: 200.0,
+        mean_return: 5.0,
+        ..Summary::default()
+    };
+    let v = serde_json::to_value(&s).unwrap();
+    // One failure: a mean distance, but no spread (and so no CV).
+    assert_eq!(v["fail_distance_mean_cm"], 120.0);
+    assert!(
+        v["fail_distance_std_cm"].is_null() && v["cv"].is_null(),
+        "{v}"
+    );
+    assert_eq!(v["mean_success_steps"], 200.0);
+    assert_eq!(serde_json::from_value::<Summary>(v).unwrap(), s);
+    // Nothing succeeded / nothing failed.
+    let none_won = Summary {
+        episodes: 2,
+        ..Summary::default()
+    };
+    let v = serde_json::to_value(&none_won).unwrap();
+    assert!(v["mean_success_steps"].is_null(), "{v}");
+    let all_won = Summary {
+        episodes: 2,
+        successes: 2,
+        success_rate: 1.0,
+        ..Summary::default()
+    };
+    let v = serde_json::to_value(&all_won).unwrap();
+    assert!(v["fail_distance_mean_cm"].is_null(), "{v}");
+    assert_eq!(all_won.success_with_ci(0), "100 %");
+    assert_eq!(s.success_with_ci(0), "75 % (30–95)");
+}

@@ -312,13 +312,18 @@ fn print_ranks(team: &dyn Team, threads: usize) {
     }
 }
 
+/// A success fraction of `n` episodes with its 95 % interval.
+fn pct_ci(success: f64, n: usize) -> String {
+    crate::episode::rate_with_ci((success * n as f64).round() as usize, n, 0)
+}
+
 /// The re-validation line of a single run folder, if it ran one.
 fn print_final_pick(dir: &Path, final_episodes: usize) -> anyhow::Result<()> {
     if let Some(f) = crate::train::final_pick(dir)? {
         println!(
-            "best.json       iteration {}: {:.0} % on {} re-validation episodes ({:.0} % on its validation)",
+            "best.json       iteration {}: {} on {} re-validation episodes ({:.0} % on its validation)",
             f.iteration,
-            100.0 * f.success,
+            pct_ci(f.success, final_episodes),
             final_episodes,
             100.0 * f.validation_success
         );
@@ -334,11 +339,11 @@ pub fn print_outcome(out: &Path, outcome: &SessionsOutcome, final_episodes: usiz
             format!(", {:.0} % re-validation", 100.0 * r)
         });
         println!(
-            "session {:<7} seed {}, iteration {}{reval}: {:.0} % on {} selection episodes (mean return {:.1}){}",
+            "session {:<7} seed {}, iteration {}{reval}: {} on {} selection episodes (mean return {:.1}){}",
             s.session,
             s.seed,
             s.iteration,
-            100.0 * s.success,
+            pct_ci(s.success, final_episodes),
             final_episodes,
             s.mean_return,
             if i == outcome.winner { "  <- best.json" } else { "" }

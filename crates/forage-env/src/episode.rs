@@ -141,6 +141,20 @@ pub fn wilson95(k: usize, n: usize) -> Option<[f64; 2]> {
     Some([lo.max(0.0), hi.min(1.0)])
 }
 
+/// `k` of `n` as a percentage with its 95 % Wilson interval, e.g.
+/// "86 % (78–92)" (`digits` decimals on all three; "—" with no trials).
+pub fn rate_with_ci(k: usize, n: usize, digits: usize) -> String {
+    match wilson95(k, n) {
+        Some([lo, hi]) => format!(
+            "{:.digits$} % ({:.digits$}–{:.digits$})",
+            100.0 * k as f64 / n as f64,
+            100.0 * lo,
+            100.0 * hi
+        ),
+        None => "—".into(),
+    }
+}
+
 /// The paper's per-setting figures. In JSON a figure that does not exist is
 /// null, not 0 (the failure distance when nothing failed, its spread with one
 /// failure, the steps of a win when nothing succeeded); reading null gives 0.
@@ -267,15 +281,7 @@ impl Summary {
     /// The success rate with its 95 % interval, e.g. "86 % (78–92)"; `digits`
     /// decimals on all three.
     pub fn success_with_ci(&self, digits: usize) -> String {
-        let p = 100.0 * self.success_rate;
-        match self.success_ci95 {
-            Some([lo, hi]) => format!(
-                "{p:.digits$} % ({:.digits$}–{:.digits$})",
-                100.0 * lo,
-                100.0 * hi
-            ),
-            None => format!("{p:.digits$} %"),
-        }
+        rate_with_ci(self.successes, self.episodes, digits)
     }
 
     /// Summarise episodes (sums taken in order, so the figures are deterministic).

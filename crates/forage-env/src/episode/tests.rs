@@ -198,6 +198,7 @@ fn summary_json_has_null_for_figures_that_do_not_exist_and_reads_back() {
     };
     let v = serde_json::to_value(&all_won).unwrap();
     assert!(v["fail_distance_mean_cm"].is_null(), "{v}");
-    assert_eq!(all_won.success_with_ci(0), "100 %");
+    assert_eq!(all_won.success_with_ci(0), "100 % (34–100)");
+    assert_eq!(rate_with_ci(0, 0, 1), "—");
     assert_eq!(s.success_with_ci(0), "75 % (30–95)");
 }

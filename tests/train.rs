@@ -78,6 +78,29 @@ fn randomized_settings_parse_sample_and_validate() {
     // A range that leaves the valid configs is refused before training.
     let r: Randomize = "box-size=0.1..9".parse().unwrap();
     assert!(r.validate(&base).is_err());
+    // A mixture: one in three episodes from the 3-robot, 40 cm corner; the
+    // bad range of a later component is refused too.
+    let m: Randomize = "robots=2..10,box-size=0.1..0.4|robots=2..10,box-size=0.1..0.4|robots=3..3,box-size=0.4..0.4"
+        .parse()
+        .unwrap();
+    assert_eq!(m.more.len(), 2);
+    m.validate(&base).unwrap();
+    let corner = (0..3000)
+        .map(|seed| m.sample(&base, seed))
+        .filter(|c| c.swarm.robots == 3 && c.world.boxes.size == 0.4)
+        .count();
+    assert!(
+        (850..1150).contains(&corner),
+        "{corner} of 3000 from the corner"
+    );
+    // Without a mixture the draws are those of a single component.
+    let single: Randomize = "robots=2..10,box-size=0.1..0.4".parse().unwrap();
+    assert!(single.more.is_empty());
+    let bad: Randomize = "robots=2..10|box-size=0.1..9".parse().unwrap();
+    assert!(bad.validate(&base).is_err());
+    assert!("robots=2..10||box-size=0.1..0.4"
+        .parse::<Randomize>()
+        .is_err());
 }
 
 #[test]

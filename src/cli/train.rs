@@ -131,6 +131,8 @@ pub struct TrainArgs {
     pub hidden: Vec<usize>,
     /// Train over a distribution of settings, e.g.
     /// `robots=2..10,box-size=0.1..0.4,box-mass=0.5..2` (drawn per episode).
+    /// Components separated by `|` make a mixture, each equally likely
+    /// (`A|A|robots=3..3,box-size=0.4..0.4`: a third of the episodes in that corner).
     #[arg(long)]
     pub randomize: Option<crate::train::Randomize>,
     /// Start from this policy's weights (fine-tuning) instead of a fresh network.

@@ -175,15 +175,16 @@ def rollout(env, policy, seed):
 
 def test_same_episodes_as_forage_eval(forage_bin, root, tmp_path):
     """`forage eval --episodes-csv` and a Python loop over ForagingEnv + Policy agree
-    exactly on every episode's steps, outcome, final distance and return (a truncated
-    700-step episode included)."""
+    exactly on every episode's steps, outcome, final distance and return (successes
+    and truncated episodes both: 300 steps is about the shipped policy's median)."""
     out = tmp_path / "eps.csv"
     run_cli(forage_bin, "eval", "--episodes", "8", "--seed", "3", "--threads", "1",
-            "--episodes-csv", str(out))
+            "--steps", "300", "--episodes-csv", str(out))
     rows = list(csv.DictReader(out.open()))
     assert [int(r["seed"]) for r in rows] == forage.eval_seeds(3, 8)
-    assert any(int(r["steps"]) == 700 for r in rows), "want a truncated episode among these seeds"
-    env = forage.ForagingEnv()
+    assert any(int(r["steps"]) == 300 for r in rows), "want a truncated episode among these seeds"
+    assert any(r["success"] == "true" for r in rows), "want a success among these seeds"
+    env = forage.ForagingEnv(max_steps=300)
     policy = forage.Policy.load(root / "policies" / "paper.json")
     for row in rows:
         s = rollout(env, policy, int(row["seed"]))

@@ -331,15 +331,6 @@ pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
     let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let p = r.paper;
-        let fails = r.summary.episodes - r.summary.successes;
-        // With no failures there is no failure distance to report.
-        let ours = |x: f64| {
-            if fails == 0 {
-                "—".to_string()
-            } else {
-                format!("{x:.2}")
-            }
-        };
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -347,19 +338,12 @@ pub fn markdown_table(param: Param, rows: &[SweepRow]) -> String {
             r.summary.episodes,
             r.summary.success_with_ci(0),
             p.map_or("—".into(), |p| format!("{:.0} %", p.success_pct)),
-            ours(r.summary.fail_distance_mean_cm),
+            // A figure that does not exist (nothing or one failed) is "—".
+            opt(r.summary.fail_mean_cm(), 2),
             opt(p.map(|p| p.fail_mean_cm), 2),
-            if fails < 2 {
-                "—".into()
-            } else {
-                format!("{:.2}", r.summary.fail_distance_std_cm)
-            },
+            opt(r.summary.fail_std_cm(), 2),
             opt(p.map(|p| p.fail_std_cm), 2),
-            if fails < 2 {
-                "—".into()
-            } else {
-                format!("{:.2}", r.summary.cv)
-            },
+            opt(r.summary.fail_cv(), 2),
             opt(p.and_then(|p| p.cv), 2),
         );
     }
@@ -410,7 +394,6 @@ pub fn csv_text(rows: &[SweepRow]) -> String {
         .iter()
         .map(|r| {
             let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
-            let fails = r.summary.episodes - r.summary.successes;
             CsvRow {
                 param: r.param.name(),
                 value: r.value,
@@ -419,11 +402,10 @@ pub fn csv_text(rows: &[SweepRow]) -> String {
                 success_pct: 100.0 * r.summary.success_rate,
                 success_ci95_low_pct: r.summary.success_ci95.map(|c| 100.0 * c[0]),
                 success_ci95_high_pct: r.summary.success_ci95.map(|c| 100.0 * c[1]),
-                fail_distance_mean_cm: (fails > 0).then_some(r.summary.fail_distance_mean_cm),
-                fail_distance_std_cm: (fails > 1).then_some(r.summary.fail_distance_std_cm),
-                cv: (fails > 1).then_some(r.summary.cv),
-                mean_success_steps: (r.summary.successes > 0)
-                    .then_some(r.summary.mean_success_steps),
+                fail_distance_mean_cm: r.summary.fail_mean_cm(),
+                fail_distance_std_cm: r.summary.fail_std_cm(),
+                cv: r.summary.fail_cv(),
+                mean_success_steps: r.summary.success_steps(),
                 mean_return: r.summary.mean_return,
                 paper_success_pct: r.paper.map(|p| p.success_pct),
                 paper_fail_mean_cm: r.paper.map(|p| p.fail_mean_cm),

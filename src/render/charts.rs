@@ -169,27 +169,42 @@ fn finite2(p: &(f64, f64)) -> bool {
     p.0.is_finite() && p.1.is_finite()
 }
 
+/// Draw with `draw` into a white `w` × `h` RGB image.
+fn bitmap_of(
+    (w, h): (u32, u32),
+    what: &str,
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>,
+) -> Result<RgbImage> {
+    check_size(w, h, what)?;
+    let mut img = RgbImage::new(w, h, [255, 255, 255]);
+    draw(&BitMapBackend::with_buffer(&mut img.data, (w, h)).into_drawing_area())?;
+    Ok(img)
+}
+
+/// Draw with `draw` on a white `w` × `h` SVG; returns its text.
+fn svg_of(
+    (w, h): (u32, u32),
+    what: &str,
+    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<()>,
+) -> Result<String> {
+    check_size(w, h, what)?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        draw(&root)?;
+    }
+    Ok(svg)
+}
+
 /// Draw a line chart into an RGB image.
 pub fn render_line_chart(c: &LineChart) -> Result<RgbImage> {
-    check_size(c.width, c.height, "line chart")?;
-    let mut img = RgbImage::new(c.width, c.height, [255, 255, 255]);
-    draw_line_chart(
-        &BitMapBackend::with_buffer(&mut img.data, (c.width, c.height)).into_drawing_area(),
-        c,
-    )?;
-    Ok(img)
+    bitmap_of((c.width, c.height), "line chart", |r| draw_line_chart(r, c))
 }
 
 /// Draw a line chart as SVG text (vector: for papers and slides).
 pub fn render_line_chart_svg(c: &LineChart) -> Result<String> {
-    check_size(c.width, c.height, "line chart")?;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (c.width, c.height)).into_drawing_area();
-        root.fill(&WHITE).map_err(pe)?;
-        draw_line_chart(&root, c)?;
-    }
-    Ok(svg)
+    svg_of((c.width, c.height), "line chart", |r| draw_line_chart(r, c))
 }
 
 /// Draw a line chart on any plotters backend.
@@ -452,25 +467,16 @@ impl Ranged for CategoryAxis {
 
 /// Draw a grouped bar chart into an RGB image.
 pub fn render_grouped_bar_chart(c: &BarChart) -> Result<RgbImage> {
-    check_size(c.width, c.height, "bar chart")?;
-    let mut img = RgbImage::new(c.width, c.height, [255, 255, 255]);
-    draw_grouped_bar_chart(
-        &BitMapBackend::with_buffer(&mut img.data, (c.width, c.height)).into_drawing_area(),
-        c,
-    )?;
-    Ok(img)
+    bitmap_of((c.width, c.height), "bar chart", |r| {
+        draw_grouped_bar_chart(r, c)
+    })
 }
 
 /// Draw a grouped bar chart as SVG text.
 pub fn render_grouped_bar_chart_svg(c: &BarChart) -> Result<String> {
-    check_size(c.width, c.height, "bar chart")?;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (c.width, c.height)).into_drawing_area();
-        root.fill(&WHITE).map_err(pe)?;
-        draw_grouped_bar_chart(&root, c)?;
-    }
-    Ok(svg)
+    svg_of((c.width, c.height), "bar chart", |r| {
+        draw_grouped_bar_chart(r, c)
+    })
 }
 
 /// Draw a grouped bar chart on any plotters backend.

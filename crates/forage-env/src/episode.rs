@@ -209,17 +209,15 @@ struct SummaryJson {
 
 impl From<Summary> for SummaryJson {
     fn from(s: Summary) -> SummaryJson {
-        let fails = s.episodes - s.successes;
-        let some_if = |x: f64, exists: bool| exists.then_some(x);
         SummaryJson {
             episodes: s.episodes,
             successes: s.successes,
             success_rate: s.success_rate,
             success_ci95: s.success_ci95,
-            fail_distance_mean_cm: some_if(s.fail_distance_mean_cm, fails > 0),
-            fail_distance_std_cm: some_if(s.fail_distance_std_cm, fails > 1),
-            cv: some_if(s.cv, fails > 1),
-            mean_success_steps: some_if(s.mean_success_steps, s.successes > 0),
+            fail_distance_mean_cm: s.fail_mean_cm(),
+            fail_distance_std_cm: s.fail_std_cm(),
+            cv: s.fail_cv(),
+            mean_success_steps: s.success_steps(),
             mean_return: s.mean_return,
             reached_box_rate: s.reached_box_rate,
             reward_cases: s.reward_cases,
@@ -278,6 +276,26 @@ impl CaseShares {
 }
 
 impl Summary {
+    /// The failed episodes' mean box–goal distance (cm); `None` if none failed.
+    pub fn fail_mean_cm(&self) -> Option<f64> {
+        (self.successes < self.episodes).then_some(self.fail_distance_mean_cm)
+    }
+
+    /// Its standard deviation (cm); `None` with fewer than two failures.
+    pub fn fail_std_cm(&self) -> Option<f64> {
+        (self.episodes - self.successes > 1).then_some(self.fail_distance_std_cm)
+    }
+
+    /// Its coefficient of variation; `None` with fewer than two failures.
+    pub fn fail_cv(&self) -> Option<f64> {
+        (self.episodes - self.successes > 1).then_some(self.cv)
+    }
+
+    /// The mean macro steps of a success; `None` if none succeeded.
+    pub fn success_steps(&self) -> Option<f64> {
+        (self.successes > 0).then_some(self.mean_success_steps)
+    }
+
     /// The success rate with its 95 % interval, e.g. "86 % (78–92)"; `digits`
     /// decimals on all three.
     pub fn success_with_ci(&self, digits: usize) -> String {

@@ -203,3 +203,54 @@ fn scripted_baseline_delivers_the_heaviest_box() {
     let wins = baseline_wins(3, 2.0);
     assert!(wins >= 5, "2 kg delivered {wins}/10");
 }
+
+#[test]
+fn behaviour_counts_what_the_formation_did() {
+    use forage::task::potential::Attractor;
+    // The scripted driver goes round behind the box and pushes it home inside
+    // the U: its first touches come from the far half, the box spends steps in
+    // the U moving home, and each count stays within the episode's steps.
+    let e = env();
+    let seeds: Vec<u64> = (0..6)
+        .map(|i| episode_seed(SeedDomain::Eval, 77, 0, i))
+        .collect();
+    let stats = run_many(&e, &ScriptedDriver::new(), &seeds);
+    let mut far = 0;
+    for s in &stats {
+        let b = s.behaviour;
+        assert!(b.in_u_homeward_steps <= b.in_u_steps && b.in_u_steps <= s.steps);
+        assert!(b.withheld_steps <= b.approach_moves && b.clipped_steps <= s.steps);
+        // The literal potential never withholds (its lens is inside "at the box").
+        assert_eq!(b.withheld_steps, 0, "{s:?}");
+        assert_eq!(b.first_touch_deg.is_some(), s.reached_box.is_some());
+        if s.success {
+            assert!(b.in_u_homeward_steps > 0, "{s:?}");
+        }
+        far += b.first_touch_deg.is_some_and(|d| d > 90.0) as usize;
+    }
+    assert!(far >= 4, "{stats:?}");
+
+    // Outputs at ±1 are counted as clipped, outputs inside are not.
+    let mut e = env();
+    e.reset_episode(5);
+    e.step_action(&[1.0, -0.3, 0.0]);
+    e.step_action(&[0.5, 0.2, -0.1]);
+    e.step_action(&[f64::NAN, 0.0, 0.0]);
+    assert_eq!(e.stats().behaviour.clipped_steps, 2);
+
+    // With the attractive charge at the goal, the lens spans the box–nest
+    // segment: a swarm there driving at the box approaches but earns no +1.
+    let mut c = Config::default();
+    c.task.attractor = Attractor::Goal;
+    let mut e = Foraging::new(&c.world, &c.swarm, &c.task).unwrap();
+    place(&mut e, (1.5, 0.0), Pose::new(0.6, 0.0, 0.0));
+    for _ in 0..3 {
+        e.step_action(&[1.0, 0.0, 0.0]);
+    }
+    let b = e.stats().behaviour;
+    assert!(
+        b.approach_moves >= 2 && b.withheld_steps == b.approach_moves,
+        "{b:?}"
+    );
+    assert_eq!(e.stats().case_steps[1], 0);
+}

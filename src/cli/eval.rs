@@ -136,6 +136,23 @@ pub fn print_summary(s: &Summary, wall: f64) {
         100.0 * c.push,
         100.0 * c.other
     );
+    let b = &s.behaviour;
+    println!(
+        "box in the U       {:.1} % of steps, moving home {:.1} %",
+        100.0 * b.box_in_u,
+        100.0 * b.in_u_homeward
+    );
+    println!("outputs clipped    {:.1} % of steps", 100.0 * b.clipped);
+    let pct = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{:.1} %", 100.0 * v));
+    let touch = b
+        .first_touch_mean_deg
+        .map_or("—".to_string(), |d| format!("{d:.0}°"));
+    println!(
+        "potential U        withheld {} of approach moves; first touch {} from the nest direction, {} from the far half",
+        pct(b.withheld),
+        touch,
+        pct(b.first_touch_far)
+    );
     println!("wall time          {wall:.1} s");
 }
 

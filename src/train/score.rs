@@ -8,6 +8,7 @@ use super::team::{share, Solo, Team};
 use crate::driver::MlpDriver;
 use crate::episode::run_episode;
 use crate::policy::Mlp;
+use crate::task::Behaviour;
 use crate::task::EpisodeStats;
 
 /// Score candidates: every candidate on the same `seeds`, in parallel over
@@ -101,8 +102,8 @@ pub fn score_each_on(
     Ok(out)
 }
 
-/// Words of one episode's result on the wire (88 bytes).
-pub const STATS_WORDS: usize = 11;
+/// Words of one episode's result on the wire (136 bytes).
+pub const STATS_WORDS: usize = 17;
 
 /// An episode's result as words, bit for bit.
 fn encode(s: &EpisodeStats) -> [u64; STATS_WORDS] {
@@ -116,6 +117,7 @@ fn encode(s: &EpisodeStats) -> [u64; STATS_WORDS] {
         ret,
         case_steps: c,
         reached_box,
+        behaviour: b,
     } = *s;
     [
         seed,
@@ -129,6 +131,12 @@ fn encode(s: &EpisodeStats) -> [u64; STATS_WORDS] {
         c[2] as u64,
         c[3] as u64,
         reached_box.map_or(u64::MAX, |k| k as u64),
+        b.clipped_steps as u64,
+        b.in_u_steps as u64,
+        b.in_u_homeward_steps as u64,
+        b.approach_moves as u64,
+        b.withheld_steps as u64,
+        b.first_touch_deg.map_or(u64::MAX, f64::to_bits),
     ]
 }
 
@@ -143,6 +151,14 @@ fn decode(w: &[u64]) -> EpisodeStats {
         ret: f64::from_bits(w[5]),
         case_steps: [w[6] as usize, w[7] as usize, w[8] as usize, w[9] as usize],
         reached_box: (w[10] != u64::MAX).then_some(w[10] as usize),
+        behaviour: Behaviour {
+            clipped_steps: w[11] as usize,
+            in_u_steps: w[12] as usize,
+            in_u_homeward_steps: w[13] as usize,
+            approach_moves: w[14] as usize,
+            withheld_steps: w[15] as usize,
+            first_touch_deg: (w[16] != u64::MAX).then(|| f64::from_bits(w[16])),
+        },
     }
 }
 
@@ -173,11 +189,23 @@ mod tests {
             ret: -f64::MIN_POSITIVE,
             case_steps: [1, 2, 3, 385],
             reached_box: Some(17),
+            behaviour: Behaviour {
+                clipped_steps: 390,
+                in_u_steps: 5,
+                in_u_homeward_steps: 4,
+                approach_moves: 3,
+                withheld_steps: 2,
+                first_touch_deg: Some(179.25),
+            },
         };
         assert_eq!(decode(&encode(&s)), s);
         let t = EpisodeStats {
             reached_box: None,
             success: false,
+            behaviour: Behaviour {
+                first_touch_deg: None,
+                ..s.behaviour
+            },
             ..s.clone()
         };
         assert_eq!(decode(&encode(&t)), t);

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::driver::Driver;
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
+use crate::task::Behaviour;
 use crate::task::EpisodeStats;
 
 /// Which use a seed is for; seeds of different domains never coincide in
@@ -186,6 +187,48 @@ pub struct Summary {
     /// How the macro steps of all episodes fell into the cases of equation (7).
     #[serde(default)]
     pub reward_cases: CaseShares,
+    /// What the formation did (shares of the episodes' summed counts).
+    #[serde(default)]
+    pub behaviour: BehaviourShares,
+}
+
+/// [`Behaviour`] summed over episodes, as shares; null where the denominator is 0.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BehaviourShares {
+    /// Macro steps with an output at its clip limit, of all macro steps.
+    pub clipped: f64,
+    /// Macro steps with the box inside the U, of all macro steps.
+    pub box_in_u: f64,
+    /// Macro steps with the box inside the U and moving toward the nest.
+    pub in_u_homeward: f64,
+    /// Approach moves whose +1 the potential withheld, of all approach moves.
+    pub withheld: Option<f64>,
+    /// Mean first-touch angle (degrees; 180 = from the side away from the nest).
+    pub first_touch_mean_deg: Option<f64>,
+    /// Episodes whose first touch came from the far half (> 90°), of those that touched.
+    pub first_touch_far: Option<f64>,
+}
+
+impl BehaviourShares {
+    /// Shares of the summed [`Behaviour`] counts of these episodes.
+    pub fn of(stats: &[EpisodeStats]) -> BehaviourShares {
+        let steps = stats.iter().map(|s| s.steps).sum::<usize>();
+        let sum = |f: fn(&Behaviour) -> usize| stats.iter().map(|s| f(&s.behaviour)).sum::<usize>();
+        let share = |k: usize, n: usize| (n > 0).then(|| k as f64 / n as f64);
+        let touches: Vec<f64> = stats
+            .iter()
+            .filter_map(|s| s.behaviour.first_touch_deg)
+            .collect();
+        BehaviourShares {
+            clipped: share(sum(|b| b.clipped_steps), steps).unwrap_or(0.0),
+            box_in_u: share(sum(|b| b.in_u_steps), steps).unwrap_or(0.0),
+            in_u_homeward: share(sum(|b| b.in_u_homeward_steps), steps).unwrap_or(0.0),
+            withheld: share(sum(|b| b.withheld_steps), sum(|b| b.approach_moves)),
+            first_touch_mean_deg: (!touches.is_empty())
+                .then(|| touches.iter().sum::<f64>() / touches.len() as f64),
+            first_touch_far: share(touches.iter().filter(|&&d| d > 90.0).count(), touches.len()),
+        }
+    }
 }
 
 /// [`Summary`] as JSON holds it: the figures that may not exist as options.
@@ -205,6 +248,8 @@ struct SummaryJson {
     reached_box_rate: f64,
     #[serde(default)]
     reward_cases: CaseShares,
+    #[serde(default)]
+    behaviour: BehaviourShares,
 }
 
 impl From<Summary> for SummaryJson {
@@ -221,6 +266,7 @@ impl From<Summary> for SummaryJson {
             mean_return: s.mean_return,
             reached_box_rate: s.reached_box_rate,
             reward_cases: s.reward_cases,
+            behaviour: s.behaviour,
         }
     }
 }
@@ -239,6 +285,7 @@ impl From<SummaryJson> for Summary {
             mean_return: j.mean_return,
             reached_box_rate: j.reached_box_rate,
             reward_cases: j.reward_cases,
+            behaviour: j.behaviour,
         }
     }
 }
@@ -350,6 +397,7 @@ impl Summary {
                 0.0
             },
             reward_cases: CaseShares::of(stats),
+            behaviour: BehaviourShares::of(stats),
         }
     }
 }

@@ -202,3 +202,34 @@ fn summary_json_has_null_for_figures_that_do_not_exist_and_reads_back() {
     assert_eq!(rate_with_ci(0, 0, 1), "—");
     assert_eq!(s.success_with_ci(0), "75 % (30–95)");
 }
+
+#[test]
+fn behaviour_shares_are_of_the_summed_counts_and_null_without_a_denominator() {
+    let mut a = ep(true, 0.0, 10);
+    a.behaviour = Behaviour {
+        clipped_steps: 10,
+        in_u_steps: 4,
+        in_u_homeward_steps: 2,
+        approach_moves: 0,
+        withheld_steps: 0,
+        first_touch_deg: Some(170.0),
+    };
+    let mut b = ep(false, 1.0, 30);
+    b.behaviour.first_touch_deg = Some(40.0);
+    b.behaviour.in_u_steps = 4;
+    let s = Summary::of(&[a, b.clone()]);
+    let h = &s.behaviour;
+    assert_eq!((h.clipped, h.box_in_u, h.in_u_homeward), (0.25, 0.2, 0.05));
+    assert_eq!(h.withheld, None);
+    assert_eq!(h.first_touch_mean_deg, Some(105.0));
+    assert_eq!(h.first_touch_far, Some(0.5));
+    let json = serde_json::to_string(&s).unwrap();
+    assert!(json.contains("\"withheld\":null"), "{json}");
+    assert_eq!(serde_json::from_str::<Summary>(&json).unwrap(), s);
+    b.behaviour = Behaviour::default();
+    let none = Summary::of(&[b]).behaviour;
+    assert_eq!(
+        (none.first_touch_mean_deg, none.first_touch_far),
+        (None, None)
+    );
+}

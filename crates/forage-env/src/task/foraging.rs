@@ -178,6 +178,31 @@ pub struct EpisodeStats {
     /// `None` if it never got there.
     #[serde(default)]
     pub reached_box: Option<usize>,
+    /// What the formation did, step by step (issue #17's behaviour measures).
+    #[serde(default)]
+    pub behaviour: Behaviour,
+}
+
+/// Per-episode counts of what the formation did: whether the policy's outputs
+/// sat at their clip limits, whether the box was inside the U while it moved
+/// home, and whether the potential U of equation (8) did its job (withheld the
+/// approach reward on the nest side; where the swarm first touched the box).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Behaviour {
+    /// Macro steps with at least one of the three outputs at its limit (|a| ≥ 0.99, or not finite).
+    pub clipped_steps: usize,
+    /// Macro steps ending with the box centre inside the formation's circle.
+    pub in_u_steps: usize,
+    /// … of which the box also moved toward the nest (by more than `improve_eps`).
+    pub in_u_homeward_steps: usize,
+    /// Macro steps away from the box in which the swarm came closer to it
+    /// (equation (7)'s approach, before the potential's test).
+    pub approach_moves: usize,
+    /// … of which the potential (≥ ε) withheld the +1.
+    pub withheld_steps: usize,
+    /// At the first step at the first box: the angle (degrees, 0–180) at the box
+    /// between the nest and the swarm's centroid; 180 = the side away from the nest.
+    pub first_touch_deg: Option<f64>,
 }
 
 /// Which case of equation (7) a step fell into (for tests and logs).
@@ -280,6 +305,7 @@ pub struct Foraging {
     last_case: Option<RewardCase>,
     case_steps: [usize; 4],
     reached_box: Option<usize>,
+    behaviour: Behaviour,
     last_rates: [f64; 3],
     /// Best (swarm–box, box–goal) distances so far for the current box.
     best: (f64, f64),
@@ -355,6 +381,7 @@ impl Foraging {
             last_case: None,
             case_steps: [0; 4],
             reached_box: None,
+            behaviour: Behaviour::default(),
             last_rates: [0.0; 3],
             best: (f64::INFINITY, f64::INFINITY),
         }
@@ -469,6 +496,7 @@ impl Foraging {
         self.last_case = None;
         self.case_steps = [0; 4];
         self.reached_box = None;
+        self.behaviour = Behaviour::default();
         self.last_rates = [0.0; 3];
         self.best = (f64::INFINITY, f64::INFINITY);
     }
@@ -591,7 +619,13 @@ impl Foraging {
             clip(a[2]) * f.max_scale_rate,
         ];
         self.last_rates = [clip(a[0]), clip(a[1]), clip(a[2])];
+        // "At the limit": within 1 % of ±1, so a squashing (tanh) output layer
+        // that saturates counts like a linear one that is clipped.
+        if a[..3].iter().any(|v| v.is_nan() || v.abs() >= 0.99) {
+            self.behaviour.clipped_steps += 1;
+        }
         let (mut sb0, mut bg0) = self.distances(b);
+        let bg_raw0 = bg0;
         if self.task.progress == Progress::Best {
             self.best = (self.best.0.min(sb0), self.best.1.min(bg0));
             (sb0, bg0) = self.best;
@@ -634,6 +668,28 @@ impl Foraging {
         self.case_steps[case.index()] += 1;
         if self.reached_box.is_none() && self.current == 0 && (inputs.at_box || in_goal) {
             self.reached_box = Some(self.steps);
+            let c = self.swarm.centroid(&self.world);
+            let g = self.goal();
+            let to_goal = (g.1 - p.y).atan2(g.0 - p.x);
+            let to_swarm = (c.1 - p.y).atan2(c.0 - p.x);
+            self.behaviour.first_touch_deg =
+                Some(wrap_angle(to_swarm - to_goal).abs().to_degrees());
+        }
+        let fp = self.swarm.formation.pose;
+        if (p.x - fp.x).hypot(p.y - fp.y) < self.swarm.formation.radius {
+            self.behaviour.in_u_steps += 1;
+            if self.distances(b).1 < bg_raw0 - self.task.improve_eps {
+                self.behaviour.in_u_homeward_steps += 1;
+            }
+        }
+        if !inputs.box_in_goal
+            && !inputs.at_box
+            && inputs.swarm_box.1 < inputs.swarm_box.0 - self.task.improve_eps
+        {
+            self.behaviour.approach_moves += 1;
+            if inputs.potential >= self.task.epsilon {
+                self.behaviour.withheld_steps += 1;
+            }
         }
         self.ret += r;
         if in_goal {
@@ -662,6 +718,7 @@ impl Foraging {
             ret: self.ret,
             case_steps: self.case_steps,
             reached_box: self.reached_box,
+            behaviour: self.behaviour,
         }
     }
 }

@@ -6,5 +6,5 @@ pub mod foraging;
 pub mod potential;
 
 pub use foraging::{
-    EpisodeStats, Foraging, Progress, RewardCase, RewardInputs, RotationObs, TaskConfig,
+    Behaviour, EpisodeStats, Foraging, Progress, RewardCase, RewardInputs, RotationObs, TaskConfig,
 };

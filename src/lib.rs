@@ -19,5 +19,6 @@ pub mod progress;
 pub mod render;
 pub mod sim_demo;
 pub mod stress;
+pub mod study;
 pub mod sweep;
 pub mod train;

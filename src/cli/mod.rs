@@ -12,6 +12,7 @@ pub mod paper;
 pub mod render;
 pub mod select;
 pub mod sim;
+pub mod study;
 pub mod sweep;
 pub mod train;
 
@@ -55,6 +56,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Sweep box mass, box size or swarm size (Tables 2–4), ours beside the paper's.
     Sweep(sweep::SweepArgs),
+    /// Train several variants × seeds at an equal budget and compare their shipped policies (docs/TRAINING.md).
+    Study(Box<study::StudyArgs>),
     /// Run every sweep and draw every figure of the paper into one report (report/index.md).
     Paper(paper::PaperArgs),
 }
@@ -73,6 +76,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Baseline(a) => baseline::run(a),
         Command::Render(a) => render::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Study(a) => study::run(*a),
         Command::Paper(a) => paper::run(a),
     }
 }

@@ -411,7 +411,7 @@ fn run_one_session(
 
 /// The evolution strategy's options from the flags: the algorithm's
 /// defaults (`TrainOptions::defaults`), then what the flags override.
-fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
+pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
     let strategy = match a.algo {
         Algo::Cmaes | Algo::Sepcma => Strategy::Cmaes,
         Algo::Es => Strategy::Es,

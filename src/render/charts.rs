@@ -71,9 +71,46 @@ pub fn mean_with_band(
     runs: &[Vec<f64>],
     kind: BandKind,
 ) -> Series {
+    centre_with_band(name, xs, runs, |v| {
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let (lo, hi) = match kind {
+            BandKind::MinMax => (v[0], v[v.len() - 1]),
+            BandKind::Std => {
+                let sd = (v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / n).sqrt();
+                (mean - sd, mean + sd)
+            }
+        };
+        (mean, lo, hi)
+    })
+}
+
+/// The median of several runs sampled at the same x, with a min–max band (for a
+/// few runs of skewed outcomes, where a mean would hide a failed seed); like
+/// [`mean_with_band`] otherwise.
+pub fn median_with_band(name: impl Into<String>, xs: &[f64], runs: &[Vec<f64>]) -> Series {
+    centre_with_band(name, xs, runs, |v| {
+        let n = v.len();
+        let m = if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            (v[n / 2 - 1] + v[n / 2]) / 2.0
+        };
+        (m, v[0], v[n - 1])
+    })
+}
+
+/// One point per x with a finite value in some run: `f` of the runs' finite
+/// values there, sorted ascending, gives (centre, band low, band high).
+fn centre_with_band(
+    name: impl Into<String>,
+    xs: &[f64],
+    runs: &[Vec<f64>],
+    f: impl Fn(&[f64]) -> (f64, f64, f64),
+) -> Series {
     let mut s = Series::new(name, Vec::new());
     for (i, &x) in xs.iter().enumerate() {
-        let v: Vec<f64> = runs
+        let mut v: Vec<f64> = runs
             .iter()
             .filter_map(|r| r.get(i).copied())
             .filter(|v| v.is_finite())
@@ -81,19 +118,9 @@ pub fn mean_with_band(
         if v.is_empty() || !x.is_finite() {
             continue;
         }
-        let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
-        let (lo, hi) = match kind {
-            BandKind::MinMax => (
-                v.iter().copied().fold(f64::INFINITY, f64::min),
-                v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            ),
-            BandKind::Std => {
-                let sd = (v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / n).sqrt();
-                (mean - sd, mean + sd)
-            }
-        };
-        s.points.push((x, mean));
+        v.sort_by(f64::total_cmp);
+        let (c, lo, hi) = f(&v);
+        s.points.push((x, c));
         s.band.push((x, lo, hi));
     }
     s

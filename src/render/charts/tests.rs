@@ -127,3 +127,23 @@ fn grouped_bars_png() {
     assert_eq!((bars(PALETTE[0]), bars(PALETTE[1])), (5, 4), "{svg}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn median_band_is_the_middle_run_and_ignores_runs_that_ended() {
+    let xs = [1.0, 2.0, 3.0];
+    let runs = vec![
+        vec![0.0, 0.1, 0.2],
+        vec![0.9, 0.9, f64::NAN],
+        vec![0.5, 0.6, 0.7],
+    ];
+    let m = median_with_band("m", &xs, &runs);
+    assert_eq!(m.points, vec![(1.0, 0.5), (2.0, 0.6), (3.0, 0.45)]);
+    assert_eq!(
+        m.band,
+        vec![(1.0, 0.0, 0.9), (2.0, 0.1, 0.9), (3.0, 0.2, 0.7)]
+    );
+    // The mean of the same runs differs where one run is far off.
+    let mean = mean_with_band("a", &xs, &runs, BandKind::MinMax);
+    assert!((mean.points[0].1 - 1.4 / 3.0).abs() < 1e-12);
+    assert_eq!(mean.band, m.band);
+}

@@ -74,6 +74,14 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
                 ..tiny(Strategy::Cmaes).1
             },
         ),
+        (
+            "sepcma-tanh",
+            TrainOptions {
+                cma: Covariance::Sep,
+                output_activation: forage::policy::Activation::Tanh,
+                ..tiny(Strategy::Cmaes).1
+            },
+        ),
     ];
     let c = tiny(Strategy::Es).0;
     let mut means = Vec::new();
@@ -95,8 +103,11 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
         for f in ["best.json", "mean.json"] {
             assert_eq!(params(&a.join(f)), params(&b.join(f)), "{name}: {f}");
         }
+        // The shipped network has the run's output activation.
+        let net = PolicyFile::load(a.join("best.json")).unwrap().mlp().unwrap();
+        assert_eq!(net.activations(), o.network().activations(), "{name}");
         let start = {
-            let mut m = forage::policy::Mlp::new(&o.sizes());
+            let mut m = o.network();
             m.init(o.seed);
             m.flat().to_vec()
         };

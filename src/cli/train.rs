@@ -52,6 +52,15 @@ pub enum Preset {
     Paper,
 }
 
+/// `--output-activation` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputArg {
+    /// Identity: the paper's network (the environment clips to ±1).
+    Linear,
+    /// tanh: every output squashed into (−1, 1).
+    Tanh,
+}
+
 /// Arguments of `forage train`.
 #[derive(Args, Debug)]
 pub struct TrainArgs {
@@ -129,6 +138,10 @@ pub struct TrainArgs {
     /// Hidden layer widths, comma-separated (the paper: 64,64).
     #[arg(long, value_delimiter = ',', default_values_t = cma().hidden)]
     pub hidden: Vec<usize>,
+    /// The output layer's activation: linear (the paper's; the environment
+    /// clips the actions to ±1) or tanh (squashed into ±1)
+    #[arg(long, value_enum, default_value_t = OutputArg::Linear)]
+    pub output_activation: OutputArg,
     /// Train over a distribution of settings, e.g.
     /// `robots=2..10,box-size=0.1..0.4,box-mass=0.5..2` (drawn per episode).
     /// Components separated by `|` make a mixture, each equally likely
@@ -465,6 +478,10 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
         reevaluate: a.reevaluate,
         max_sim_steps: a.max_sim_steps,
         hidden: a.hidden.clone(),
+        output_activation: match a.output_activation {
+            OutputArg::Linear => crate::policy::Activation::Linear,
+            OutputArg::Tanh => crate::policy::Activation::Tanh,
+        },
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
         finalists: a.finalists,
@@ -500,6 +517,9 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
         }
         Ok(())
     })?;
+    if a.output_activation != OutputArg::Linear {
+        anyhow::bail!("--output-activation is the evolution strategies': PPO's policy is a Gaussian around a linear output");
+    }
     let cfg = a.setting.config()?;
     let p = &a.ppo;
     let d = PpoTrainOptions::default();

@@ -25,7 +25,7 @@ use crate::config::Config;
 use crate::episode::{episode_seed, SeedDomain};
 use crate::learn::cmaes::{CmaEs, CmaMode, CmaOptions};
 use crate::learn::{AskTell, OpenAiEs, OpenAiEsOptions, Pgpe, PgpeOptions};
-use crate::policy::{Mlp, PolicyFile};
+use crate::policy::{Activation, Mlp, PolicyFile};
 use crate::render::charts::{training_curve, Marker};
 use crate::task::foraging::{ACT_DIM, OBS_DIM};
 use crate::task::EpisodeStats;
@@ -164,6 +164,10 @@ pub struct TrainOptions {
     pub max_sim_steps: u64,
     /// Hidden layer widths (the paper: 64, 64).
     pub hidden: Vec<usize>,
+    /// The output layer's activation: linear (the paper's network; the
+    /// environment clips to ±1) or tanh (squashed into ±1).
+    #[serde(default = "linear")]
+    pub output_activation: Activation,
     /// Every this many iterations, the distribution mean and the iteration's best
     /// candidate are scored on `validate_episodes` held-out episodes, and
     /// `best.json` is the best validated policy (0 = never; then `best.json` is
@@ -204,6 +208,11 @@ fn yes() -> bool {
     true
 }
 
+/// A train.json from before `output_activation` trained the paper's network.
+fn linear() -> Activation {
+    Activation::Linear
+}
+
 fn default_finalists() -> usize {
     5
 }
@@ -228,6 +237,7 @@ impl Default for TrainOptions {
             reevaluate: false,
             max_sim_steps: 0,
             hidden: vec![64, 64],
+            output_activation: Activation::Linear,
             validate_every: 10,
             validate_episodes: 24,
             finalists: default_finalists(),
@@ -264,6 +274,15 @@ impl TrainOptions {
     pub fn default_cma_popsize(&self) -> usize {
         let n = Mlp::count_params(&self.sizes()) as f64;
         4 + (3.0 * n.ln()).floor() as usize
+    }
+
+    /// The network a run trains, its parameters not yet set: tanh hidden
+    /// layers, the output layer's activation from `output_activation`.
+    pub fn network(&self) -> Mlp {
+        let sizes = self.sizes();
+        let mut acts = vec![Activation::Tanh; sizes.len() - 1];
+        acts[sizes.len() - 2] = self.output_activation;
+        Mlp::with_activations(&sizes, &acts).expect("layer widths are checked when parsed")
     }
 
     /// Layer sizes of the network.
@@ -543,14 +562,14 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 
 /// Write a policy file for `params` with the run's metadata.
 pub fn policy_file(
-    sizes: &[usize],
+    net: &Mlp,
     params: &[f64],
     cfg: &Config,
     opts: &TrainOptions,
     iteration: usize,
     fitness: f64,
 ) -> PolicyFile {
-    let mut mlp = Mlp::new(sizes);
+    let mut mlp = net.clone();
     mlp.set_flat(params);
     let meta = serde_json::json!({
         "algorithm": opts.algo.label(opts.cma),
@@ -612,6 +631,7 @@ pub fn train_on(
             opts.algo.label(opts.cma)
         );
     }
+    let net = opts.network();
     let sizes = opts.sizes();
     let prog_path = run.path("checkpoint.json");
     let (mut es, mut prog) = if resume && prog_path.exists() {
@@ -657,7 +677,7 @@ pub fn train_on(
                 serde_json::to_string_pretty(opts)?.as_bytes(),
             )?;
         }
-        let mut mlp = Mlp::new(&sizes);
+        let mut mlp = net.clone();
         mlp.init(opts.seed);
         if let Some(path) = &opts.init {
             let start = PolicyFile::load(path)?.mlp()?;
@@ -698,7 +718,7 @@ pub fn train_on(
                     .collect()
             })
             .collect();
-        let stats = score_each_on(team, &envs, &sizes, &cands, &seeds)?;
+        let stats = score_each_on(team, &envs, &net, &cands, &seeds)?;
         let returns: Vec<f64> = stats
             .iter()
             .map(|eps| mean(eps.iter().map(|s| s.ret)))
@@ -720,7 +740,7 @@ pub fn train_on(
             prog.best_params = cands[bi].clone();
             prog.best_iteration = it;
             if root {
-                policy_file(&sizes, &cands[bi], cfg, opts, it, br).save(run.path("best.json"))?;
+                policy_file(&net, &cands[bi], cfg, opts, it, br).save(run.path("best.json"))?;
             }
         }
         let (mut val_success, mut val_return) = (f64::NAN, f64::NAN);
@@ -745,7 +765,7 @@ pub fn train_on(
             if incumbent {
                 pair.push(prog.best_params.clone());
             }
-            let vstats = score_on(team, &envs, &sizes, &pair, &vseeds)?;
+            let vstats = score_on(team, &envs, &net, &pair, &vseeds)?;
             if incumbent {
                 // Pool the incumbent's new episodes with its earlier ones.
                 let (old, n_old) = (prog.best_validation.expect("incumbent"), prog.best_episodes);
@@ -774,7 +794,7 @@ pub fn train_on(
                     prog.best_params = params.clone();
                     prog.best_iteration = it;
                     if root {
-                        policy_file(&sizes, params, cfg, opts, it, v.1)
+                        policy_file(&net, params, cfg, opts, it, v.1)
                             .save(run.path("best.json"))?;
                     }
                 }
@@ -806,7 +826,7 @@ pub fn train_on(
                 let _ = std::fs::remove_file(run.path(&old));
             }
             es.remove_stale(&run);
-            policy_file(&sizes, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
+            policy_file(&net, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
             write_log(&run, &prog.log)?;
             if it % 10 == 0 {
                 draw_curve(&run, &prog.log, prog.best_marker(), opts)?;
@@ -829,7 +849,7 @@ pub fn train_on(
         on_iter(&row, it);
     }
     if prog.final_pick.is_none() && opts.final_episodes > 0 && !prog.finalists.is_empty() {
-        revalidate_finalists(team, &run, &envs, &sizes, cfg, opts, &mut prog)?;
+        revalidate_finalists(team, &run, &envs, &net, cfg, opts, &mut prog)?;
         if root {
             write_atomic(&prog_path, serde_json::to_string(&prog)?.as_bytes())?;
         }
@@ -937,7 +957,7 @@ fn revalidate_finalists(
     team: &dyn Team,
     run: &RunDir,
     envs: &EnvSource,
-    sizes: &[usize],
+    net: &Mlp,
     cfg: &Config,
     opts: &TrainOptions,
     prog: &mut Progress,
@@ -948,7 +968,7 @@ fn revalidate_finalists(
         .map(|e| episode_seed(SeedDomain::Validation, opts.seed, 1, e))
         .collect();
     let params: Vec<Vec<f64>> = prog.finalists.iter().map(|f| f.params.clone()).collect();
-    let stats = score_on(team, envs, sizes, &params, &seeds)?;
+    let stats = score_on(team, envs, net, &params, &seeds)?;
     let scores: Vec<FinalScore> = prog
         .finalists
         .iter()
@@ -987,7 +1007,7 @@ fn revalidate_finalists(
     }
     let w = scores[win].clone();
     let mut file = policy_file(
-        sizes,
+        net,
         &prog.finalists[win].params,
         cfg,
         opts,

@@ -15,11 +15,11 @@ use crate::task::EpisodeStats;
 /// (candidate, episode) pairs, results in index order.
 pub fn score(
     envs: &EnvSource,
-    sizes: &[usize],
+    net: &Mlp,
     candidates: &[Vec<f64>],
     seeds: &[u64],
 ) -> Vec<Vec<EpisodeStats>> {
-    score_on(&Solo, envs, sizes, candidates, seeds).expect("one process gathers from itself")
+    score_on(&Solo, envs, net, candidates, seeds).expect("one process gathers from itself")
 }
 
 /// [`score`] with the episodes split over the ranks of `team` (a collective
@@ -27,23 +27,23 @@ pub fn score(
 pub fn score_on(
     team: &dyn Team,
     envs: &EnvSource,
-    sizes: &[usize],
+    net: &Mlp,
     candidates: &[Vec<f64>],
     seeds: &[u64],
 ) -> anyhow::Result<Vec<Vec<EpisodeStats>>> {
     let each = vec![seeds.to_vec(); candidates.len()];
-    score_each_on(team, envs, sizes, candidates, &each)
+    score_each_on(team, envs, net, candidates, &each)
 }
 
 /// Score candidate `c` on `seeds[c]`, in parallel over (candidate, episode)
 /// pairs, results in index order.
 pub fn score_each(
     envs: &EnvSource,
-    sizes: &[usize],
+    net: &Mlp,
     candidates: &[Vec<f64>],
     seeds: &[Vec<u64>],
 ) -> Vec<Vec<EpisodeStats>> {
-    score_each_on(&Solo, envs, sizes, candidates, seeds).expect("one process gathers from itself")
+    score_each_on(&Solo, envs, net, candidates, seeds).expect("one process gathers from itself")
 }
 
 /// [`score_each`] with the (candidate, episode) pairs split over the ranks
@@ -52,7 +52,7 @@ pub fn score_each(
 pub fn score_each_on(
     team: &dyn Team,
     envs: &EnvSource,
-    sizes: &[usize],
+    net: &Mlp,
     candidates: &[Vec<f64>],
     seeds: &[Vec<u64>],
 ) -> anyhow::Result<Vec<Vec<EpisodeStats>>> {
@@ -63,7 +63,7 @@ pub fn score_each_on(
     let mut results: Vec<EpisodeStats> = mine
         .par_iter()
         .map(|&(c, e)| {
-            let mut mlp = Mlp::new(sizes);
+            let mut mlp = net.clone();
             mlp.set_flat(&candidates[c]);
             let mut driver = MlpDriver::new(mlp, None).expect("sizes match the task");
             let seed = seeds[c][e];

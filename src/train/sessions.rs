@@ -328,13 +328,13 @@ fn select(
     out: &Path,
 ) -> anyhow::Result<SessionsOutcome> {
     let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
-    let sizes = opts.sizes();
+    let net = opts.network();
     let winners = session_winners(team, sessions, out)?;
     let params: Vec<Vec<f64>> = winners.iter().map(|w| w.params.clone()).collect();
     let seeds: Vec<u64> = (0..opts.final_episodes as u64)
         .map(|e| episode_seed(SeedDomain::Validation, opts.seed, SELECTION_GROUP, e))
         .collect();
-    let stats = score_on(team, &envs, &sizes, &params, &seeds)?;
+    let stats = score_on(team, &envs, &net, &params, &seeds)?;
     let mut scores = Vec::with_capacity(sessions);
     for (i, (w, st)) in winners.iter().zip(&stats).enumerate() {
         let k = i + 1;

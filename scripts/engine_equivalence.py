@@ -1,0 +1,102 @@
+#!/usr/bin/env python3
+"""The statistical check of issue #16: the same episodes on the rapier and the
+fast engine, for the scripted baseline and a policy, at the paper's setting and
+on every row of Tables 2-4; one Markdown table with each engine's success rate,
+its 95 % (Wilson) interval, the two-sample z (fast - rapier) and whether each rate lies
+inside the other's interval (docs/PERFORMANCE.md, "Statistical equivalence").
+
+    scripts/engine_equivalence.py [--forage target/release/forage] \
+        [--policy policies/paper.json] [--episodes 1000] [--row-episodes 100] \
+        [--seed 4] [--threads 1] [--out equivalence.md]
+
+Standard library only. Every forage call is printed to stderr before it runs.
+"""
+import argparse
+import json
+import math
+import subprocess
+import sys
+
+
+def run(cmd):
+    print("$ " + " ".join(cmd), file=sys.stderr, flush=True)
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def wilson_ci(k, n):
+    # Wilson, as every forage table: the normal interval collapses to a point
+    # at 0 or 100 %, where the shipped controllers now are.
+    p, z = k / n, 1.96
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return p, max(0.0, c - h), min(1.0, c + h)
+
+
+def row(name, n, rk, fk):
+    pr, rl, rh = wilson_ci(rk, n)
+    pf, fl, fh = wilson_ci(fk, n)
+    pooled = (rk + fk) / (2 * n)
+    se = math.sqrt(2 * pooled * (1 - pooled) / n) if 0 < pooled < 1 else 0.0
+    z = (pf - pr) / se if se > 0 else 0.0
+    inside = rl <= pf <= rh and fl <= pr <= fh
+    cell = lambda p, lo, hi: f"{100*p:.1f} % [{100*lo:.1f}, {100*hi:.1f}]"
+    return inside, (
+        f"| {name} | {n} | {cell(pr, rl, rh)} | {cell(pf, fl, fh)} | {z:+.2f} | "
+        + ("yes" if inside else "**no**")
+        + " |"
+    )
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--forage", default="target/release/forage")
+    ap.add_argument("--policy", default="policies/paper.json")
+    ap.add_argument("--episodes", type=int, default=1000)
+    ap.add_argument("--row-episodes", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=4)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args()
+    common = ["--threads", str(a.threads), "--json"]
+    lines = [
+        "| setting | episodes | rapier (95 % interval) | fast (95 % interval) | z | each inside the other's |",
+        "|---|---:|---:|---:|---:|:-:|",
+    ]
+    fails = total = 0
+    for who, head in [("baseline", ["baseline"]), ("policy", ["eval", "--policy", a.policy])]:
+        res = {}
+        for e in ["rapier", "fast"]:
+            res[e] = run([a.forage] + head + ["--episodes", str(a.episodes), "--seed", str(a.seed), "--engine", e] + common)
+        ok, line = row(f"{who}, paper setting", a.episodes, res["rapier"]["successes"], res["fast"]["successes"])
+        lines.append(line)
+        fails += not ok
+        total += 1
+    for param, unit in [("box-mass", " kg"), ("box-size", " m"), ("robots", " robots")]:
+        for who, head in [("baseline", ["--baseline"]), ("policy", ["--policy", a.policy])]:
+            res = {}
+            for e in ["rapier", "fast"]:
+                res[e] = run([a.forage, "sweep"] + head + ["--param", param, "--episodes", str(a.row_episodes), "--engine", e] + common)["rows"]
+            for r, f in zip(res["rapier"], res["fast"]):
+                assert r["value"] == f["value"] and r["seeds"] == f["seeds"]
+                v = r["value"]
+                label = f"{int(v)}{unit}" if unit == " robots" else f"{v:g}{unit}"
+                ok, line = row(f"{who}, {label}", r["episodes"], r["successes"], f["successes"])
+                lines.append(line)
+                fails += not ok
+                total += 1
+    lines.append("")
+    lines.append(f"{fails} of {total} rows fail (two identical engines fail about 16 % of rows by chance)")
+    text = "\n".join(lines) + "\n"
+    if a.out:
+        with open(a.out + ".tmp", "w") as f:
+            f.write(text)
+        import os
+
+        os.replace(a.out + ".tmp", a.out)
+    print(text, end="")
+
+
+if __name__ == "__main__":
+    main()

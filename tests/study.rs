@@ -126,6 +126,20 @@ fn a_bad_variant_is_refused_before_anything_trains() {
         "ok=--algo pgpe",
     ]);
     assert!(String::from_utf8_lossy(&r.stderr).contains("given twice"));
+    // Nothing finished: a report says so instead of drawing an empty chart.
+    let r = forage(&[
+        "study",
+        "--out",
+        &o,
+        "--variant",
+        "ok=--algo es",
+        "--report-only",
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        !r.status.success() && err.contains("no finished run"),
+        "{err}"
+    );
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 0);
     std::fs::remove_dir_all(&out).unwrap();
 }

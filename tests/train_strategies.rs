@@ -104,7 +104,10 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
             assert_eq!(params(&a.join(f)), params(&b.join(f)), "{name}: {f}");
         }
         // The shipped network has the run's output activation.
-        let net = PolicyFile::load(a.join("best.json")).unwrap().mlp().unwrap();
+        let net = PolicyFile::load(a.join("best.json"))
+            .unwrap()
+            .mlp()
+            .unwrap();
         assert_eq!(net.activations(), o.network().activations(), "{name}");
         let start = {
             let mut m = o.network();

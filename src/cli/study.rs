@@ -192,6 +192,12 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
         }
         runs.push(run);
     }
+    if runs.is_empty() {
+        bail!(
+            "no finished run under `{}` for these variants and seeds: nothing to report",
+            a.out.display()
+        );
+    }
     let seeds = held_out_seeds(a.eval_seed, a.eval_episodes);
     let outcomes = with_threads(a.threads, || {
         runs.iter()

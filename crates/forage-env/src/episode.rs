@@ -403,7 +403,7 @@ impl Summary {
 }
 
 /// The header of [`episodes_csv`].
-pub const EPISODES_CSV_HEADER: &str = "episode,seed,success,delivered,steps,final_distance_cm,return,reached_box_step,approach_steps,push_steps,other_steps";
+pub const EPISODES_CSV_HEADER: &str = "episode,seed,success,delivered,steps,final_distance_cm,return,reached_box_step,approach_steps,push_steps,other_steps,clipped_steps,in_u_steps,in_u_homeward_steps,approach_moves,withheld_steps,first_touch_deg";
 
 /// One row of the per-episode CSV (`forage eval --episodes-csv`).
 #[derive(Serialize)]
@@ -421,6 +421,13 @@ struct EpisodeRow {
     approach_steps: usize,
     push_steps: usize,
     other_steps: usize,
+    clipped_steps: usize,
+    in_u_steps: usize,
+    in_u_homeward_steps: usize,
+    approach_moves: usize,
+    withheld_steps: usize,
+    #[serde(serialize_with = "crate::csv_fields::display_opt")]
+    first_touch_deg: Option<f64>,
 }
 
 /// One CSV row per episode (in the given order), for looking at failures one by one.
@@ -440,6 +447,12 @@ pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
             approach_steps: e.case_steps[1],
             push_steps: e.case_steps[2],
             other_steps: e.case_steps[3],
+            clipped_steps: e.behaviour.clipped_steps,
+            in_u_steps: e.behaviour.in_u_steps,
+            in_u_homeward_steps: e.behaviour.in_u_homeward_steps,
+            approach_moves: e.behaviour.approach_moves,
+            withheld_steps: e.behaviour.withheld_steps,
+            first_touch_deg: e.behaviour.first_touch_deg,
         })
         .collect();
     crate::csv_fields::to_csv(&rows)

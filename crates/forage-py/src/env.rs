@@ -102,6 +102,15 @@ pub(crate) fn stats_dict<'py>(py: Python<'py>, s: &EpisodeStats) -> PyResult<Bou
     d.set_item("approach_steps", s.case_steps[1])?;
     d.set_item("push_steps", s.case_steps[2])?;
     d.set_item("other_steps", s.case_steps[3])?;
+    let b = &s.behaviour;
+    d.set_item("clipped_steps", b.clipped_steps)?;
+    d.set_item("in_u_steps", b.in_u_steps)?;
+    d.set_item("in_u_homeward_steps", b.in_u_homeward_steps)?;
+    d.set_item("approach_moves", b.approach_moves)?;
+    d.set_item("withheld_steps", b.withheld_steps)?;
+    // NaN, not None, where the swarm never reached the box: vector envs stack
+    // these into float arrays.
+    d.set_item("first_touch_deg", b.first_touch_deg.unwrap_or(f64::NAN))?;
     Ok(d)
 }
 

@@ -52,6 +52,11 @@ def test_episode_truncates_with_stats_in_info():
     assert s["steps"] == 7 and s["seed"] == 11 and not s["success"]
     assert s["return"] == pytest.approx(ret)
     assert s["approach_steps"] + s["push_steps"] + s["other_steps"] + s["goal_steps"] == 7
+    # Zero actions are never at a limit; the behaviour counts stay within the steps.
+    assert s["clipped_steps"] == 0
+    assert 0 <= s["in_u_homeward_steps"] <= s["in_u_steps"] <= 7
+    assert s["withheld_steps"] <= s["approach_moves"] <= 7
+    assert (s["reached_box_step"] == -1) == math.isnan(s["first_touch_deg"])
     with pytest.raises(forage.ForageError, match="after the episode ended"):
         env.step(np.zeros(3))
 

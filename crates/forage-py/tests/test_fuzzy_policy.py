@@ -85,6 +85,8 @@ def test_policy_trained_in_python_runs_in_forage_eval(forage_bin, tmp_path):
             done = term or trunc
         assert info["episode_stats"]["return"] == float(row["return"])
         assert info["episode_stats"]["final_distance_cm"] == float(row["final_distance_cm"])
+        for k in ["clipped_steps", "in_u_steps", "in_u_homeward_steps", "approach_moves", "withheld_steps"]:
+            assert info["episode_stats"][k] == int(row[k]), k
     with pytest.raises(forage.ForageError):
         forage.Policy(sizes=(6, 0, 3))
     with pytest.raises(forage.ForageError, match=r"params\[0\] = NaN"):

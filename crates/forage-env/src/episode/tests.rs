@@ -49,7 +49,7 @@ fn episodes_csv_has_one_row_per_episode() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], EPISODES_CSV_HEADER);
     assert_eq!(lines.len(), 3);
-    assert_eq!(lines[2], "1,0,false,0,700,125,0,,0,0,0");
+    assert_eq!(lines[2], "1,0,false,0,700,125,0,,0,0,0,0,0,0,0,0,");
 }
 
 #[test]

@@ -150,7 +150,9 @@ class ForagingEnv(gym.Env):
     ``info["reward_case"]`` is the case of equation (7) (an index into
     :data:`REWARD_CASES`); at the end of an episode ``info["episode_stats"]`` holds
     the ``--episodes-csv`` columns (success, delivered, steps, final_distance_cm,
-    return, reached_box_step (-1 if never), ...).
+    return, reached_box_step (-1 if never), ..., the behaviour counts: clipped_steps,
+    in_u_steps, in_u_homeward_steps, approach_moves, withheld_steps, first_touch_deg
+    (NaN if never at the box)).
 
     Args:
         config: a TOML path, a dict of the same tables, or None (the paper's setting).

@@ -40,9 +40,10 @@ def row(name, n, rk, fk):
     pooled = (rk + fk) / (2 * n)
     se = math.sqrt(2 * pooled * (1 - pooled) / n) if 0 < pooled < 1 else 0.0
     z = (pf - pr) / se if se > 0 else 0.0
-    inside = rl <= pf <= rh and fl <= pr <= fh
+    e = 1e-9  # Wilson's bound at 100 % is 1 up to rounding
+    inside = rl - e <= pf <= rh + e and fl - e <= pr <= fh + e
     cell = lambda p, lo, hi: f"{100*p:.1f} % [{100*lo:.1f}, {100*hi:.1f}]"
-    return inside, (
+    return inside, z, (
         f"| {name} | {n} | {cell(pr, rl, rh)} | {cell(pf, fl, fh)} | {z:+.2f} | "
         + ("yes" if inside else "**no**")
         + " |"
@@ -64,15 +65,16 @@ def main():
         "| setting | episodes | rapier (95 % interval) | fast (95 % interval) | z | each inside the other's |",
         "|---|---:|---:|---:|---:|:-:|",
     ]
-    fails = total = 0
+    fails = 0
+    zs = []
     for who, head in [("baseline", ["baseline"]), ("policy", ["eval", "--policy", a.policy])]:
         res = {}
         for e in ["rapier", "fast"]:
             res[e] = run([a.forage] + head + ["--episodes", str(a.episodes), "--seed", str(a.seed), "--engine", e] + common)
-        ok, line = row(f"{who}, paper setting", a.episodes, res["rapier"]["successes"], res["fast"]["successes"])
+        ok, z, line = row(f"{who}, paper setting", a.episodes, res["rapier"]["successes"], res["fast"]["successes"])
         lines.append(line)
         fails += not ok
-        total += 1
+        zs.append(z)
     for param, unit in [("box-mass", " kg"), ("box-size", " m"), ("robots", " robots")]:
         for who, head in [("baseline", ["--baseline"]), ("policy", ["--policy", a.policy])]:
             res = {}
@@ -82,12 +84,17 @@ def main():
                 assert r["value"] == f["value"] and r["seeds"] == f["seeds"]
                 v = r["value"]
                 label = f"{int(v)}{unit}" if unit == " robots" else f"{v:g}{unit}"
-                ok, line = row(f"{who}, {label}", r["episodes"], r["successes"], f["successes"])
+                ok, z, line = row(f"{who}, {label}", r["episodes"], r["successes"], f["successes"])
                 lines.append(line)
                 fails += not ok
-                total += 1
+                zs.append(z)
     lines.append("")
-    lines.append(f"{fails} of {total} rows fail (two identical engines fail about 16 % of rows by chance)")
+    big = sum(abs(z) > 1.96 for z in zs)
+    lines.append(
+        f"{fails} of {len(zs)} rows fail the interval check; {big} have |z| > 1.96 "
+        f"(about {0.05 * len(zs):.1f} expected by chance); sum of z {sum(zs):+.2f}, "
+        f"mean {sum(zs) / len(zs):+.2f}"
+    )
     text = "\n".join(lines) + "\n"
     if a.out:
         with open(a.out + ".tmp", "w") as f:

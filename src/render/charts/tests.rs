@@ -137,7 +137,11 @@ fn median_band_is_the_middle_run_and_ignores_runs_that_ended() {
         vec![0.5, 0.6, 0.7],
     ];
     let m = median_with_band("m", &xs, &runs);
-    assert_eq!(m.points, vec![(1.0, 0.5), (2.0, 0.6), (3.0, 0.45)]);
+    let want = [(1.0, 0.5), (2.0, 0.6), (3.0, 0.45)];
+    assert_eq!(m.points.len(), want.len());
+    for (p, w) in m.points.iter().zip(want) {
+        assert!(p.0 == w.0 && (p.1 - w.1).abs() < 1e-12, "{:?}", m.points);
+    }
     assert_eq!(
         m.band,
         vec![(1.0, 0.0, 0.9), (2.0, 0.1, 0.9), (3.0, 0.2, 0.7)]

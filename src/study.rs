@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::driver::MlpDriver;
-use crate::episode::{eval_seeds, run_many, Summary};
+use crate::episode::{run_many, Summary};
 use crate::render::charts::{self, LineChart};
 use crate::task::foraging::Foraging;
 use crate::train::run::read_log;
@@ -87,11 +87,6 @@ pub fn outcome(template: &Foraging, run: &StudyRun, seeds: &[u64]) -> anyhow::Re
         first_target,
         held_out: Summary::of(&run_many(template, &d, seeds)),
     })
-}
-
-/// Evaluation seeds of a study: `episodes` from eval seed `seed`.
-pub fn held_out_seeds(seed: u64, episodes: usize) -> Vec<u64> {
-    eval_seeds(seed, episodes)
 }
 
 fn median(v: &mut [f64]) -> Option<f64> {

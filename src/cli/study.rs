@@ -6,8 +6,9 @@ use anyhow::{bail, Context};
 use clap::{Args, Parser};
 
 use super::train::{es_options, Algo, TrainArgs};
+use crate::episode::eval_seeds;
 use crate::progress::with_threads;
-use crate::study::{held_out_seeds, outcome, plot, table, StudyRun};
+use crate::study::{outcome, plot, table, StudyRun};
 use crate::task::foraging::Foraging;
 use crate::train::cmaes::finished;
 
@@ -198,7 +199,7 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
             a.out.display()
         );
     }
-    let seeds = held_out_seeds(a.eval_seed, a.eval_episodes);
+    let seeds = eval_seeds(a.eval_seed, a.eval_episodes);
     let outcomes = with_threads(a.threads, || {
         runs.iter()
             .map(|r| {

@@ -678,7 +678,7 @@ impl Foraging {
         let fp = self.swarm.formation.pose;
         if (p.x - fp.x).hypot(p.y - fp.y) < self.swarm.formation.radius {
             self.behaviour.in_u_steps += 1;
-            if self.distances(b).1 < bg_raw0 - self.task.improve_eps {
+            if bg1 < bg_raw0 - self.task.improve_eps {
                 self.behaviour.in_u_homeward_steps += 1;
             }
         }

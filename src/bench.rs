@@ -523,7 +523,7 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
     let n = Mlp::count_params(&sizes);
     let x0 = vec![0.0; n];
     let d = crate::train::TrainOptions::default();
-    let sep_lambda = d.default_cma_popsize();
+    let textbook = d.textbook_cma_popsize();
     let es = |o: &BenchOptions| {
         let popsize = crate::train::TrainOptions::defaults(crate::train::Strategy::Es).popsize;
         let mut s = OpenAiEs::new(
@@ -548,12 +548,12 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
         .expect("valid options");
         1e3 * bench_ask_tell(&mut s, o.scale(10))
     };
-    let sep = |o: &BenchOptions| {
+    let sep = |o: &BenchOptions, lambda: usize| {
         let mut s = CmaEs::new(
             x0.clone(),
             0.1,
             CmaOptions {
-                popsize: Some(sep_lambda),
+                popsize: Some(lambda),
                 mode: CmaMode::Sep,
                 seed: 1,
             },
@@ -571,7 +571,11 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
         ("PGPE generation, λ = 200".into(), Vec::new()),
         ("PGPE generation, λ = 200, all cores".into(), Vec::new()),
         (
-            format!("sep-CMA-ES generation, λ = {sep_lambda}"),
+            format!("sep-CMA-ES generation, λ = {} (the default)", d.popsize),
+            Vec::new(),
+        ),
+        (
+            format!("sep-CMA-ES generation, λ = {textbook} (4 + 3 ln n)"),
             Vec::new(),
         ),
     ];
@@ -580,13 +584,15 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
         rows[1].1.push(on_threads(0, || es(opts)));
         rows[2].1.push(on_threads(1, || pgpe(opts)));
         rows[3].1.push(on_threads(0, || pgpe(opts)));
-        rows[4].1.push(on_threads(1, || sep(opts)));
+        rows[4].1.push(on_threads(1, || sep(opts, d.popsize)));
+        rows[5].1.push(on_threads(1, || sep(opts, textbook)));
     }
     Section {
         name: "strategies".to_string(),
         setup: format!(
             "n = {n}, each strategy at its default population, ask + tell on a sphere \
-             (no episodes), 1 thread unless stated; full CMA-ES (λ = 8) is in [cmaes]"
+             (no episodes), 1 thread unless stated; full CMA-ES (λ = 8, --preset paper) \
+             is in [cmaes]"
         ),
         figures: rows
             .into_iter()

@@ -1,6 +1,7 @@
 //! CMA-ES against PPO at an equal budget of simulated macro steps (the paper's
-//! Figure 4 question): for every seed, one CMA-ES run with the paper's settings
-//! and one PPO run per batch size, each into its own run folder under `--out`;
+//! Figure 4 question): for every seed, one CMA-ES run with the paper's settings,
+//! one run of `forage train`'s default (sep-CMA-ES, λ = 8, tanh output) and
+//! one PPO run per batch size, each into its own run folder under `--out`;
 //! then the training curves (mean return and success rate against macro steps,
 //! mean over seeds with a min–max band) as one PNG, and a table with the final
 //! and the best policy of every run evaluated on the same held-out episodes.
@@ -53,6 +54,8 @@ pub struct CompareOptions {
 pub enum Algo {
     /// CMA-ES with the paper's settings.
     CmaEs,
+    /// `forage train`'s default strategy ([`TrainOptions::default`]).
+    Default,
     /// PPO with this many episodes per update.
     Ppo(usize),
 }
@@ -62,6 +65,7 @@ impl Algo {
     pub fn label(&self) -> String {
         match self {
             Algo::CmaEs => "CMA-ES (pop 8 x 3 episodes)".into(),
+            Algo::Default => "sep-CMA-ES, tanh output (the default)".into(),
             Algo::Ppo(b) => format!("PPO, batch {b} episodes"),
         }
     }
@@ -69,6 +73,7 @@ impl Algo {
     fn dir(&self, out: &Path, seed: u64) -> PathBuf {
         match self {
             Algo::CmaEs => out.join(format!("cmaes-s{seed}")),
+            Algo::Default => out.join(format!("default-s{seed}")),
             Algo::Ppo(b) => out.join(format!("ppo-b{b}-s{seed}")),
         }
     }
@@ -135,7 +140,7 @@ fn window_mean(c: &[(f64, [f64; 5])], col: usize, lo: f64, hi: f64) -> f64 {
 /// fit if every episode runs to the time limit (a successful episode ends
 /// early, so CMA-ES may use a little less than the budget, never more).
 fn cma_options(seed: u64, budget: u64, max_steps: usize) -> TrainOptions {
-    let d = TrainOptions::default();
+    let d = TrainOptions::paper();
     let per_iteration = (d.popsize * d.episodes * max_steps).max(1) as u64;
     TrainOptions {
         iterations: (budget / per_iteration).max(1) as usize,
@@ -146,9 +151,20 @@ fn cma_options(seed: u64, budget: u64, max_steps: usize) -> TrainOptions {
     }
 }
 
+/// `forage train`'s default for `budget` steps, exactly as `forage train
+/// --max-sim-steps BUDGET` runs it (finalists included: they are how it
+/// picks the policy it ships).
+fn default_options(seed: u64, budget: u64) -> TrainOptions {
+    TrainOptions {
+        seed,
+        max_sim_steps: budget,
+        ..TrainOptions::default()
+    }
+}
+
 fn ppo_options(seed: u64, batch: usize, budget: u64) -> PpoTrainOptions {
     let d = PpoTrainOptions::default();
-    let cma = TrainOptions::default();
+    let cma = TrainOptions::paper();
     PpoTrainOptions {
         iterations: usize::MAX / 2,
         max_sim_steps: budget,
@@ -185,8 +201,24 @@ fn train_one(
                 return Ok(());
             }
             let pb = progress(opts.iterations as u64, what);
-            train(cfg, &opts, &dir, false, &mut |_, it| {
+            // A killed comparison continues its CMA-ES run from the checkpoint.
+            let resume = dir.join("checkpoint.json").exists();
+            train(cfg, &opts, &dir, resume, &mut |_, it| {
                 pb.set_position(it as u64)
+            })?;
+            pb.finish_and_clear();
+        }
+        Algo::Default => {
+            let opts = default_options(seed, a.budget);
+            if crate::train::cmaes::finished(&dir, &opts)? {
+                return Ok(());
+            }
+            let pb = progress(a.budget, what);
+            let mut steps = 0;
+            let resume = dir.join("checkpoint.json").exists();
+            train(cfg, &opts, &dir, resume, &mut |row, _| {
+                steps += row.sim_steps;
+                pb.set_position(steps.min(a.budget));
             })?;
             pb.finish_and_clear();
         }
@@ -266,7 +298,7 @@ pub fn run_compare(a: &CompareOptions) -> anyhow::Result<String> {
     }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create `{}`", a.out.display()))?;
-    let mut algos = vec![Algo::CmaEs];
+    let mut algos = vec![Algo::CmaEs, Algo::Default];
     algos.extend(a.batches.iter().map(|&b| Algo::Ppo(b)));
     let n = algos.len() * a.seeds.len();
     with_threads(a.threads, || -> anyhow::Result<String> {

@@ -17,7 +17,7 @@ use crate::render::potential::{save_potential_png, PotentialFigure};
 use crate::sweep::{markdown_table, run_sweep, save_sweep, AnyDriver, Param, SweepRow};
 use crate::task::foraging::Foraging;
 use crate::train::run::{find_training_log, read_log, GIT_COMMIT};
-use crate::train::{train_sessions, TrainOptions};
+use crate::train::{train_sessions, TrainMeter, TrainOptions};
 
 /// Where the policy comes from.
 #[derive(Clone, Debug)]
@@ -177,12 +177,23 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
         PolicySource::Baseline => (AnyDriver::baseline(), "scripted baseline".to_string(), None),
         PolicySource::Train(opts, sessions) => {
             let dir = out.join("train");
-            let pb = bar((opts.iterations * sessions) as u64, "train", o.quiet);
+            let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
+            let pb = bar(meter.len(*sessions), "train", o.quiet);
+            // Trained like `forage train` (the fast engine), evaluated on `cfg`'s.
+            let mut train_cfg = cfg.clone();
+            train_cfg.world.physics.engine = crate::train::TRAIN_ENGINE;
             // resume = true: a killed `forage paper --train` continues its training.
-            train_sessions(cfg, opts, *sessions, &dir, true, &mut |k, row, it| {
-                pb.set_position(((k - 1) * opts.iterations + it) as u64);
-                pb.set_message(format!("success {:.0} %", 100.0 * row.success_rate));
-            })?;
+            train_sessions(
+                &train_cfg,
+                opts,
+                *sessions,
+                &dir,
+                true,
+                &mut |k, row, it| {
+                    pb.set_position(meter.position(k, row, it));
+                    pb.set_message(format!("success {:.0} %", 100.0 * row.success_rate));
+                },
+            )?;
             pb.finish_and_clear();
             let p = dir.join("best.json");
             stages.push(("train".into(), t.elapsed().as_secs_f64()));
@@ -311,15 +322,23 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
             if rows.is_empty() {
                 bail!("{}: no iterations logged yet", log.display());
             }
-            let marker = crate::policy::PolicyFile::load(pp)
-                .ok()
+            let file = crate::policy::PolicyFile::load(pp).ok();
+            let marker = file
+                .as_ref()
                 .and_then(|f| f.metadata.get("iteration").and_then(|v| v.as_f64()))
                 .map(|x| Marker {
                     x,
                     label: "this policy".into(),
                 });
+            // The trainer's name as the policy file records it.
+            let algo = file
+                .as_ref()
+                .and_then(|f| f.metadata.get("algorithm").and_then(|v| v.as_str()))
+                .unwrap_or("cma-es")
+                .to_uppercase();
             let p6 = out.join("fig6_training.png");
-            training_curve(&p6, &rows, marker, "Training (CMA-ES): reward per iteration")?;
+            let title = format!("Training ({algo}): reward per iteration");
+            training_curve(&p6, &rows, marker, &title)?;
             figs.push((
                 "Figure 6 — training curve".into(),
                 vec![p6.clone()],

@@ -101,6 +101,12 @@ fn cma_files(dir: &Path) -> Vec<String> {
 fn a_finished_run_deletes_its_optimiser_state_unless_asked_to_keep_it() {
     let dir = scratch("checkpoints");
     let (plain, kept) = (dir.join("plain"), dir.join("kept"));
+    // Full CMA-ES: the strategy with an eigenbasis file beside its checkpoint.
+    let tiny_train = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["--algo", "cmaes"];
+        args.extend_from_slice(extra);
+        tiny_train(out, &args)
+    };
     let o = tiny_train(&plain, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(cma_files(&plain), Vec::<String>::new());

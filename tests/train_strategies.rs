@@ -67,10 +67,11 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
             },
         ),
         (
-            "sepcma",
+            "sepcma-linear",
             TrainOptions {
                 cma: Covariance::Sep,
                 reevaluate: true,
+                output_activation: forage::policy::Activation::Linear,
                 ..tiny(Strategy::Cmaes).1
             },
         ),

@@ -68,6 +68,34 @@ impl SettingArgs {
         Ok(self.overrides().apply(&c, "--")?)
     }
 
+    /// [`SettingArgs::config`] for training: on the fast engine
+    /// ([`crate::train::TRAIN_ENGINE`]) unless `--engine` or the config file
+    /// names one. Policies are still evaluated on the config's engine
+    /// (rapier by default), so every held-out number checks the transfer.
+    pub fn training_config(&self) -> anyhow::Result<Config> {
+        let mut c = self.config()?;
+        if self.engine.is_none() && !self.config_names_engine()? {
+            c.world.physics.engine = crate::train::TRAIN_ENGINE;
+        }
+        Ok(c)
+    }
+
+    /// Whether the `--config` file sets `[world.physics] engine` itself.
+    fn config_names_engine(&self) -> anyhow::Result<bool> {
+        let Some(p) = &self.config else {
+            return Ok(false);
+        };
+        // The file was parsed and validated by `config()` already.
+        let text =
+            std::fs::read_to_string(p).with_context(|| format!("cannot read `{}`", p.display()))?;
+        let v: toml::Value = toml::from_str(&text)
+            .with_context(|| format!("`{}` is not valid TOML", p.display()))?;
+        Ok(v.get("world")
+            .and_then(|w| w.get("physics"))
+            .and_then(|ph| ph.get("engine"))
+            .is_some())
+    }
+
     /// The setting flags given, as overrides.
     pub fn overrides(&self) -> Overrides {
         let mut o = Overrides::default();

@@ -1,4 +1,5 @@
-//! `forage compare`: CMA-ES against PPO at an equal budget of simulated steps.
+//! `forage compare`: CMA-ES (the paper's and the default) against PPO at an
+//! equal budget of simulated steps.
 use std::path::PathBuf;
 
 use clap::Args;
@@ -40,7 +41,8 @@ pub struct CompareArgs {
 /// Run `forage compare`.
 pub fn run(a: CompareArgs) -> anyhow::Result<()> {
     let o = CompareOptions {
-        config: a.setting.config()?,
+        // Trained and evaluated on the training engine (fast unless told).
+        config: a.setting.training_config()?,
         out: a.out,
         budget: a.budget,
         seeds: a.seeds,

@@ -38,7 +38,7 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// Evaluate or plot a fuzzy rule base (FLL) on its own.
     Fuzzy(fuzzy::FuzzyArgs),
-    /// Train a formation policy with CMA-ES (the paper's setting by default).
+    /// Train a formation policy: sep-CMA-ES with a tanh output, 12 M macro steps on the fast engine by default (--algo cmaes --preset paper: the paper's CMA-ES).
     Train(Box<train::TrainArgs>),
     /// Ship the best session of a run whose sessions ran as separate jobs (`train --session K`).
     Select(select::SelectArgs),

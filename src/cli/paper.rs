@@ -20,7 +20,8 @@ pub struct PaperArgs {
     /// Policy file to evaluate (default: policies/paper.json).
     #[arg(long, conflicts_with_all = ["train", "baseline"])]
     pub policy: Option<PathBuf>,
-    /// Train a policy first (paper defaults) into <out>/train/ and use its best.json.
+    /// Train a policy first (the defaults of `forage train`, on the fast
+    /// engine) into <out>/train/ and use its best.json.
     #[arg(long, conflicts_with = "baseline")]
     pub train: bool,
     /// Use the scripted baseline driver instead of a policy.
@@ -57,7 +58,7 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
                 seed: a.run.seed,
                 ..TrainOptions::default()
             }),
-            crate::train::DEFAULT_SESSIONS,
+            1,
         )
     } else {
         let p = a

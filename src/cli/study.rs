@@ -18,8 +18,8 @@ pub struct StudyArgs {
     /// A training variant, `NAME=ARGS`: NAME names its folder under --out, ARGS
     /// are `forage train` flags separated by spaces (e.g. `sep8=--algo sepcma
     /// --popsize 8`); repeat for each variant. The study adds --seed, --out,
-    /// --max-sim-steps (the budget), --sessions 1 and, unless ARGS give them,
-    /// --iterations (no limit but the budget) and --threads.
+    /// --max-sim-steps (the budget), --sessions 1 and, unless ARGS give it,
+    /// --threads (no --iterations: a run stops at the budget).
     #[arg(long = "variant", value_name = "NAME=ARGS", required = true)]
     pub variants: Vec<String>,
     /// `forage train` flags put before every variant's own (e.g. `--engine fast`).
@@ -29,9 +29,11 @@ pub struct StudyArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8,9,10")]
     pub seeds: Vec<u64>,
     /// Training budget of every run, in simulated macro steps.
-    #[arg(long, default_value_t = 6_000_000)]
+    #[arg(long, default_value_t = crate::train::DEFAULT_BUDGET)]
     pub budget: u64,
-    /// Held-out episodes for each run's best.json.
+    /// Held-out episodes for each run's best.json, on the variant's config
+    /// engine (rapier, the reference, unless --engine; training is on the
+    /// fast engine unless --engine or the config names one).
     #[arg(long, default_value_t = 200)]
     pub eval_episodes: usize,
     /// Evaluation seed of the held-out episodes (one no run trains or validates on).
@@ -94,9 +96,6 @@ fn run_args(a: &StudyArgs, args: &str, seed: u64, dir: &std::path::Path) -> Vec<
     v.extend(args.split_whitespace().map(String::from));
     let given = |flag: &str| given(&v, flag);
     let mut extra = vec![];
-    if !given("--iterations") {
-        extra.extend(["--iterations".into(), "100000000".into()]);
-    }
     if !given("--threads") {
         extra.extend(["--threads".into(), a.threads.to_string()]);
     }

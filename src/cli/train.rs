@@ -8,10 +8,13 @@ use super::common::SettingArgs;
 use crate::progress::{with_threads, RunProgress};
 use crate::train::cmaes::Covariance;
 use crate::train::sessions::{
-    session_dir, train_session, train_sessions_on, SessionsOutcome, DEFAULT_SESSIONS,
+    session_dir, train_session, train_sessions_on, SessionsOutcome, PAPER_SESSIONS,
 };
 use crate::train::team::{with_team, Team};
-use crate::train::{EsParams, PpoTrainOptions, Strategy, TrainOptions, DEFAULT_ITERATIONS};
+use crate::train::{
+    EsParams, PpoTrainOptions, Strategy, TrainMeter, TrainOptions, DEFAULT_ITERATIONS,
+    UNLIMITED_ITERATIONS,
+};
 
 /// The CMA-ES defaults, the one place they are written (`TrainOptions::default`).
 fn cma() -> TrainOptions {
@@ -31,10 +34,12 @@ fn ppo() -> PpoTrainOptions {
 /// The training algorithms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Algo {
-    /// CMA-ES, the paper's method (full covariance unless --cma sep).
+    /// CMA-ES with the full covariance, the paper's method (--preset paper
+    /// for its settings; --cma sep = sepcma).
     #[value(alias = "cma-es")]
     Cmaes,
-    /// sep-CMA-ES (diagonal covariance) at its default population 4 + 3 ln n (29).
+    /// sep-CMA-ES (diagonal covariance), the default: λ = 8, chosen by the
+    /// 10-seed study of docs/TRAINING.md (the textbook 4 + 3 ln n is 29).
     Sepcma,
     /// OpenAI-ES (Salimans et al. 2017): mirrored, centred ranks, Adam, weight decay.
     Es,
@@ -48,7 +53,8 @@ pub enum Algo {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Preset {
     /// The paper's CMA-ES: full covariance, λ = 8, σ₀ = 0.1, 3 episodes per
-    /// candidate (Figure 6); with --algo cmaes only.
+    /// candidate, linear output, 600 iterations, 5 sessions (Figure 6; the
+    /// default before issue #17); with --algo cmaes only.
     Paper,
 }
 
@@ -69,10 +75,11 @@ pub struct TrainArgs {
     /// Run folder: config used, log.csv, checkpoints, best.json, mean.json, curve.png.
     #[arg(long, default_value = "runs/paper")]
     pub out: PathBuf,
-    /// Iterations in total, counting those of a resumed run: CMA-ES generations
-    /// (the shipped policies/paper.json comes from a 600-generation run) or PPO updates.
-    #[arg(long, default_value_t = DEFAULT_ITERATIONS)]
-    pub iterations: usize,
+    /// Iterations in total, counting those of a resumed run: generations or
+    /// PPO updates. Default: no limit but --max-sim-steps for the evolution
+    /// strategies; 600 with --preset paper and for PPO.
+    #[arg(long)]
+    pub iterations: Option<usize>,
     /// Run seed (network init, CMA-ES sampling, training episodes).
     #[arg(long, default_value_t = cma().seed)]
     pub seed: u64,
@@ -84,11 +91,12 @@ pub struct TrainArgs {
     /// (0: only at the end). `-q` hides them.
     #[arg(long, value_name = "N", default_value_t = 10)]
     pub progress_every: u64,
-    /// CMA-ES covariance: full (the paper) or sep (diagonal).
-    #[arg(long, value_enum, default_value_t = cma().cma)]
-    pub cma: Covariance,
-    /// Population size λ. Default: 8 (cmaes), 29 (sepcma: 4 + 3 ln n),
-    /// 200 (es, pgpe; even: mirrored pairs).
+    /// CMA-ES covariance: full (the paper's, the default of --algo cmaes) or
+    /// sep (diagonal, = --algo sepcma).
+    #[arg(long, value_enum)]
+    pub cma: Option<Covariance>,
+    /// Population size λ. Default: 8 (sepcma, cmaes), 200 (es, pgpe; even:
+    /// mirrored pairs).
     #[arg(long)]
     pub popsize: Option<usize>,
     /// Initial step size: CMA-ES's σ₀, OpenAI-ES's fixed σ, PGPE's initial
@@ -112,10 +120,12 @@ pub struct TrainArgs {
     /// its validation episodes), instead of the same episodes every time.
     #[arg(long)]
     pub reevaluate: bool,
-    /// Also stop once training has simulated this many macro steps (0 = no
-    /// limit): equal budgets for comparisons.
-    #[arg(long, default_value_t = 0)]
-    pub max_sim_steps: u64,
+    /// Stop once training has simulated this many macro steps (0 = no
+    /// limit): equal budgets for comparisons. Default: 12000000 for the
+    /// evolution strategies (about 5 minutes on 2 cores with the default
+    /// strategy); 0 with --preset paper and for PPO.
+    #[arg(long)]
+    pub max_sim_steps: Option<u64>,
     /// Named settings (see --algo cmaes --preset paper).
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
@@ -138,10 +148,11 @@ pub struct TrainArgs {
     /// Hidden layer widths, comma-separated (the paper: 64,64).
     #[arg(long, value_delimiter = ',', default_values_t = cma().hidden)]
     pub hidden: Vec<usize>,
-    /// The output layer's activation: linear (the paper's; the environment
-    /// clips the actions to ±1) or tanh (squashed into ±1)
-    #[arg(long, value_enum, default_value_t = OutputArg::Linear)]
-    pub output_activation: OutputArg,
+    /// The output layer's activation: tanh (squashed into ±1, the default)
+    /// or linear (the paper's network, the environment clips the actions to
+    /// ±1; the default with --preset paper and for PPO).
+    #[arg(long, value_enum)]
+    pub output_activation: Option<OutputArg>,
     /// Train over a distribution of settings, e.g.
     /// `robots=2..10,box-size=0.1..0.4,box-mass=0.5..2` (drawn per episode).
     /// Components separated by `|` make a mixture, each equally likely
@@ -151,10 +162,10 @@ pub struct TrainArgs {
     /// Start from this policy's weights (fine-tuning) instead of a fresh network.
     #[arg(long)]
     pub init: Option<PathBuf>,
-    /// Independent CMA-ES sessions (seeds derived from --seed; the first is
+    /// Independent sessions (seeds derived from --seed; the first is
     /// --seed itself); best.json is the session winner that scores best on
     /// --final-episodes selection episodes none of them saw. The paper, too,
-    /// reports its best training session. Default 5 (cmaes), 1 (the others).
+    /// reports its best training session. Default 1 (5 with --preset paper).
     #[arg(long)]
     pub sessions: Option<usize>,
     /// Run only session K (1..=--sessions) of the multi-session run in --out,
@@ -178,7 +189,7 @@ pub struct TrainArgs {
     /// Training algorithm. --cma is CMA-ES only; --popsize, --sigma0,
     /// --episodes and the variance-control flags apply to the evolution
     /// strategies (not PPO); flags marked ES / PGPE / PPO are theirs only.
-    #[arg(long, value_enum, default_value_t = Algo::Cmaes)]
+    #[arg(long, value_enum, default_value_t = Algo::Sepcma)]
     pub algo: Algo,
     /// ES and PPO: Adam's learning rate. Default: 0.01 (es), 3e-4 (ppo).
     #[arg(long)]
@@ -241,10 +252,10 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
     if a.algo == Algo::Ppo {
         return run_ppo(a);
     }
-    let cfg = a.setting.config()?;
+    let cfg = a.setting.training_config()?;
     let opts = es_options(&a)?;
-    let default_sessions = if a.algo == Algo::Cmaes {
-        DEFAULT_SESSIONS
+    let default_sessions = if a.preset == Some(Preset::Paper) {
+        PAPER_SESSIONS
     } else {
         1
     };
@@ -263,8 +274,8 @@ fn run_es(
     if let Some(k) = a.session {
         return run_one_session(team, a, cfg, opts, sessions, k);
     }
-    let total = (sessions * a.iterations) as u64;
-    let pb = run_progress(team, total, "train", a.progress_every);
+    let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
+    let pb = run_progress(team, meter.len(sessions), "train", a.progress_every);
     let t0 = std::time::Instant::now();
     let outcome = with_threads(a.threads, || {
         train_sessions_on(
@@ -276,7 +287,7 @@ fn run_es(
             a.resume,
             &mut |k, row, it| {
                 pb.set(
-                    ((k - 1) * a.iterations + it) as u64,
+                    meter.position(k, row, it),
                     format!(
                         "session {k}/{sessions}: {}",
                         progress_text(row.mean_reward, row.max_reward, row.success_rate)
@@ -291,7 +302,7 @@ fn run_es(
     }
     println!("run folder      {}", a.out.display());
     print_ranks(team, a.threads);
-    println!("iterations      {} per session", a.iterations);
+    print_limits(cfg, opts, sessions);
     if outcome.scores.is_empty() {
         print_final_pick(&a.out, a.final_episodes)?;
     } else {
@@ -303,6 +314,28 @@ fn run_es(
         a.out.join("best.json").display()
     );
     Ok(())
+}
+
+/// What the run trained: strategy, engine and where it stopped.
+fn print_limits(cfg: &crate::config::Config, opts: &TrainOptions, sessions: usize) {
+    let each = if sessions > 1 { " per session" } else { "" };
+    println!(
+        "trained         {}, λ = {}, {} output, {} engine",
+        opts.algo.label(opts.cma),
+        opts.popsize,
+        opts.output_activation.name(),
+        cfg.world.physics.engine.name()
+    );
+    if opts.max_sim_steps > 0 && opts.iterations >= UNLIMITED_ITERATIONS {
+        println!("budget          {} macro steps{each}", opts.max_sim_steps);
+    } else if opts.max_sim_steps > 0 {
+        println!(
+            "limits          {} iterations or {} macro steps{each}",
+            opts.iterations, opts.max_sim_steps
+        );
+    } else {
+        println!("iterations      {}{each}", opts.iterations);
+    }
 }
 
 /// A progress bar on rank 0, hidden on the others.
@@ -381,9 +414,10 @@ fn run_one_session(
     sessions: usize,
     k: usize,
 ) -> anyhow::Result<()> {
+    let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
     let pb = run_progress(
         team,
-        a.iterations as u64,
+        meter.len(1),
         &format!("train session {k}"),
         a.progress_every,
     );
@@ -399,7 +433,7 @@ fn run_one_session(
             a.resume,
             &mut |_, row, it| {
                 pb.set(
-                    it as u64,
+                    meter.position(1, row, it),
                     progress_text(row.mean_reward, row.max_reward, row.success_rate),
                 );
             },
@@ -412,7 +446,7 @@ fn run_one_session(
     let dir = session_dir(&a.out, k);
     println!("run folder      {}", dir.display());
     print_ranks(team, a.threads);
-    println!("iterations      {}", a.iterations);
+    print_limits(cfg, opts, 1);
     print_final_pick(&dir, a.final_episodes)?;
     println!("this session    {:.1} s wall", t0.elapsed().as_secs_f64());
     println!(
@@ -431,21 +465,24 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
         Algo::Pgpe => Strategy::Pgpe,
         Algo::Ppo => unreachable!("PPO has options of its own"),
     };
-    if a.preset == Some(Preset::Paper) {
+    let paper = a.preset == Some(Preset::Paper);
+    if paper {
         if a.algo != Algo::Cmaes {
             anyhow::bail!("--preset paper is the paper's CMA-ES: use it with --algo cmaes");
         }
         if a.popsize.is_some()
             || a.sigma0.is_some()
             || a.episodes.is_some()
-            || a.cma != Covariance::Full
+            || a.cma.is_some()
+            || a.output_activation.is_some()
         {
             anyhow::bail!(
-                "--preset paper fixes --popsize, --sigma0, --episodes and --cma: drop them"
+                "--preset paper fixes --popsize, --sigma0, --episodes, --cma and \
+                 --output-activation: drop them"
             );
         }
     }
-    if a.algo != Algo::Cmaes && a.cma != Covariance::Full {
+    if a.algo != Algo::Cmaes && a.cma.is_some() {
         anyhow::bail!(
             "--cma is CMA-ES's covariance: use --algo cmaes --cma sep (or --algo sepcma)"
         );
@@ -453,14 +490,25 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
     if a.lr.is_some() && a.algo != Algo::Es {
         anyhow::bail!("--lr is the learning rate of --algo es and --algo ppo");
     }
-    let d = TrainOptions::defaults(strategy);
+    let d = if paper {
+        TrainOptions::paper()
+    } else {
+        TrainOptions::defaults(strategy)
+    };
+    let max_sim_steps = a.max_sim_steps.unwrap_or(d.max_sim_steps);
+    let iterations = match a.iterations {
+        Some(n) => n,
+        // Budget-bound: the iteration limit is only a cap.
+        None if max_sim_steps > 0 => UNLIMITED_ITERATIONS,
+        None => DEFAULT_ITERATIONS,
+    };
     let mut o = TrainOptions {
-        iterations: a.iterations,
+        iterations,
         seed: a.seed,
-        cma: if a.algo == Algo::Sepcma {
-            Covariance::Sep
-        } else {
-            a.cma
+        cma: match a.algo {
+            Algo::Sepcma => Covariance::Sep,
+            Algo::Cmaes => a.cma.unwrap_or(Covariance::Full),
+            _ => d.cma,
         },
         sigma0: a.sigma0.unwrap_or(d.sigma0),
         es: EsParams {
@@ -476,11 +524,12 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
         crn: !a.no_crn,
         pair_episodes: !a.no_pair_episodes,
         reevaluate: a.reevaluate,
-        max_sim_steps: a.max_sim_steps,
+        max_sim_steps,
         hidden: a.hidden.clone(),
         output_activation: match a.output_activation {
-            OutputArg::Linear => crate::policy::Activation::Linear,
-            OutputArg::Tanh => crate::policy::Activation::Tanh,
+            None => d.output_activation,
+            Some(OutputArg::Linear) => crate::policy::Activation::Linear,
+            Some(OutputArg::Tanh) => crate::policy::Activation::Tanh,
         },
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
@@ -491,11 +540,7 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
         keep_checkpoints: a.keep_checkpoints,
         ..d
     };
-    o.popsize = match (a.popsize, a.algo) {
-        (Some(p), _) => p,
-        (None, Algo::Sepcma) => o.default_cma_popsize(),
-        (None, _) => d.popsize,
-    };
+    o.popsize = a.popsize.unwrap_or(d.popsize);
     Ok(o)
 }
 
@@ -517,15 +562,19 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
         }
         Ok(())
     })?;
-    if a.output_activation != OutputArg::Linear {
+    if a.output_activation.is_some_and(|o| o != OutputArg::Linear) {
         anyhow::bail!("--output-activation is the evolution strategies': PPO's policy is a Gaussian around a linear output");
     }
-    let cfg = a.setting.config()?;
+    if a.cma.is_some() {
+        anyhow::bail!("--cma is CMA-ES's covariance, not PPO's");
+    }
+    let cfg = a.setting.training_config()?;
     let p = &a.ppo;
     let d = PpoTrainOptions::default();
+    let iterations = a.iterations.unwrap_or(DEFAULT_ITERATIONS);
     let opts = PpoTrainOptions {
-        iterations: a.iterations,
-        max_sim_steps: a.max_sim_steps,
+        iterations,
+        max_sim_steps: a.max_sim_steps.unwrap_or(0),
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
         ppo: crate::learn::PpoConfig {
@@ -542,12 +591,13 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
             ..d.ppo
         },
     };
-    let pb = RunProgress::new(a.iterations as u64, "train ppo", a.progress_every);
+    let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
+    let pb = RunProgress::new(meter.len(1), "train ppo", a.progress_every);
     let t0 = std::time::Instant::now();
     let log = with_threads(a.threads, || {
         train_ppo(&cfg, &opts, &a.out, a.resume, &mut |row, it| {
             pb.set(
-                it as u64,
+                meter.position(1, row, it),
                 progress_text(row.mean_reward, row.max_reward, row.success_rate),
             );
         })
@@ -581,4 +631,83 @@ fn progress_text(mean_reward: f64, max_reward: f64, success_rate: f64) -> String
         "reward mean {mean_reward:.0} max {max_reward:.0} success {:.0} %",
         100.0 * success_rate
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        train: TrainArgs,
+    }
+
+    fn options(args: &[&str]) -> anyhow::Result<TrainOptions> {
+        let a = Cli::try_parse_from(std::iter::once("train").chain(args.iter().copied()))?;
+        es_options(&a.train)
+    }
+
+    #[test]
+    fn the_default_is_the_studied_one_and_the_preset_the_papers() {
+        let d = options(&[]).unwrap();
+        assert_eq!(d, TrainOptions::default());
+        assert_eq!((d.cma, d.popsize, d.episodes), (Covariance::Sep, 8, 3));
+        assert_eq!(d.output_activation, crate::policy::Activation::Tanh);
+        assert_eq!(d.max_sim_steps, crate::train::DEFAULT_BUDGET);
+        assert_eq!(d.iterations, UNLIMITED_ITERATIONS);
+        let p = options(&["--algo", "cmaes", "--preset", "paper"]).unwrap();
+        assert_eq!(p, TrainOptions::paper());
+        assert_eq!((p.cma, p.popsize), (Covariance::Full, 8));
+        assert_eq!(p.output_activation, crate::policy::Activation::Linear);
+        assert_eq!((p.iterations, p.max_sim_steps), (DEFAULT_ITERATIONS, 0));
+        // An explicit limit wins; a budget alone leaves the iterations unlimited.
+        assert_eq!(options(&["--iterations", "7"]).unwrap().iterations, 7);
+        let b = options(&[
+            "--algo",
+            "cmaes",
+            "--preset",
+            "paper",
+            "--max-sim-steps",
+            "5",
+        ]);
+        assert_eq!(b.unwrap().iterations, UNLIMITED_ITERATIONS);
+        // Full CMA-ES by name; the covariance is refused for the others.
+        assert_eq!(options(&["--algo", "cmaes"]).unwrap().cma, Covariance::Full);
+        assert!(options(&["--algo", "es", "--cma", "sep"]).is_err());
+        assert!(options(&[
+            "--algo",
+            "cmaes",
+            "--preset",
+            "paper",
+            "--output-activation",
+            "tanh"
+        ])
+        .is_err());
+        let es = options(&["--algo", "es"]).unwrap();
+        assert_eq!((es.popsize, es.cma), (200, Covariance::Full));
+    }
+
+    #[test]
+    fn the_meter_counts_steps_only_when_the_budget_alone_stops_the_run() {
+        let row = |steps| crate::train::LogRow {
+            iteration: 0,
+            mean_reward: 0.0,
+            max_reward: 0.0,
+            success_rate: 0.0,
+            sim_steps: steps,
+            wall_seconds: 0.0,
+            val_success: f64::NAN,
+            val_return: f64::NAN,
+        };
+        let mut m = TrainMeter::new(UNLIMITED_ITERATIONS, 1000);
+        assert_eq!(m.len(2), 2000);
+        assert_eq!(m.position(1, &row(600), 1), 600);
+        assert_eq!(m.position(1, &row(600), 2), 1000);
+        assert_eq!(m.position(2, &row(100), 1), 1100);
+        let mut m = TrainMeter::new(10, 1000);
+        assert_eq!(m.len(3), 30);
+        assert_eq!(m.position(2, &row(600), 4), 14);
+    }
 }

@@ -33,9 +33,18 @@ use crate::task::EpisodeStats;
 /// The paper's network: 6 → 64 tanh → 64 tanh → 3 linear.
 pub const PAPER_SIZES: [usize; 4] = [OBS_DIM, 64, 64, ACT_DIM];
 
-/// CMA-ES generations per session by default (the paper gives no number; a
+/// Generations of a `--preset paper` session (the paper gives no number; a
 /// seed-1 run continued to 1,200 found no better policy, docs/RESULTS.md).
 pub const DEFAULT_ITERATIONS: usize = 600;
+
+/// The default training budget in simulated macro steps: the 10-seed study
+/// of docs/TRAINING.md chose it (sep-CMA-ES λ = 8 with a tanh output reaches
+/// ≥ 80 % held out on 9 of 10 seeds, about 5 minutes a run on 2 cores).
+pub const DEFAULT_BUDGET: u64 = 12_000_000;
+
+/// The iteration limit of a run bounded by its budget instead: high enough
+/// never to be reached before [`DEFAULT_BUDGET`] (≈ 800 generations).
+pub const UNLIMITED_ITERATIONS: usize = 100_000_000;
 
 /// CMA-ES's covariance model (stored as `full` / `sep` in `train.json`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -221,13 +230,17 @@ fn default_final_episodes() -> usize {
     100
 }
 
+/// The default of `forage train`, chosen by the study of docs/TRAINING.md:
+/// sep-CMA-ES, λ = 8, σ₀ = 0.1, 3 episodes a candidate, the paper's network
+/// with a tanh output layer, [`DEFAULT_BUDGET`] macro steps, one session.
+/// [`TrainOptions::paper`] is the paper's CMA-ES.
 impl Default for TrainOptions {
     fn default() -> Self {
         TrainOptions {
-            iterations: DEFAULT_ITERATIONS,
+            iterations: UNLIMITED_ITERATIONS,
             seed: 1,
             algo: Strategy::Cmaes,
-            cma: Covariance::Full,
+            cma: Covariance::Sep,
             popsize: 8,
             sigma0: 0.1,
             es: EsParams::default(),
@@ -235,9 +248,9 @@ impl Default for TrainOptions {
             crn: true,
             pair_episodes: true,
             reevaluate: false,
-            max_sim_steps: 0,
+            max_sim_steps: DEFAULT_BUDGET,
             hidden: vec![64, 64],
-            output_activation: Activation::Linear,
+            output_activation: Activation::Tanh,
             validate_every: 10,
             validate_episodes: 24,
             finalists: default_finalists(),
@@ -250,17 +263,32 @@ impl Default for TrainOptions {
 }
 
 impl TrainOptions {
-    /// The defaults of a strategy: CMA-ES's are the paper's (λ = 8,
-    /// σ₀ = 0.1, 3 episodes); OpenAI-ES's and PGPE's a population of 200
+    /// The paper's CMA-ES (`--preset paper`, Figure 6): full covariance,
+    /// λ = 8, σ₀ = 0.1, 3 episodes a candidate, the paper's linear output
+    /// layer, [`DEFAULT_ITERATIONS`] generations and no step budget (the
+    /// default of `forage train` before issue #17, run as 5 sessions).
+    pub fn paper() -> TrainOptions {
+        TrainOptions {
+            iterations: DEFAULT_ITERATIONS,
+            cma: Covariance::Full,
+            max_sim_steps: 0,
+            output_activation: Activation::Linear,
+            ..TrainOptions::default()
+        }
+    }
+
+    /// The defaults of a strategy: CMA-ES's are [`TrainOptions::default`]
+    /// (sep-CMA-ES, λ = 8); OpenAI-ES's and PGPE's a population of 200
     /// mirrored candidates at σ = 0.02, each on 1 episode (common to the
-    /// generation). sep-CMA-ES is `Cmaes` with `cma = Sep` and its default
-    /// population [`TrainOptions::default_cma_popsize`].
+    /// generation), at the same budget and output layer.
     pub fn defaults(algo: Strategy) -> TrainOptions {
         let d = TrainOptions::default();
         match algo {
             Strategy::Cmaes => d,
             Strategy::Es | Strategy::Pgpe => TrainOptions {
                 algo,
+                // The covariance is CMA-ES's; the others store the neutral value.
+                cma: Covariance::Full,
                 popsize: 200,
                 sigma0: OpenAiEsOptions::default().sigma,
                 episodes: 1,
@@ -269,9 +297,9 @@ impl TrainOptions {
         }
     }
 
-    /// CMA-ES's default population for this network: 4 + ⌊3 ln n⌋ (29 at
-    /// the paper's n = 4,803).
-    pub fn default_cma_popsize(&self) -> usize {
+    /// CMA-ES's textbook population for this network: 4 + ⌊3 ln n⌋ (29 at
+    /// the paper's n = 4,803; the default is 8, docs/TRAINING.md says why).
+    pub fn textbook_cma_popsize(&self) -> usize {
         let n = Mlp::count_params(&self.sizes()) as f64;
         4 + (3.0 * n.ln()).floor() as usize
     }

@@ -157,3 +157,52 @@ pub fn mean_or(v: impl Iterator<Item = f64>, empty: f64) -> f64 {
         s / n as f64
     }
 }
+
+/// A training run's progress for a bar: in macro steps when only a step
+/// budget stops the run (no `--iterations` given), else in iterations.
+#[derive(Clone, Debug)]
+pub struct TrainMeter {
+    budget: u64,
+    iterations: usize,
+    session: usize,
+    steps: u64,
+}
+
+impl TrainMeter {
+    /// The meter of a run with these limits (`budget` 0 = none).
+    pub fn new(iterations: usize, budget: u64) -> TrainMeter {
+        let by_steps = iterations >= super::cmaes::UNLIMITED_ITERATIONS;
+        TrainMeter {
+            budget: if by_steps { budget } else { 0 },
+            iterations,
+            session: 0,
+            steps: 0,
+        }
+    }
+
+    /// The bar's length for `sessions` sessions.
+    pub fn len(&self, sessions: usize) -> u64 {
+        sessions as u64
+            * if self.budget > 0 {
+                self.budget
+            } else {
+                self.iterations as u64
+            }
+    }
+
+    /// The bar's position once iteration `it` of session `k` (1-based) has
+    /// logged `row`. (A resumed run counts its steps from the resume.)
+    pub fn position(&mut self, k: usize, row: &LogRow, it: usize) -> u64 {
+        let k = k.max(1);
+        if k != self.session {
+            self.session = k;
+            self.steps = 0;
+        }
+        self.steps += row.sim_steps;
+        if self.budget > 0 {
+            (k as u64 - 1) * self.budget + self.steps.min(self.budget)
+        } else {
+            ((k - 1) * self.iterations + it) as u64
+        }
+    }
+}

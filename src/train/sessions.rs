@@ -24,9 +24,11 @@ use crate::config::Config;
 use crate::episode::{episode_seed, SeedDomain};
 use crate::policy::PolicyFile;
 
-/// Sessions of a default `forage train`: 3 until session 6, then 5, raised
-/// after the 3-session run had come out at 74 % (docs/DESIGN-DECISIONS.md).
-pub const DEFAULT_SESSIONS: usize = 5;
+/// Sessions of `forage train --preset paper` (the default of `forage train`
+/// until issue #17: 3 until session 6, then 5, raised after the 3-session run
+/// had come out at 74 %, docs/DESIGN-DECISIONS.md). The default now trains
+/// one session.
+pub const PAPER_SESSIONS: usize = 5;
 
 /// Group index of the selection episodes in the validation seed domain
 /// (0 and 1 are a session's own validation and finalist re-validation).

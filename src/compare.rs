@@ -23,7 +23,7 @@ use crate::render::charts::{self, BandKind, LineChart};
 use crate::render::io::RgbImage;
 use crate::task::foraging::Foraging;
 use crate::train::run::read_log;
-use crate::train::{train, TrainOptions};
+use crate::train::{train, TrainMeter, TrainOptions};
 use crate::train::{train_ppo, PpoTrainOptions};
 
 /// What to compare, and where (`forage compare`'s flags build it).
@@ -194,6 +194,8 @@ fn train_one(
     what: &str,
 ) -> anyhow::Result<()> {
     let dir = algo.dir(&a.out, seed);
+    // A killed comparison continues each run from its checkpoint.
+    let resume = dir.join("checkpoint.json").exists();
     match algo {
         Algo::CmaEs => {
             let opts = cma_options(seed, a.budget, cfg.task.max_steps);
@@ -201,8 +203,6 @@ fn train_one(
                 return Ok(());
             }
             let pb = progress(opts.iterations as u64, what);
-            // A killed comparison continues its CMA-ES run from the checkpoint.
-            let resume = dir.join("checkpoint.json").exists();
             train(cfg, &opts, &dir, resume, &mut |_, it| {
                 pb.set_position(it as u64)
             })?;
@@ -213,23 +213,19 @@ fn train_one(
             if crate::train::cmaes::finished(&dir, &opts)? {
                 return Ok(());
             }
-            let pb = progress(a.budget, what);
-            let mut steps = 0;
-            let resume = dir.join("checkpoint.json").exists();
-            train(cfg, &opts, &dir, resume, &mut |row, _| {
-                steps += row.sim_steps;
-                pb.set_position(steps.min(a.budget));
+            let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
+            let pb = progress(meter.len(1), what);
+            train(cfg, &opts, &dir, resume, &mut |row, it| {
+                pb.set_position(meter.position(1, row, it))
             })?;
             pb.finish_and_clear();
         }
         Algo::Ppo(b) => {
             let opts = ppo_options(seed, *b, a.budget);
-            let pb = progress(a.budget, what);
-            let mut steps = 0;
-            let resume = dir.join("checkpoint.json").exists();
-            train_ppo(cfg, &opts, &dir, resume, &mut |row, _| {
-                steps += row.sim_steps;
-                pb.set_position(steps);
+            let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
+            let pb = progress(meter.len(1), what);
+            train_ppo(cfg, &opts, &dir, resume, &mut |row, it| {
+                pb.set_position(meter.position(1, row, it))
             })?;
             pb.finish_and_clear();
         }

@@ -24,9 +24,9 @@ use crate::train::{train_sessions, TrainMeter, TrainOptions};
 pub enum PolicySource {
     /// A policy file (JSON).
     File(PathBuf),
-    /// Train first into `<out>/train/` with these options and this many
-    /// sessions, then use its `best.json`.
-    Train(Box<TrainOptions>, usize),
+    /// Train first into `<out>/train/` with these options, this many
+    /// sessions and on this engine, then use its `best.json`.
+    Train(Box<TrainOptions>, usize, forage_sim::PhysicsEngine),
     /// No policy: the scripted baseline drives (a reference, and fast tests).
     Baseline,
 }
@@ -175,13 +175,13 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
             Some(p.clone()),
         ),
         PolicySource::Baseline => (AnyDriver::baseline(), "scripted baseline".to_string(), None),
-        PolicySource::Train(opts, sessions) => {
+        PolicySource::Train(opts, sessions, engine) => {
             let dir = out.join("train");
             let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
             let pb = bar(meter.len(*sessions), "train", o.quiet);
-            // Trained like `forage train` (the fast engine), evaluated on `cfg`'s.
+            // Trained on the engine `forage train` would pick, evaluated on `cfg`'s.
             let mut train_cfg = cfg.clone();
-            train_cfg.world.physics.engine = crate::train::TRAIN_ENGINE;
+            train_cfg.world.physics.engine = *engine;
             // resume = true: a killed `forage paper --train` continues its training.
             train_sessions(
                 &train_cfg,

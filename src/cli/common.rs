@@ -1,5 +1,5 @@
 //! Arguments shared by several commands.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
@@ -35,6 +35,33 @@ pub struct SettingArgs {
     /// or fast (forage-sim's own engine for this scene, same model).
     #[arg(long, value_enum)]
     pub engine: Option<EngineArg>,
+}
+
+/// The engine to train on: `cfg`'s if `--engine` was given or the config
+/// file at `config` names one itself, else [`crate::train::TRAIN_ENGINE`].
+pub fn training_engine(
+    cfg: &Config,
+    engine_flag: bool,
+    config: Option<&Path>,
+) -> anyhow::Result<forage_sim::PhysicsEngine> {
+    if engine_flag || config.map(config_names_engine).transpose()? == Some(true) {
+        Ok(cfg.world.physics.engine)
+    } else {
+        Ok(crate::train::TRAIN_ENGINE)
+    }
+}
+
+/// Whether the config file at `p` sets `[world.physics] engine` itself.
+fn config_names_engine(p: &Path) -> anyhow::Result<bool> {
+    // The file was parsed and validated as a Config already.
+    let text =
+        std::fs::read_to_string(p).with_context(|| format!("cannot read `{}`", p.display()))?;
+    let v: toml::Value =
+        toml::from_str(&text).with_context(|| format!("`{}` is not valid TOML", p.display()))?;
+    Ok(v.get("world")
+        .and_then(|w| w.get("physics"))
+        .and_then(|ph| ph.get("engine"))
+        .is_some())
 }
 
 /// `--engine` values.
@@ -74,26 +101,9 @@ impl SettingArgs {
     /// (rapier by default), so every held-out number checks the transfer.
     pub fn training_config(&self) -> anyhow::Result<Config> {
         let mut c = self.config()?;
-        if self.engine.is_none() && !self.config_names_engine()? {
-            c.world.physics.engine = crate::train::TRAIN_ENGINE;
-        }
+        c.world.physics.engine =
+            training_engine(&c, self.engine.is_some(), self.config.as_deref())?;
         Ok(c)
-    }
-
-    /// Whether the `--config` file sets `[world.physics] engine` itself.
-    fn config_names_engine(&self) -> anyhow::Result<bool> {
-        let Some(p) = &self.config else {
-            return Ok(false);
-        };
-        // The file was parsed and validated by `config()` already.
-        let text =
-            std::fs::read_to_string(p).with_context(|| format!("cannot read `{}`", p.display()))?;
-        let v: toml::Value = toml::from_str(&text)
-            .with_context(|| format!("`{}` is not valid TOML", p.display()))?;
-        Ok(v.get("world")
-            .and_then(|w| w.get("physics"))
-            .and_then(|ph| ph.get("engine"))
-            .is_some())
     }
 
     /// The setting flags given, as overrides.

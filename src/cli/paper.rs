@@ -59,6 +59,7 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
                 ..TrainOptions::default()
             }),
             1,
+            super::common::training_engine(&config, false, a.config.as_deref())?,
         )
     } else {
         let p = a

@@ -326,7 +326,7 @@ fn print_limits(cfg: &crate::config::Config, opts: &TrainOptions, sessions: usiz
         opts.output_activation.name(),
         cfg.world.physics.engine.name()
     );
-    if opts.max_sim_steps > 0 && opts.iterations >= UNLIMITED_ITERATIONS {
+    if opts.max_sim_steps > 0 && crate::train::cmaes::budget_only(opts.iterations) {
         println!("budget          {} macro steps{each}", opts.max_sim_steps);
     } else if opts.max_sim_steps > 0 {
         println!(

@@ -46,6 +46,11 @@ pub const DEFAULT_BUDGET: u64 = 12_000_000;
 /// never to be reached before [`DEFAULT_BUDGET`] (≈ 800 generations).
 pub const UNLIMITED_ITERATIONS: usize = 100_000_000;
 
+/// Whether a run with this iteration limit stops at its step budget only.
+pub fn budget_only(iterations: usize) -> bool {
+    iterations >= UNLIMITED_ITERATIONS
+}
+
 /// CMA-ES's covariance model (stored as `full` / `sep` in `train.json`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]

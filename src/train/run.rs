@@ -171,9 +171,12 @@ pub struct TrainMeter {
 impl TrainMeter {
     /// The meter of a run with these limits (`budget` 0 = none).
     pub fn new(iterations: usize, budget: u64) -> TrainMeter {
-        let by_steps = iterations >= super::cmaes::UNLIMITED_ITERATIONS;
         TrainMeter {
-            budget: if by_steps { budget } else { 0 },
+            budget: if super::cmaes::budget_only(iterations) {
+                budget
+            } else {
+                0
+            },
             iterations,
             session: 0,
             steps: 0,

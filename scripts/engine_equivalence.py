@@ -7,20 +7,34 @@ inside the other's interval (docs/PERFORMANCE.md, "Statistical equivalence").
 
     scripts/engine_equivalence.py [--forage target/release/forage] \
         [--policy policies/paper.json] [--episodes 1000] [--row-episodes 100] \
-        [--seed 4] [--threads 1] [--out equivalence.md]
+        [--seed 4] [--threads 1] [--out equivalence.md] [--cache DIR] [--only ENGINE]
+
+--cache DIR keeps every forage report as DIR/<engine>-<what>.json and reuses it,
+so the slow rapier half can run once while the fast engine changes; --only
+ENGINE runs (and caches) one engine's half and prints no table.
 
 Standard library only. Every forage call is printed to stderr before it runs.
 """
 import argparse
 import json
 import math
+import os
 import subprocess
 import sys
 
 
-def run(cmd):
+def run(cmd, cache=None, key=None):
+    path = os.path.join(cache, key + ".json") if cache else None
+    if path and os.path.exists(path):
+        with open(path) as f:
+            return json.load(f)
     print("$ " + " ".join(cmd), file=sys.stderr, flush=True)
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    if path:
+        os.makedirs(cache, exist_ok=True)
+        with open(path + ".tmp", "w") as f:
+            f.write(out)
+        os.replace(path + ".tmp", path)
     return json.loads(out)
 
 
@@ -59,6 +73,8 @@ def main():
     ap.add_argument("--seed", type=int, default=4)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--cache", default=None)
+    ap.add_argument("--only", choices=["rapier", "fast"], default=None)
     a = ap.parse_args()
     common = ["--threads", str(a.threads), "--json"]
     lines = [
@@ -67,10 +83,14 @@ def main():
     ]
     fails = 0
     zs = []
+    engines = [a.only] if a.only else ["rapier", "fast"]
     for who, head in [("baseline", ["baseline"]), ("policy", ["eval", "--policy", a.policy])]:
         res = {}
-        for e in ["rapier", "fast"]:
-            res[e] = run([a.forage] + head + ["--episodes", str(a.episodes), "--seed", str(a.seed), "--engine", e] + common)
+        for e in engines:
+            key = f"{e}-{who}-paper-{a.episodes}-s{a.seed}"
+            res[e] = run([a.forage] + head + ["--episodes", str(a.episodes), "--seed", str(a.seed), "--engine", e] + common, a.cache, key)
+        if a.only:
+            continue
         ok, z, line = row(f"{who}, paper setting", a.episodes, res["rapier"]["successes"], res["fast"]["successes"])
         lines.append(line)
         fails += not ok
@@ -78,8 +98,11 @@ def main():
     for param, unit in [("box-mass", " kg"), ("box-size", " m"), ("robots", " robots")]:
         for who, head in [("baseline", ["--baseline"]), ("policy", ["--policy", a.policy])]:
             res = {}
-            for e in ["rapier", "fast"]:
-                res[e] = run([a.forage, "sweep"] + head + ["--param", param, "--episodes", str(a.row_episodes), "--engine", e] + common)["rows"]
+            for e in engines:
+                key = f"{e}-{who}-{param}-{a.row_episodes}"
+                res[e] = run([a.forage, "sweep"] + head + ["--param", param, "--episodes", str(a.row_episodes), "--engine", e] + common, a.cache, key)["rows"]
+            if a.only:
+                continue
             for r, f in zip(res["rapier"], res["fast"]):
                 assert r["value"] == f["value"] and r["seeds"] == f["seeds"]
                 v = r["value"]
@@ -88,6 +111,8 @@ def main():
                 lines.append(line)
                 fails += not ok
                 zs.append(z)
+    if a.only:
+        return
     lines.append("")
     big = sum(abs(z) > 1.96 for z in zs)
     lines.append(
@@ -99,8 +124,6 @@ def main():
     if a.out:
         with open(a.out + ".tmp", "w") as f:
             f.write(text)
-        import os
-
         os.replace(a.out + ".tmp", a.out)
     print(text, end="")
 

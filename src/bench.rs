@@ -678,6 +678,29 @@ fn bench_engines(opts: &BenchOptions) -> Section {
         }
     });
     let [rapier, fast] = samples;
+    // The fast engine on every core against one thread: the same batch of
+    // episodes (24 = one default training generation's 8 candidates × 3), one
+    // thread then all cores within each repeat.
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let fast_env = bench_env_on(PhysicsEngine::Fast);
+    let batch = if opts.quick { 4 * cpus } else { 24 };
+    let (mut fast1, mut fast_all) = (Vec::new(), Vec::new());
+    for rep in 0..opts.repeats.min(3) {
+        let seeds: Vec<u64> = (0..batch as u64)
+            .map(|i| episode_seed(SeedDomain::Train, 95, rep as u64, i))
+            .collect();
+        for (threads, out) in [(1, &mut fast1), (0, &mut fast_all)] {
+            let rate = on_threads(threads, || {
+                let t = Instant::now();
+                let steps: usize = run_many(&fast_env, &driver, &seeds)
+                    .iter()
+                    .map(|s| s.steps)
+                    .sum();
+                steps as f64 / t.elapsed().as_secs_f64()
+            });
+            out.push(rate);
+        }
+    }
     let ratio = |slow: &[f64], quick: &[f64], invert: bool| -> Vec<f64> {
         slow.iter()
             .zip(quick)
@@ -724,13 +747,29 @@ fn bench_engines(opts: &BenchOptions) -> Section {
             rs,
         ));
     }
+    figures.push(figure(
+        "fast, 1 thread (batch): macro steps/s",
+        "steps/s",
+        fast1.clone(),
+    ));
+    figures.push(figure(
+        &format!("fast, all cores ({cpus}): macro steps/s"),
+        "steps/s",
+        fast_all.clone(),
+    ));
+    figures.push(figure(
+        "fast: all cores / 1 thread",
+        "×",
+        fast_all.iter().zip(&fast1).map(|(a, b)| a / b).collect(),
+    ));
     Section {
         name: "engines".to_string(),
         setup: format!(
             "rapier vs fast, same scenes and seeds, 1 thread: {n_steps} physics steps and \
              {n_scans} scans of the 3-robot + 1-box scene, {episodes} episode(s) of \
              Config::default() with the `episodes` policy per repeat; speed-up = rapier \
-             time / fast time, median of per-repeat ratios"
+             time / fast time, median of per-repeat ratios; then {batch} fast episodes on 1 \
+             thread and on all cores, per repeat"
         ),
         figures,
     }

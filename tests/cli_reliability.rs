@@ -471,3 +471,23 @@ fn eval_and_export_run_from_a_folder_without_the_checkout() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `forage sim --stress --engine fast` checks the fast engine (not the config's
+/// default rapier) and says which engine it ran.
+#[test]
+fn stress_runs_on_the_engine_asked_for() {
+    for engine in ["rapier", "fast"] {
+        let o = forage(
+            &[
+                "sim", "--stress", "--steps", "3000", "--engine", engine, "-q",
+            ],
+            "",
+        );
+        assert!(o.status.success(), "{engine}: {}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            text.contains(&format!("{engine} engine")) && text.contains("no violation"),
+            "{engine}: {text}"
+        );
+    }
+}

@@ -1,4 +1,5 @@
 //! `forage sim`: a short scripted physics scene, drawn (see `crate::sim_demo`).
+use crate::cli::common::EngineArg;
 use crate::sim_demo::{load_world_config, run_demo};
 use crate::stress::{run_stress, StressOptions};
 use anyhow::Result;
@@ -17,6 +18,10 @@ pub struct SimArgs {
     /// Scenario TOML; its [world] table is the physical world (default: the paper's values).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Override the world engine (`world.physics.engine`): rapier (the reference)
+    /// or fast (forage-sim's own engine for this scene, same model).
+    #[arg(long, value_enum)]
+    pub engine: Option<EngineArg>,
     /// Simulated seconds to run (the run stops early once the box is in the nest).
     #[arg(long, default_value_t = 60.0)]
     pub seconds: f64,
@@ -48,10 +53,13 @@ pub struct SimArgs {
 
 /// Run `forage sim`.
 pub fn run(a: SimArgs) -> Result<()> {
-    let cfg = match &a.config {
+    let mut cfg = match &a.config {
         Some(p) => load_world_config(p)?,
         None => WorldConfig::default(),
     };
+    if let Some(e) = a.engine {
+        cfg.physics.engine = e.into();
+    }
     if a.stress {
         return run_stress_command(&cfg, &a);
     }
@@ -121,8 +129,11 @@ fn run_stress_command(cfg: &WorldConfig, a: &SimArgs) -> Result<()> {
         Ok(r) => {
             writeln!(
                 out,
-                "forage sim --stress: {} robots, {} boxes, seed {}",
-                o.robots, o.boxes, o.seed
+                "forage sim --stress: {} robots, {} boxes, seed {}, {} engine",
+                o.robots,
+                o.boxes,
+                o.seed,
+                cfg.physics.engine.name()
             )?;
             writeln!(
                 out,

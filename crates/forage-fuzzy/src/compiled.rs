@@ -1,6 +1,6 @@
-//! An engine flattened for evaluation: [`Engine::compile`] turns the rule trees into
-//! one postfix program over a table of membership degrees, so an evaluation is a
-//! straight pass over flat arrays instead of a walk over variables, terms and trees.
+//! An engine flattened for evaluation: [`Engine::compile`] turns the variables and
+//! rule trees into flat tables, so an evaluation is a straight pass over arrays
+//! instead of a walk over variables, terms and trees.
 //!
 //! *Why:* a swarm evaluates its rule base 30 times per macro step, and with the
 //! physics made cheap the interpreted [`Engine::process`] (≈ 5.5 k instructions per
@@ -8,54 +8,374 @@
 //! walk, hedge slices) was a third of an episode. The rule base is fixed per
 //! episode, so that work is done once here.
 //!
-//! The program computes the same operations in the same order as the interpreter
-//! (the membership formulas are shared, [`crate::term`]), so the outputs are the
-//! same bits; `tests/compiled.rs` checks that on random inputs, NaN and out-of-range
-//! values included. What it skips cannot change an output: rules of disabled blocks
-//! and conclusions on disabled outputs. It does not record firing strengths (use
+//! The compiled form has three tables:
+//! - the membership functions, per input, with their kind resolved and their
+//!   parameters inline (Ramp, Triangle and Trapezoid call their formula in
+//!   [`crate::term`] directly; the other kinds go through the same [`shape`] as the
+//!   interpreter), and each term's degree at a NaN input precomputed;
+//! - *derived degrees*: every hedged proposition and every sub-expression that is
+//!   not on a rule's chain of product `and`s (e.g. `(dist is far or dist is med)`),
+//!   computed once per evaluation after the memberships and shared by every rule
+//!   that uses it (the six avoidance rules of `rules/paper.fll` share one);
+//! - the rules, each a product chain over degree slots: `weight × ((d₀·d₁)·d₂…)`.
+//!
+//! Every degree is computed with the same operations on the same operands as the
+//! interpreter (the formulas are shared, [`crate::term`] and [`crate::ops`]), so the
+//! outputs are the same bits; `tests/compiled.rs` checks that on random inputs, NaN
+//! and out-of-range values included. What the compiled engine skips cannot change an
+//! output: rules of disabled blocks, conclusions on disabled outputs, rules with a
+//! proposition on a disabled input in their product chain, and the rest of a product
+//! chain once its partial product is 0 (the result is then ±0 or NaN, 0·∞ or 0·NaN,
+//! and neither fires; the interpreter's degree may be NaN where this stops, but the
+//! outputs are the same). It does not record firing strengths (use
 //! [`Engine::process`] and [`Engine::firing_strengths`] for those).
 use crate::engine::{Defuzzifier, Engine, Node, Rule, RuleBlock};
-use crate::ops::{apply_hedges, bound, is_gt, Hedge, SNorm, TNorm};
-use crate::term::{ramp, shape, RampDir, Term, TermKind};
+use crate::ops::{apply_hedges, bound, is_ge, is_le, Hedge, SNorm, TNorm, MACHEPS};
+#[cfg(doc)]
+use crate::term::{ramp, trapezoid, triangle};
+use crate::term::{shape, RampDir, Term, TermKind};
 
-/// One step of a rule's postfix program.
+/// A membership function with its kind resolved and its parameters inline.
+///
+/// The Ramp, Triangle and Trapezoid forms (finite parameters only) replace each
+/// tolerant comparison with a vertex `v` by one plain comparison with a threshold
+/// found once ([`le_limit`], [`ge_limit`]): for a non-NaN `x`, `is_le(x, v)` holds
+/// exactly when `x <= le_limit(v)`, and `is_ge(x, v)` exactly when `x >= ge_limit(v)`
+/// (both are monotone in `x`, see [`le_limit`]); `is_lt` and `is_gt` are their
+/// negations and `is_eq` their conjunction. The arithmetic of each branch is
+/// [`crate::term`]'s, written the same way, and `h * 0.0`, `h * 1.0` are computed
+/// once; the unit tests compare every form with [`Term::membership`] bit for bit at
+/// and around every vertex.
 #[derive(Clone, Copy, Debug)]
-enum Op {
-    /// Push membership degree `mu[i]`.
-    Mu(u32),
-    /// Push `mu[i]` with the hedges `hedges[start..end]`.
-    Hedged(u32, u32, u32),
-    /// Push 0 (a proposition on a disabled input).
-    Zero,
-    /// Pop right, pop left, push `left and right` (NaN without an operator).
-    And(Option<TNorm>),
-    /// Pop right, pop left, push `left or right` (NaN without an operator).
-    Or(Option<SNorm>),
-    /// If the top is 0, the rule cannot fire: stop with degree 0. Emitted after each
-    /// operand on the root's chain of AlgebraicProduct `and`s, whose product is then
-    /// ±0 or NaN (0·∞, 0·NaN), and neither fires; the interpreter's degree may be
-    /// NaN where this gives 0, but the outputs are the same.
-    Cut,
+enum Mf {
+    /// A rising `Ramp s e` (`ramp` with `RampDir::Up`): `ls` = le_limit(s),
+    /// `ge` = ge_limit(e), `zero` = h·0, `one` = h·1.
+    RampUp {
+        s: f64,
+        e: f64,
+        h: f64,
+        ls: f64,
+        ge: f64,
+        zero: f64,
+        one: f64,
+    },
+    /// A falling `Ramp s e` (`ramp` with `RampDir::Down`): `gs` = ge_limit(s),
+    /// `le` = le_limit(e).
+    RampDown {
+        s: f64,
+        e: f64,
+        h: f64,
+        gs: f64,
+        le: f64,
+        zero: f64,
+        one: f64,
+    },
+    /// `Triangle a b c` ([`triangle`]): `ga` = ge_limit(a), `lc` = le_limit(c),
+    /// `gb`, `lb` the limits of `b`.
+    Triangle {
+        a: f64,
+        b: f64,
+        c: f64,
+        h: f64,
+        ga: f64,
+        lc: f64,
+        gb: f64,
+        lb: f64,
+        zero: f64,
+        one: f64,
+    },
+    /// `Trapezoid a b c d` ([`trapezoid`]): `ga` = ge_limit(a), `ld` = le_limit(d),
+    /// `gb` = ge_limit(b), `lc` = le_limit(c), `gd` = ge_limit(d).
+    Trapezoid {
+        a: f64,
+        b: f64,
+        c: f64,
+        d: f64,
+        h: f64,
+        ga: f64,
+        ld: f64,
+        gb: f64,
+        lc: f64,
+        gd: f64,
+        zero: f64,
+        one: f64,
+    },
+    /// Any other kind (and the three above with a non-finite parameter), through
+    /// [`shape`].
+    Other { kind: TermKind, p: [f64; 4], h: f64 },
 }
 
-/// A membership function of one (input, term) pair.
+/// An order-preserving integer key of a non-NaN double (−0 just below +0): the
+/// doubles between −∞ and +∞ are the keys between theirs, NaNs are outside.
+fn key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ (((b >> 63) as u64) >> 1) as i64
+}
+
+/// The double of a [`key`] (the map is its own inverse).
+fn unkey(k: i64) -> f64 {
+    f64::from_bits((k ^ (((k >> 63) as u64) >> 1) as i64) as u64)
+}
+
+/// The last non-NaN `x` (in [`key`] order) for which `pred` holds, given that `pred`
+/// holds on a down-set that contains −∞ and not +∞: a binary search over the keys.
+fn last_true(pred: impl Fn(f64) -> bool) -> f64 {
+    let (mut lo, mut hi) = (key(f64::NEG_INFINITY), key(f64::INFINITY));
+    debug_assert!(pred(unkey(lo)) && !pred(unkey(hi)));
+    // The key span exceeds i64, so the midpoint is taken in i128.
+    while (hi as i128) - (lo as i128) > 1 {
+        let mid = ((lo as i128 + hi as i128) / 2) as i64;
+        if pred(unkey(mid)) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    unkey(lo)
+}
+
+/// The largest `L` with `is_le(x, v) ⟺ x <= L` for every non-NaN `x`, `v` finite.
+///
+/// `is_le(x, v)` is `x == v || |x − v| < macheps || x < v` (the NaN clause is false):
+/// true for every `x <= v`, and for `x > v` true exactly when the rounded `x − v`,
+/// which does not decrease as `x` grows, is below macheps. So the `x` where it holds
+/// form a down-set, from −∞ (true) to below +∞ (`∞ − v = ∞`, false), and its last
+/// element is the limit. (±0 compare equal as doubles and give the same `is_le`.)
+fn le_limit(v: f64) -> f64 {
+    last_true(|x| is_le(x, v))
+}
+
+/// The smallest `G` with `is_ge(x, v) ⟺ x >= G` for every non-NaN `x`, `v` finite:
+/// the mirror of [`le_limit`] (`is_ge` holds on an up-set from below +∞ to +∞).
+fn ge_limit(v: f64) -> f64 {
+    let below = last_true(|x| !is_ge(x, v));
+    unkey(key(below) + 1)
+}
+
+impl Mf {
+    fn new(t: &Term) -> Mf {
+        let p = t.shape_params();
+        let h = t.height;
+        let (zero, one) = (h * 0.0, h * 1.0);
+        let finite = |n: usize| p[..n].iter().all(|v| v.is_finite());
+        match t.kind {
+            TermKind::Ramp if finite(2) => match RampDir::of(p[0], p[1]) {
+                RampDir::Up => Mf::RampUp {
+                    s: p[0],
+                    e: p[1],
+                    h,
+                    ls: le_limit(p[0]),
+                    ge: ge_limit(p[1]),
+                    zero,
+                    one,
+                },
+                RampDir::Down => Mf::RampDown {
+                    s: p[0],
+                    e: p[1],
+                    h,
+                    gs: ge_limit(p[0]),
+                    le: le_limit(p[1]),
+                    zero,
+                    one,
+                },
+                RampDir::Flat => Mf::Other { kind: t.kind, p, h },
+            },
+            TermKind::Triangle if finite(3) => Mf::Triangle {
+                a: p[0],
+                b: p[1],
+                c: p[2],
+                h,
+                ga: ge_limit(p[0]),
+                lc: le_limit(p[2]),
+                gb: ge_limit(p[1]),
+                lb: le_limit(p[1]),
+                zero,
+                one,
+            },
+            TermKind::Trapezoid if finite(4) => Mf::Trapezoid {
+                a: p[0],
+                b: p[1],
+                c: p[2],
+                d: p[3],
+                h,
+                ga: ge_limit(p[0]),
+                ld: le_limit(p[3]),
+                gb: ge_limit(p[1]),
+                lc: le_limit(p[2]),
+                gd: ge_limit(p[3]),
+                zero,
+                one,
+            },
+            kind => Mf::Other { kind, p, h },
+        }
+    }
+
+    /// The degree at a non-NaN `x`: what [`shape`] (so [`Term::membership`]) gives.
+    /// Each branch mirrors [`ramp`], [`triangle`] or [`trapezoid`] line for line, a
+    /// vertex's infinity test dropped where the parameters are finite.
+    #[inline]
+    fn at(&self, x: f64) -> f64 {
+        match *self {
+            Mf::RampUp {
+                s,
+                e,
+                h,
+                ls,
+                ge,
+                zero,
+                one,
+            } => {
+                if x <= ls {
+                    zero
+                } else if x >= ge {
+                    one
+                } else {
+                    h * (x - s) / (e - s)
+                }
+            }
+            Mf::RampDown {
+                s,
+                e,
+                h,
+                gs,
+                le,
+                zero,
+                one,
+            } => {
+                if x >= gs {
+                    zero
+                } else if x <= le {
+                    one
+                } else {
+                    h * (s - x) / (s - e)
+                }
+            }
+            Mf::Triangle {
+                a,
+                b,
+                c,
+                h,
+                ga,
+                lc,
+                gb,
+                lb,
+                zero,
+                one,
+            } => {
+                if x < ga || x > lc {
+                    zero
+                } else if gb <= x && x <= lb {
+                    one
+                } else if x < gb {
+                    h * (x - a) / (b - a)
+                } else {
+                    h * (c - x) / (c - b)
+                }
+            }
+            Mf::Trapezoid {
+                a,
+                b,
+                c,
+                d,
+                h,
+                ga,
+                ld,
+                gb,
+                lc,
+                gd,
+                zero,
+                one,
+            } => {
+                if x < ga || x > ld {
+                    zero
+                } else if x < gb {
+                    h * crate::ops::min(1.0, (x - a) / (b - a))
+                } else if x <= lc {
+                    one
+                } else if x < gd {
+                    h * (d - x) / (d - c)
+                } else {
+                    zero
+                }
+            }
+            Mf::Other { kind, ref p, h } => shape(kind, p, h, x),
+        }
+    }
+}
+
+/// `bound(x, lo, hi)` prepared: with finite `lo` and `hi`, its tolerant `is_gt(x, hi)`
+/// is `x > le_limit(hi)` and `is_lt(x, lo)` is `x < ge_limit(lo)` (NaN `x`: both
+/// false on either side), see [`le_limit`].
 #[derive(Clone, Copy, Debug)]
-struct Mf {
-    kind: TermKind,
-    params: [f64; 4],
-    height: f64,
-    /// A Ramp's direction, decided once.
-    ramp: Option<RampDir>,
+struct Bounds {
+    lo: f64,
+    hi: f64,
+    /// Both finite: the limits below apply.
+    finite: bool,
+    lhi: f64,
+    glo: f64,
+}
+
+impl Bounds {
+    fn new(lo: f64, hi: f64) -> Bounds {
+        let finite = lo.is_finite() && hi.is_finite();
+        let (lhi, glo) = if finite {
+            (le_limit(hi), ge_limit(lo))
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        Bounds {
+            lo,
+            hi,
+            finite,
+            lhi,
+            glo,
+        }
+    }
+
+    /// `bound(x, lo, hi)`, bit for bit.
+    #[inline]
+    fn apply(&self, x: f64) -> f64 {
+        if !self.finite {
+            bound(x, self.lo, self.hi)
+        } else if x > self.lhi {
+            self.hi
+        } else if x < self.glo {
+            self.lo
+        } else {
+            x
+        }
+    }
+}
+
+/// Whether a rule of degree `d` fires: fuzzylite's `is_gt(d, 0.0)`, which is
+/// `d >= macheps` (`d − 0 = d`, so `is_eq(d, 0)` is `d == 0 || |d| < macheps`; NaN
+/// fails both).
+#[inline]
+fn fires(d: f64) -> bool {
+    d >= MACHEPS
 }
 
 #[derive(Clone, Copy, Debug)]
 struct In {
     lock_range: bool,
-    min: f64,
-    max: f64,
+    bounds: Bounds,
     /// Its terms' slots in the degree table.
     first: u32,
     end: u32,
+}
+
+/// A derived degree: computed after the memberships from earlier slots.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Derived {
+    /// A proposition on a disabled input (0, whatever its hedges).
+    Zero,
+    /// Slot `0` with the hedges `hedges[1..2]`.
+    Hedged(u32, u32, u32),
+    /// `left and right` (NaN without an operator).
+    And(Option<TNorm>, u32, u32),
+    /// `left or right` (NaN without an operator).
+    Or(Option<SNorm>, u32, u32),
 }
 
 /// A conclusion's consequent value.
@@ -77,10 +397,10 @@ struct Conclusion {
 #[derive(Clone, Copy, Debug)]
 struct CRule {
     weight: f64,
-    /// A rule whose antecedent is one unhedged proposition: its degree slot
-    /// (most of a Takagi–Sugeno rule base), evaluated without the program.
-    single: Option<u32>,
-    ops: (u32, u32),
+    /// The degree slot of its product chain's first operand.
+    first: u32,
+    /// The slots of the other operands, `factors[start..end]`.
+    rest: (u32, u32),
     conclusions: (u32, u32),
 }
 
@@ -88,11 +408,18 @@ struct CRule {
 struct Out {
     enabled: bool,
     lock_range: bool,
-    min: f64,
-    max: f64,
+    bounds: Bounds,
     average: bool,
     default: f64,
     lock_previous: bool,
+}
+
+/// One output's sums over the fired rules of an evaluation.
+#[derive(Clone, Copy, Debug, Default)]
+struct Acc {
+    wz: f64,
+    w: f64,
+    fired: bool,
 }
 
 /// An [`Engine`] compiled for evaluation ([`Engine::compile`]); evaluate with
@@ -100,27 +427,28 @@ struct Out {
 #[derive(Clone, Debug)]
 pub struct Compiled {
     inputs: Vec<In>,
+    /// One per (input, term), in the degree table's order.
     mfs: Vec<Mf>,
-    ops: Vec<Op>,
+    /// Each term's degree at a NaN input (NaN, or a Constant's value).
+    nan_mu: Vec<f64>,
+    /// Slots `mfs.len()..` of the degree table, in order (operands come first).
+    derived: Vec<Derived>,
     hedges: Vec<Hedge>,
     rules: Vec<CRule>,
+    factors: Vec<u32>,
     conclusions: Vec<Conclusion>,
     /// The Linear consequents (evaluated over all input values).
     linear: Vec<Term>,
     outputs: Vec<Out>,
-    /// Deepest the operand stack gets.
-    depth: usize,
 }
 
 /// Evaluation buffers for one [`Compiled`] (one per robot or thread).
 #[derive(Clone, Debug)]
 pub struct CompiledScratch {
     values: Vec<f64>,
+    /// The degree table: memberships, then derived degrees.
     mu: Vec<f64>,
-    stack: Vec<f64>,
-    sum_wz: Vec<f64>,
-    sum_w: Vec<f64>,
-    fired: Vec<bool>,
+    acc: Vec<Acc>,
     last: Vec<f64>,
     prev: Vec<f64>,
 }
@@ -132,29 +460,24 @@ impl Engine {
         let mut c = Compiled {
             inputs: Vec::new(),
             mfs: Vec::new(),
-            ops: Vec::new(),
+            nan_mu: Vec::new(),
+            derived: Vec::new(),
             hedges: Vec::new(),
             rules: Vec::new(),
+            factors: Vec::new(),
             conclusions: Vec::new(),
             linear: Vec::new(),
             outputs: Vec::new(),
-            depth: 1,
         };
         for v in &self.inputs {
             let first = c.mfs.len() as u32;
             for t in &v.var.terms {
-                c.mfs.push(Mf {
-                    kind: t.kind,
-                    params: t.shape_params(),
-                    height: t.height,
-                    ramp: (t.kind == TermKind::Ramp)
-                        .then(|| RampDir::of(t.shape_params()[0], t.shape_params()[1])),
-                });
+                c.mfs.push(Mf::new(t));
+                c.nan_mu.push(t.membership(f64::NAN));
             }
             c.inputs.push(In {
                 lock_range: v.var.lock_range,
-                min: v.var.min,
-                max: v.var.max,
+                bounds: Bounds::new(v.var.min, v.var.max),
                 first,
                 end: c.mfs.len() as u32,
             });
@@ -163,19 +486,22 @@ impl Engine {
             c.outputs.push(Out {
                 enabled: o.var.enabled,
                 lock_range: o.var.lock_range,
-                min: o.var.min,
-                max: o.var.max,
+                bounds: Bounds::new(o.var.min, o.var.max),
                 average: matches!(o.defuzzifier, Defuzzifier::WeightedAverage(_)),
                 default: o.default,
                 lock_previous: o.lock_previous,
             });
         }
+        let mut chain = Vec::new();
         for b in self.blocks.iter().filter(|b| b.enabled) {
             for r in &b.rules {
-                let start = c.ops.len() as u32;
-                let depth = c.emit(self, b, r, r.root, true);
-                c.depth = c.depth.max(depth);
-                let ops = (start, c.ops.len() as u32);
+                chain.clear();
+                c.chain(self, b, r, r.root, &mut chain);
+                // A 0 factor makes the product ±0 or NaN: the rule never fires.
+                let zero = c.slot_of(Derived::Zero);
+                if zero.is_some_and(|z| chain.contains(&z)) {
+                    continue;
+                }
                 let cstart = c.conclusions.len() as u32;
                 for k in &r.conclusions {
                     let out = &self.outputs[k.output];
@@ -191,22 +517,26 @@ impl Engine {
                         // Constant; any other kind is NaN, as `linear_value` gives.
                         _ => Z::Constant(term.linear_value(&[])),
                     };
-                    let hedges = c.push_hedges(&k.hedges);
+                    let start = c.hedges.len() as u32;
+                    c.hedges.extend_from_slice(&k.hedges);
                     c.conclusions.push(Conclusion {
                         output: k.output as u32,
                         z,
-                        hedges,
+                        hedges: (start, c.hedges.len() as u32),
                     });
                 }
-                let single = match c.ops[ops.0 as usize..ops.1 as usize] {
-                    [Op::Mu(i)] => Some(i),
-                    _ => None,
-                };
+                let conclusions = (cstart, c.conclusions.len() as u32);
+                if conclusions.0 == conclusions.1 {
+                    // Concludes only on disabled outputs: it cannot change an output.
+                    continue;
+                }
+                let fstart = c.factors.len() as u32;
+                c.factors.extend_from_slice(&chain[1..]);
                 c.rules.push(CRule {
                     weight: r.weight,
-                    single,
-                    ops,
-                    conclusions: (cstart, c.conclusions.len() as u32),
+                    first: chain[0],
+                    rest: (fstart, c.factors.len() as u32),
+                    conclusions,
                 });
             }
         }
@@ -215,51 +545,82 @@ impl Engine {
 }
 
 impl Compiled {
-    fn push_hedges(&mut self, h: &[Hedge]) -> (u32, u32) {
-        let start = self.hedges.len() as u32;
-        self.hedges.extend_from_slice(h);
-        (start, self.hedges.len() as u32)
+    /// Push node `n`'s product chain onto `out`: the slots of the operands of its
+    /// chain of AlgebraicProduct `and`s, leftmost first (just `n` itself otherwise).
+    fn chain(&mut self, e: &Engine, b: &RuleBlock, r: &Rule, n: usize, out: &mut Vec<u32>) {
+        match r.nodes[n] {
+            Node::And(l, rt) if b.conjunction == Some(TNorm::AlgebraicProduct) => {
+                self.chain(e, b, r, l, out);
+                let s = self.atom(e, b, r, rt);
+                out.push(s);
+            }
+            _ => {
+                let s = self.atom(e, b, r, n);
+                out.push(s);
+            }
+        }
     }
 
-    /// Emit node `n` of rule `r` in postfix order; returns the stack depth it needs.
-    /// `chain`: the node is the root or the left operand of a product `and` on the
-    /// root's chain, so its own product `and`s' left operands may cut ([`Op::Cut`]).
-    fn emit(&mut self, e: &Engine, b: &RuleBlock, r: &Rule, n: usize, chain: bool) -> usize {
+    /// The degree slot holding node `n`'s value, derived slots added as needed.
+    fn atom(&mut self, e: &Engine, b: &RuleBlock, r: &Rule, n: usize) -> u32 {
         match &r.nodes[n] {
             Node::Prop {
                 input,
                 term,
                 hedges,
             } => {
-                let op = if !e.inputs[*input].var.enabled {
-                    Op::Zero
+                if !e.inputs[*input].var.enabled {
+                    self.derive(Derived::Zero)
                 } else {
                     let mu = (e.term_offset[*input] + term) as u32;
                     if hedges.is_empty() {
-                        Op::Mu(mu)
+                        mu
                     } else {
-                        let (s, t) = self.push_hedges(hedges);
-                        Op::Hedged(mu, s, t)
+                        self.hedged(mu, hedges)
                     }
-                };
-                self.ops.push(op);
-                1
+                }
             }
             Node::And(l, rt) => {
-                let left_chain = chain && b.conjunction == Some(TNorm::AlgebraicProduct);
-                let dl = self.emit(e, b, r, *l, left_chain);
-                if left_chain {
-                    self.ops.push(Op::Cut);
-                }
-                let dr = self.emit(e, b, r, *rt, false);
-                self.ops.push(Op::And(b.conjunction));
-                dl.max(dr + 1)
+                let (l, rt) = (self.atom(e, b, r, *l), self.atom(e, b, r, *rt));
+                self.derive(Derived::And(b.conjunction, l, rt))
             }
             Node::Or(l, rt) => {
-                let dl = self.emit(e, b, r, *l, false);
-                let dr = self.emit(e, b, r, *rt, false);
-                self.ops.push(Op::Or(b.disjunction));
-                dl.max(dr + 1)
+                let (l, rt) = (self.atom(e, b, r, *l), self.atom(e, b, r, *rt));
+                self.derive(Derived::Or(b.disjunction, l, rt))
+            }
+        }
+    }
+
+    /// The slot of an existing derived degree equal to `d`.
+    fn slot_of(&self, d: Derived) -> Option<u32> {
+        self.derived
+            .iter()
+            .position(|&x| x == d)
+            .map(|k| (self.mfs.len() + k) as u32)
+    }
+
+    /// The slot of derived degree `d`, shared with any equal one already there.
+    fn derive(&mut self, d: Derived) -> u32 {
+        self.slot_of(d).unwrap_or_else(|| {
+            self.derived.push(d);
+            (self.mfs.len() + self.derived.len() - 1) as u32
+        })
+    }
+
+    /// The slot of `hedges` applied to slot `mu`, shared like [`Compiled::derive`].
+    fn hedged(&mut self, mu: u32, hedges: &[Hedge]) -> u32 {
+        let found = self.derived.iter().position(|d| match *d {
+            Derived::Hedged(m, h0, h1) => {
+                m == mu && self.hedges[h0 as usize..h1 as usize] == *hedges
+            }
+            _ => false,
+        });
+        match found {
+            Some(k) => (self.mfs.len() + k) as u32,
+            None => {
+                let start = self.hedges.len() as u32;
+                self.hedges.extend_from_slice(hedges);
+                self.derive(Derived::Hedged(mu, start, self.hedges.len() as u32))
             }
         }
     }
@@ -269,54 +630,96 @@ impl Compiled {
         let no = self.outputs.len();
         CompiledScratch {
             values: vec![f64::NAN; self.inputs.len()],
-            mu: vec![f64::NAN; self.mfs.len()],
-            stack: vec![0.0; self.depth],
-            sum_wz: vec![0.0; no],
-            sum_w: vec![0.0; no],
-            fired: vec![false; no],
+            mu: vec![f64::NAN; self.mfs.len() + self.derived.len()],
+            acc: vec![Acc::default(); no],
             last: vec![f64::NAN; no],
             prev: vec![f64::NAN; no],
         }
     }
 
-    /// [`Engine::process`] on the flattened program: the same outputs, bit for bit,
+    /// [`Engine::process`] on the flattened tables: the same outputs, bit for bit,
     /// and the same state carried between calls (`lock-previous`). Allocates nothing
     /// unless `s` was made for another engine (it is then rebuilt).
     pub fn process(&self, s: &mut CompiledScratch, inputs: &[f64], outputs: &mut [f64]) {
         if s.values.len() != self.inputs.len()
-            || s.mu.len() != self.mfs.len()
-            || s.stack.len() != self.depth
+            || s.mu.len() != self.mfs.len() + self.derived.len()
             || s.last.len() != self.outputs.len()
         {
             *s = self.scratch();
         }
-        for (i, v) in self.inputs.iter().enumerate() {
+        let (terms, derived) = s.mu.split_at_mut(self.mfs.len());
+        for (i, (v, value)) in self.inputs.iter().zip(s.values.iter_mut()).enumerate() {
             let raw = inputs.get(i).copied().unwrap_or(f64::NAN);
             let x = if v.lock_range {
-                bound(raw, v.min, v.max)
+                v.bounds.apply(raw)
             } else {
                 raw
             };
-            s.values[i] = x;
-            for k in v.first as usize..v.end as usize {
-                let m = &self.mfs[k];
-                s.mu[k] = match m.ramp {
-                    Some(dir) if !x.is_nan() => ramp(x, m.params[0], m.params[1], m.height, dir),
-                    _ => shape(m.kind, &m.params, m.height, x),
-                };
+            *value = x;
+            let span = v.first as usize..v.end as usize;
+            let mu = &mut terms[span.clone()];
+            if x.is_nan() {
+                mu.copy_from_slice(&self.nan_mu[span]);
+            } else {
+                for (d, m) in mu.iter_mut().zip(&self.mfs[span]) {
+                    *d = m.at(x);
+                }
             }
         }
-        s.sum_wz.fill(0.0);
-        s.sum_w.fill(0.0);
-        s.fired.fill(false);
-        for r in &self.rules {
-            let d = r.weight
-                * match r.single {
-                    Some(i) => s.mu[i as usize],
-                    None => self.run(r.ops, s),
-                };
+        let nt = self.mfs.len();
+        for (k, d) in self.derived.iter().enumerate() {
+            // Operands are memberships or earlier derived degrees.
+            let at = |i: u32| -> f64 {
+                let i = i as usize;
+                if i < nt {
+                    terms[i]
+                } else {
+                    derived[i - nt]
+                }
+            };
+            derived[k] = match *d {
+                Derived::Zero => 0.0,
+                Derived::Hedged(i, h0, h1) => {
+                    apply_hedges(&self.hedges[h0 as usize..h1 as usize], at(i))
+                }
+                Derived::And(t, l, r) => {
+                    let (a, b) = (at(l), at(r));
+                    match t {
+                        Some(TNorm::AlgebraicProduct) => a * b,
+                        Some(t) => t.compute(a, b),
+                        None => f64::NAN,
+                    }
+                }
+                Derived::Or(t, l, r) => {
+                    let (a, b) = (at(l), at(r));
+                    match t {
+                        Some(SNorm::AlgebraicSum) => a + b - (a * b),
+                        Some(t) => t.compute(a, b),
+                        None => f64::NAN,
+                    }
+                }
+            };
+        }
+        s.acc.fill(Acc::default());
+        let mu = &s.mu[..];
+        'rules: for r in &self.rules {
+            let mut p = mu[r.first as usize];
+            // Most rules have one operand: no slice to make.
+            let rest = if r.rest.0 == r.rest.1 {
+                &[]
+            } else {
+                &self.factors[r.rest.0 as usize..r.rest.1 as usize]
+            };
+            for &k in rest {
+                // A 0 partial product stays ±0 or NaN: the rule cannot fire.
+                if p == 0.0 {
+                    continue 'rules;
+                }
+                p *= mu[k as usize];
+            }
+            let d = r.weight * p;
             // fuzzylite triggers a rule only if its degree exceeds 0 by more than macheps.
-            if !is_gt(d, 0.0) {
+            if !fires(d) {
                 continue;
             }
             for k in &self.conclusions[r.conclusions.0 as usize..r.conclusions.1 as usize] {
@@ -330,22 +733,24 @@ impl Compiled {
                     Z::Constant(z) => z,
                     Z::Linear(t) => self.linear[t as usize].linear_value(&s.values),
                 };
-                let o = k.output as usize;
-                s.sum_wz[o] += w * z;
-                s.sum_w[o] += w;
-                s.fired[o] = true;
+                let a = &mut s.acc[k.output as usize];
+                a.wz += w * z;
+                a.w += w;
+                a.fired = true;
             }
         }
         for (o, v) in self.outputs.iter().enumerate() {
             if v.enabled {
+                // fuzzylite remembers the last finite value as "previous" before defuzzifying.
                 if s.last[o].is_finite() {
                     s.prev[o] = s.last[o];
                 }
-                let result = if s.fired[o] {
+                let a = s.acc[o];
+                let result = if a.fired {
                     if v.average {
-                        s.sum_wz[o] / s.sum_w[o]
+                        a.wz / a.w
                     } else {
-                        s.sum_wz[o]
+                        a.wz
                     }
                 } else if v.lock_previous && !s.prev[o].is_nan() {
                     s.prev[o]
@@ -353,7 +758,7 @@ impl Compiled {
                     v.default
                 };
                 s.last[o] = if v.lock_range {
-                    bound(result, v.min, v.max)
+                    v.bounds.apply(result)
                 } else {
                     result
                 };
@@ -363,53 +768,158 @@ impl Compiled {
             }
         }
     }
+}
 
-    /// Run one rule's program over the degree table: its antecedent's degree.
-    #[inline]
-    fn run(&self, (start, end): (u32, u32), s: &mut CompiledScratch) -> f64 {
-        let stack = &mut s.stack[..];
-        let mu = &s.mu;
-        let mut top = 0usize;
-        for op in &self.ops[start as usize..end as usize] {
-            match *op {
-                Op::Mu(i) => {
-                    stack[top] = mu[i as usize];
-                    top += 1;
-                }
-                Op::Hedged(i, h0, h1) => {
-                    stack[top] =
-                        apply_hedges(&self.hedges[h0 as usize..h1 as usize], mu[i as usize]);
-                    top += 1;
-                }
-                Op::Zero => {
-                    stack[top] = 0.0;
-                    top += 1;
-                }
-                Op::And(t) => {
-                    top -= 1;
-                    let (a, b) = (stack[top - 1], stack[top]);
-                    stack[top - 1] = match t {
-                        Some(TNorm::AlgebraicProduct) => a * b,
-                        Some(t) => t.compute(a, b),
-                        None => f64::NAN,
-                    };
-                }
-                Op::Or(t) => {
-                    top -= 1;
-                    let (a, b) = (stack[top - 1], stack[top]);
-                    stack[top - 1] = match t {
-                        Some(SNorm::AlgebraicSum) => a + b - (a * b),
-                        Some(t) => t.compute(a, b),
-                        None => f64::NAN,
-                    };
-                }
-                Op::Cut => {
-                    if stack[top - 1] == 0.0 {
-                        return 0.0;
-                    }
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ops::is_gt;
+
+    #[test]
+    fn fires_is_fuzzylites_threshold() {
+        let mut ds = vec![f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1.0];
+        for c in [0.0, -0.0, MACHEPS, -MACHEPS] {
+            for k in -3i64..=3 {
+                ds.push(unkey(key(c) + k));
+            }
+        }
+        for d in ds {
+            assert_eq!(fires(d), is_gt(d, 0.0), "{d}");
+        }
+    }
+
+    #[test]
+    fn prepared_bounds_match_bound() {
+        let mut xs = vec![f64::NAN];
+        for (lo, hi) in [(-1.5, 1.5), (0.0, 0.3), (0.0, 0.0), (-3.1, f64::INFINITY)] {
+            probes(lo, &mut xs);
+            probes(hi, &mut xs);
+            let b = Bounds::new(lo, hi);
+            for &x in &xs {
+                assert_eq!(
+                    b.apply(x).to_bits(),
+                    bound(x, lo, hi).to_bits(),
+                    "{x} in [{lo}, {hi}]"
+                );
+            }
+        }
+    }
+
+    /// Points at and around `v` where a tolerant comparison may flip: `v`, `v ± macheps`
+    /// and their neighbours a few ulps away, plus ±0 and ±∞.
+    fn probes(v: f64, out: &mut Vec<f64>) {
+        for c in [v, v - MACHEPS, v + MACHEPS, -v, 0.0, -0.0] {
+            for k in -3i64..=3 {
+                let x = unkey(key(c) + k);
+                if !x.is_nan() {
+                    out.push(x);
                 }
             }
         }
-        stack[0]
+        out.extend([f64::INFINITY, f64::NEG_INFINITY, f64::MAX, f64::MIN]);
+    }
+
+    #[test]
+    fn keys_keep_the_order_of_doubles() {
+        let xs = [
+            f64::NEG_INFINITY,
+            -1e300,
+            -1.0,
+            -f64::MIN_POSITIVE,
+            -5e-324,
+            -0.0,
+            0.0,
+            5e-324,
+            1.0,
+            f64::MAX,
+            f64::INFINITY,
+        ];
+        for w in xs.windows(2) {
+            assert!(key(w[0]) < key(w[1]), "{} {}", w[0], w[1]);
+        }
+        for &x in &xs {
+            assert_eq!(unkey(key(x)).to_bits(), x.to_bits());
+        }
+    }
+
+    #[test]
+    fn limits_match_the_tolerant_comparisons() {
+        let mut xs = Vec::new();
+        for v in [
+            0.0, -0.0, 1e-7, -1e-7, 0.12, 0.45, -1.6, 1e6, -3.5e12, 5e-324,
+        ] {
+            xs.clear();
+            probes(v, &mut xs);
+            let (l, g) = (le_limit(v), ge_limit(v));
+            for &x in &xs {
+                assert_eq!(is_le(x, v), x <= l, "is_le({x}, {v}), limit {l}");
+                assert_eq!(is_ge(x, v), x >= g, "is_ge({x}, {v}), limit {g}");
+            }
+        }
+    }
+
+    /// The resolved forms against `Term::membership`, bit for bit, at and around
+    /// every vertex of many random terms (and the shipped file's).
+    #[test]
+    fn resolved_terms_give_the_membership_bits() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut unit = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut xs = Vec::new();
+        let mut fast = 0;
+        for k in 0..4000 {
+            // Vertices sometimes equal or within macheps of each other.
+            let mut p: Vec<f64> = (0..4)
+                .map(|_| match (unit() * 6.0) as u32 {
+                    0 => 0.0,
+                    1 => 0.5 + 1e-7 * unit(),
+                    _ => 4.0 * unit() - 2.0,
+                })
+                .collect();
+            p.sort_by(f64::total_cmp);
+            if k % 2 == 0 {
+                p.reverse();
+            }
+            let h = [1.0, 0.5, -0.25, 0.0][k % 4];
+            let (kind, params) = match k % 3 {
+                0 => (TermKind::Ramp, p[..2].to_vec()),
+                1 => (TermKind::Triangle, {
+                    let mut q = p[..3].to_vec();
+                    q.sort_by(f64::total_cmp);
+                    q
+                }),
+                _ => (TermKind::Trapezoid, {
+                    let mut q = p.clone();
+                    q.sort_by(f64::total_cmp);
+                    q
+                }),
+            };
+            let t = Term::new("t", kind, params.clone(), h);
+            let m = Mf::new(&t);
+            if !matches!(m, Mf::Other { .. }) {
+                fast += 1;
+            }
+            xs.clear();
+            for &v in &params {
+                probes(v, &mut xs);
+            }
+            for _ in 0..20 {
+                xs.push(6.0 * unit() - 3.0);
+            }
+            for &x in &xs {
+                assert_eq!(
+                    m.at(x).to_bits(),
+                    t.membership(x).to_bits(),
+                    "{kind:?} {params:?} h {h} at {x}: {} vs {}",
+                    m.at(x),
+                    t.membership(x)
+                );
+            }
+        }
+        assert!(fast > 3500, "only {fast} terms took a resolved form");
     }
 }

@@ -207,48 +207,8 @@ pub(crate) fn shape(kind: TermKind, p: &[f64; 4], h: f64, x: f64) -> f64 {
         return f64::NAN;
     }
     match kind {
-        TermKind::Triangle => {
-            let (a, b, c) = (p[0], p[1], p[2]);
-            if is_lt(x, a) || is_gt(x, c) {
-                h * 0.0
-            } else if is_eq(x, b) {
-                h * 1.0
-            } else if is_lt(x, b) {
-                if a == f64::NEG_INFINITY {
-                    h * 1.0
-                } else {
-                    h * (x - a) / (b - a)
-                }
-            } else if c == f64::INFINITY {
-                h * 1.0
-            } else {
-                h * (c - x) / (c - b)
-            }
-        }
-        TermKind::Trapezoid => {
-            let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
-            if is_lt(x, a) || is_gt(x, d) {
-                h * 0.0
-            } else if is_lt(x, b) {
-                if a == f64::NEG_INFINITY {
-                    h * 1.0
-                } else {
-                    h * crate::ops::min(1.0, (x - a) / (b - a))
-                }
-            } else if is_le(x, c) {
-                h * 1.0
-            } else if is_lt(x, d) {
-                if d == f64::INFINITY {
-                    h * 1.0
-                } else {
-                    h * (d - x) / (d - c)
-                }
-            } else if d == f64::INFINITY {
-                h * 1.0
-            } else {
-                h * 0.0
-            }
-        }
+        TermKind::Triangle => triangle(x, p[0], p[1], p[2], h),
+        TermKind::Trapezoid => trapezoid(x, p[0], p[1], p[2], p[3], h),
         TermKind::Rectangle => {
             if is_ge(x, p[0]) && is_le(x, p[1]) {
                 h * 1.0
@@ -287,6 +247,54 @@ pub(crate) fn shape(kind: TermKind, p: &[f64; 4], h: f64, x: f64) -> f64 {
         TermKind::ZShape => h * z_shape(x, p[0], p[1]),
         TermKind::PiShape => h * s_shape(x, p[0], p[1]) * z_shape(x, p[2], p[3]),
         TermKind::Constant | TermKind::Linear => f64::NAN,
+    }
+}
+
+/// `Triangle a b c` of height `h` at a non-NaN `x` ([`shape`]'s formula, also called
+/// directly by the compiled engine).
+#[inline]
+pub(crate) fn triangle(x: f64, a: f64, b: f64, c: f64, h: f64) -> f64 {
+    if is_lt(x, a) || is_gt(x, c) {
+        h * 0.0
+    } else if is_eq(x, b) {
+        h * 1.0
+    } else if is_lt(x, b) {
+        if a == f64::NEG_INFINITY {
+            h * 1.0
+        } else {
+            h * (x - a) / (b - a)
+        }
+    } else if c == f64::INFINITY {
+        h * 1.0
+    } else {
+        h * (c - x) / (c - b)
+    }
+}
+
+/// `Trapezoid a b c d` of height `h` at a non-NaN `x` ([`shape`]'s formula, also called
+/// directly by the compiled engine).
+#[inline]
+pub(crate) fn trapezoid(x: f64, a: f64, b: f64, c: f64, d: f64, h: f64) -> f64 {
+    if is_lt(x, a) || is_gt(x, d) {
+        h * 0.0
+    } else if is_lt(x, b) {
+        if a == f64::NEG_INFINITY {
+            h * 1.0
+        } else {
+            h * crate::ops::min(1.0, (x - a) / (b - a))
+        }
+    } else if is_le(x, c) {
+        h * 1.0
+    } else if is_lt(x, d) {
+        if d == f64::INFINITY {
+            h * 1.0
+        } else {
+            h * (d - x) / (d - c)
+        }
+    } else if d == f64::INFINITY {
+        h * 1.0
+    } else {
+        h * 0.0
     }
 }
 

@@ -218,3 +218,140 @@ fn random_rule_bases_compile_to_the_same_bits() {
         compare(&e, &mut rng, 500, &text);
     }
 }
+
+/// Each input's vertices and range ends, and points within and just beyond macheps
+/// of them: where a tolerant comparison flips.
+fn vertex_values(e: &Engine) -> Vec<Vec<f64>> {
+    e.inputs()
+        .iter()
+        .map(|v| {
+            let (lo, hi) = v.range();
+            let mut vs: Vec<f64> = v.terms().iter().flat_map(|t| t.params().to_vec()).collect();
+            vs.extend([lo, hi, 0.0]);
+            let mut out = Vec::new();
+            for c in vs.into_iter().filter(|c| c.is_finite()) {
+                for d in [
+                    0.0, 1e-6, -1e-6, 0.99e-6, -0.99e-6, 1.01e-6, -1.01e-6, 1e-12, -1e-12,
+                ] {
+                    out.push(c + d);
+                }
+                out.push(f64::from_bits(c.to_bits() + 1));
+                out.push(f64::from_bits(c.to_bits().wrapping_sub(1)));
+            }
+            out
+        })
+        .collect()
+}
+
+/// Both paths at every combination of one input at a vertex-near value and the
+/// others random, bit for bit.
+fn compare_at_vertices(e: &Engine, rng: &mut Rng, text: &str) {
+    let c = e.compile();
+    let (mut si, mut sc) = (e.scratch(), c.scratch());
+    let no = e.n_outputs();
+    let (mut yi, mut yc) = (vec![0.0; no], vec![0.0; no]);
+    let vv = vertex_values(e);
+    for (i, values) in vv.iter().enumerate() {
+        for &xv in values {
+            let x: Vec<f64> = (0..e.n_inputs())
+                .map(|j| {
+                    if j == i {
+                        xv
+                    } else {
+                        let k = rng.below(vv[j].len().max(1));
+                        vv[j].get(k).copied().unwrap_or(0.0)
+                    }
+                })
+                .collect();
+            e.process(&mut si, &x, &mut yi);
+            c.process(&mut sc, &x, &mut yc);
+            for o in 0..no {
+                assert_eq!(
+                    yi[o].to_bits(),
+                    yc[o].to_bits(),
+                    "output {o}: interpreter {} compiled {} at inputs {x:?}\n{text}",
+                    yi[o],
+                    yc[o]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn paper_rules_agree_at_the_vertices() {
+    let e = Engine::from_fll(PAPER).unwrap();
+    let mut rng = Rng(3);
+    for _ in 0..20 {
+        compare_at_vertices(&e, &mut rng, "rules/paper.fll");
+    }
+}
+
+#[test]
+fn random_rule_bases_agree_at_the_vertices() {
+    let mut rng = Rng(11);
+    for _ in 0..300 {
+        let text = random_fll(&mut rng);
+        let e = Engine::from_fll(&text).unwrap_or_else(|err| panic!("{err}\n{text}"));
+        compare_at_vertices(&e, &mut rng, &text);
+    }
+}
+
+/// Sub-expressions the compiled engine computes once and shares (the same `or`, the
+/// same hedged proposition in several rules), propositions on a disabled input in a
+/// product chain (the rule is dropped) and inside an `or` (it counts 0), rules
+/// weighted 0 and ∞, and a Linear consequent with hedges.
+#[test]
+fn shared_and_dropped_subexpressions_compile_to_the_same_bits() {
+    let text = "
+InputVariable: a
+  range: 0 1
+  term: lo Ramp 0.6 0.2
+  term: mid Triangle 0.2 0.5 0.8
+  term: hi Trapezoid 0.4 0.6 0.8 1.0 0.75
+InputVariable: b
+  range: 0 1
+  lock-range: true
+  term: lo Ramp 0.7 0.1
+  term: hi Ramp 0.3 0.9
+InputVariable: off
+  enabled: false
+  range: 0 1
+  term: all Ramp 0 1
+OutputVariable: y
+  range: -1 1
+  lock-range: true
+  defuzzifier: WeightedAverage
+  default: nan
+  lock-previous: true
+  term: neg Constant -0.8
+  term: pos Constant 0.6
+  term: lin Linear 0.5 -0.25 3 0.1
+OutputVariable: z
+  range: 0 2
+  defuzzifier: WeightedSum
+  default: 0
+  term: one Constant 1
+RuleBlock: r
+  conjunction: AlgebraicProduct
+  disjunction: AlgebraicSum
+  activation: General
+  rule: if (a is lo or b is hi) and b is very lo then y is neg
+  rule: if (a is lo or b is hi) and a is mid then y is pos and z is one
+  rule: if a is very not mid and (a is lo or b is hi) then y is somewhat lin
+  rule: if b is very lo then z is very one
+  rule: if a is hi and off is all then y is pos
+  rule: if a is hi or off is not all then y is lin with 0.5
+  rule: if a is mid then z is one with 0
+  rule: if a is hi and b is hi then y is neg with 1e300
+RuleBlock: s
+  conjunction: Minimum
+  disjunction: Maximum
+  activation: General
+  rule: if (a is lo or b is hi) and b is very lo then y is pos
+  rule: if a is mid and b is lo and a is hi then z is one
+";
+    let e = Engine::from_fll(text).unwrap();
+    compare(&e, &mut Rng(5), 50_000, text);
+    compare_at_vertices(&e, &mut Rng(6), text);
+}

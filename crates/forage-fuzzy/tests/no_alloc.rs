@@ -1,4 +1,4 @@
-//! `Engine::process` must not touch the heap: a counting global allocator checks it.
+//! `Engine::process` and `Compiled::process` must not touch the heap: a counting global allocator checks it.
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -54,4 +54,33 @@ fn process_allocates_nothing() {
     let v = std::hint::black_box(vec![1u8; 16]);
     assert!(ALLOCATIONS.load(Ordering::SeqCst) > after);
     drop(v);
+}
+
+#[test]
+fn compiled_process_allocates_nothing() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../rules/paper.fll");
+    let e = Engine::from_fll(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let c = e.compile();
+    let mut s = c.scratch();
+    let mut y = [0.0; 2];
+    let inputs: Vec<[f64; 5]> = (0..1000)
+        .map(|k| {
+            let t = k as f64 / 1000.0;
+            [4.0 * t, 4.0 * (1.0 - t), 0.3 + t, 6.0 * t, 6.0 * t - 3.0]
+        })
+        .collect();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut acc = 0.0;
+    for x in &inputs {
+        c.process(&mut s, x, &mut y);
+        acc += y[0] + y[1];
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    std::hint::black_box(acc);
+    assert_eq!(
+        after - before,
+        0,
+        "compiled process allocated {} times",
+        after - before
+    );
 }

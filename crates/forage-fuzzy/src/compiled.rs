@@ -401,6 +401,9 @@ struct CRule {
     first: u32,
     /// The slots of the other operands, `factors[start..end]`.
     rest: (u32, u32),
+    /// `Some((output, z))` when the rule's only conclusion is an unhedged Constant
+    /// (every rule of `rules/paper.fll`): added without the conclusion loop.
+    simple: Option<(u32, f64)>,
     conclusions: (u32, u32),
 }
 
@@ -530,12 +533,21 @@ impl Engine {
                     // Concludes only on disabled outputs: it cannot change an output.
                     continue;
                 }
+                let simple = match c.conclusions[cstart as usize..] {
+                    [Conclusion {
+                        output,
+                        z: Z::Constant(z),
+                        hedges: (h0, h1),
+                    }] if h0 == h1 => Some((output, z)),
+                    _ => None,
+                };
                 let fstart = c.factors.len() as u32;
                 c.factors.extend_from_slice(&chain[1..]);
                 c.rules.push(CRule {
                     weight: r.weight,
                     first: chain[0],
                     rest: (fstart, c.factors.len() as u32),
+                    simple,
                     conclusions,
                 });
             }
@@ -720,6 +732,14 @@ impl Compiled {
             let d = r.weight * p;
             // fuzzylite triggers a rule only if its degree exceeds 0 by more than macheps.
             if !fires(d) {
+                continue;
+            }
+            if let Some((o, z)) = r.simple {
+                // The loop below for its one conclusion: w = d.
+                let a = &mut s.acc[o as usize];
+                a.wz += d * z;
+                a.w += d;
+                a.fired = true;
                 continue;
             }
             for k in &self.conclusions[r.conclusions.0 as usize..r.conclusions.1 as usize] {

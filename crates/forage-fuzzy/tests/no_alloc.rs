@@ -24,8 +24,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The counter is global and tests run on parallel threads: each test holds this
+/// for its whole run so no other test's allocations land in its window.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn process_allocates_nothing() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../rules/paper.fll");
     let e = Engine::from_fll(&std::fs::read_to_string(path).unwrap()).unwrap();
     let mut s = e.scratch();
@@ -58,6 +63,7 @@ fn process_allocates_nothing() {
 
 #[test]
 fn compiled_process_allocates_nothing() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../rules/paper.fll");
     let e = Engine::from_fll(&std::fs::read_to_string(path).unwrap()).unwrap();
     let c = e.compile();

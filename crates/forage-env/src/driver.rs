@@ -2,7 +2,7 @@
 //! (v_tras, v_rot, v_sca) ∈ [−1, 1]³. The learned policy is one; the scripted
 //! baseline — a hand-written reference, no learning — is another.
 use crate::error::EnvError;
-use crate::policy::{Mlp, ObsNorm, PolicyFile};
+use crate::policy::{Mlp, ObsNorm, PackedMlp, PolicyFile, Scratch};
 use crate::swarm::wrap_angle;
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
 
@@ -18,8 +18,12 @@ pub trait Driver {
 /// A learned MLP policy (with its optional observation normalisation).
 #[derive(Clone, Debug)]
 pub struct MlpDriver {
-    /// The network.
-    pub mlp: Mlp,
+    /// The network; private so that it cannot change under `packed`.
+    mlp: Mlp,
+    /// The network's weights laid out for the forward pass (same bits as
+    /// `mlp.forward`), built once: the driver runs it at every macro step.
+    packed: PackedMlp,
+    scratch: Scratch,
     /// Observation normalisation applied before the network, if any.
     pub obs_norm: Option<ObsNorm>,
     buf: [f64; OBS_DIM],
@@ -35,10 +39,17 @@ impl MlpDriver {
             )));
         }
         Ok(MlpDriver {
+            packed: PackedMlp::new(&mlp),
+            scratch: Scratch::new(&mlp),
             mlp,
             obs_norm,
             buf: [0.0; OBS_DIM],
         })
+    }
+
+    /// The network.
+    pub fn mlp(&self) -> &Mlp {
+        &self.mlp
     }
 
     /// Load a policy file.
@@ -85,9 +96,10 @@ impl MlpDriver {
         match &self.obs_norm {
             Some(n) => {
                 n.apply(obs, &mut self.buf);
-                self.mlp.forward(&self.buf, action);
+                self.packed
+                    .forward_with(&mut self.scratch, &self.buf, action);
             }
-            None => self.mlp.forward(obs, action),
+            None => self.packed.forward_with(&mut self.scratch, obs, action),
         }
     }
 }

@@ -12,6 +12,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 
+mod packed;
+pub use packed::PackedMlp;
+
 /// The paper's architecture: 6 observations → 64 tanh → 64 tanh → 3 actions.
 pub const DEFAULT_SIZES: [usize; 4] = [6, 64, 64, 3];
 

@@ -220,7 +220,17 @@ pub struct Formation {
 /// Wrap an angle to (−π, π].
 pub fn wrap_angle(a: f64) -> f64 {
     let tau = std::f64::consts::TAU;
-    let mut r = a.rem_euclid(tau);
+    // Below a turn in magnitude the remainder (an fmod call) is `a` itself, and
+    // rem_euclid adds τ to a negative one: the same bits without the call.
+    let mut r = if a.abs() < tau {
+        if a < 0.0 {
+            a + tau
+        } else {
+            a
+        }
+    } else {
+        a.rem_euclid(tau)
+    };
     if r > std::f64::consts::PI {
         r -= tau;
     }
@@ -325,26 +335,84 @@ impl Formation {
     }
 }
 
+/// Every robot's [target](Formation::target_of), kept with the formation they
+/// were computed from: the swarm needs them several times per control period
+/// (the lag before and after the formation moves, then each robot's bearing),
+/// and each costs a sine and a cosine. They are computed again whenever the
+/// formation differs in any bit (its fields are public and change between
+/// calls), so they are always what `target_of` would give.
+#[derive(Clone, Debug, Default)]
+pub struct Targets {
+    from: Option<Formation>,
+    xy: Vec<(f64, f64)>,
+}
+
+impl Targets {
+    /// An empty cache.
+    pub fn new() -> Targets {
+        Targets::default()
+    }
+
+    /// `f.target_of(i)` for every robot `i`, in order.
+    pub fn of(&mut self, f: &Formation) -> &[(f64, f64)] {
+        if !self.from.as_ref().is_some_and(|g| g.same_bits(f)) {
+            self.xy.clear();
+            self.xy.extend((0..f.len()).map(|i| f.target_of(i)));
+            match &mut self.from {
+                // Field by field: reuses `slot_of`'s buffer (no allocation per update).
+                Some(g) => {
+                    g.pose = f.pose;
+                    g.radius = f.radius;
+                    g.alpha = f.alpha;
+                    g.slot_of.clone_from(&f.slot_of);
+                    g.reach = f.reach;
+                }
+                None => self.from = Some(f.clone()),
+            }
+        }
+        &self.xy
+    }
+}
+
 impl Formation {
+    /// Whether every field has the same bits (`==` would take −0 for +0, and
+    /// a NaN for nothing).
+    fn same_bits(&self, o: &Formation) -> bool {
+        let eq = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        eq(self.pose.x, o.pose.x)
+            && eq(self.pose.y, o.pose.y)
+            && eq(self.pose.theta, o.pose.theta)
+            && eq(self.radius, o.radius)
+            && eq(self.alpha, o.alpha)
+            && eq(self.reach.0, o.reach.0)
+            && eq(self.reach.1, o.reach.1)
+            && self.slot_of == o.slot_of
+    }
+
     /// Mean distance of the robots from their slots (m).
     pub fn lag(&self, robots: &[(f64, f64)]) -> f64 {
-        if robots.is_empty() {
-            return 0.0;
-        }
-        self.cost_sqrt_sum(robots) / robots.len() as f64
+        lag_by(robots, |i| self.target_of(i))
     }
+}
 
-    fn cost_sqrt_sum(&self, robots: &[(f64, f64)]) -> f64 {
-        robots
-            .iter()
-            .enumerate()
-            .map(|(i, &(x, y))| {
-                let (sx, sy) = self.target_of(i);
-                ((sx - x).powi(2) + (sy - y).powi(2)).sqrt()
-            })
-            .sum()
+/// Mean distance of `robots` from `target(i)` (m): [`Formation::lag`] when
+/// `target` gives the formation's targets, however they were obtained.
+fn lag_by(robots: &[(f64, f64)], target: impl Fn(usize) -> (f64, f64)) -> f64 {
+    if robots.is_empty() {
+        return 0.0;
     }
+    let sum: f64 = robots
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y))| {
+            let (sx, sy) = target(i);
+            ((sx - x).powi(2) + (sy - y).powi(2)).sqrt()
+        })
+        .sum();
+    sum / robots.len() as f64
+}
 
+impl Formation {
     /// Apply the policy's rates (v_tras, v_rot, v_sca) for `dt` seconds, each
     /// clipped to the config limits, and keep the formation honest:
     /// the advance is slowed in proportion to how far the robots lag behind their
@@ -358,11 +426,28 @@ impl Formation {
         robots: &[(f64, f64)],
         half_extent: (f64, f64),
     ) {
+        self.advance_with(rates, dt, cfg, robots, half_extent, &mut Targets::new());
+    }
+
+    /// [`Formation::advance`] reading the robots' targets through `targets`:
+    /// the same result, with the slots' positions computed once per state of
+    /// the formation (a caller that keeps `targets` from one call to the next
+    /// also skips the first).
+    pub fn advance_with(
+        &mut self,
+        rates: [f64; 3],
+        dt: f64,
+        cfg: &FormationConfig,
+        robots: &[(f64, f64)],
+        half_extent: (f64, f64),
+        targets: &mut Targets,
+    ) {
         let clip = |v: f64, m: f64| if v.is_finite() { v.clamp(-m, m) } else { 0.0 };
         let v = clip(rates[0], cfg.max_speed);
         let w = clip(rates[1], cfg.max_turn_rate);
         let s = clip(rates[2], cfg.max_scale_rate);
-        let lag = self.lag(robots);
+        let t = targets.of(self);
+        let lag = lag_by(robots, |i| t[i]);
         let factor = (1.0 - lag / cfg.leash).clamp(0.0, 1.0);
         let th = self.pose.theta;
         self.pose.x += factor * v * dt * th.cos();
@@ -372,14 +457,15 @@ impl Formation {
         // Shift by the mean slot→robot offset, enough to bring the lag back to
         // the leash; the lag is a mean of distances, so repeat a few times.
         for _ in 0..4 {
-            let lag = self.lag(robots);
+            let t = targets.of(self);
+            let lag = lag_by(robots, |i| t[i]);
             if lag <= cfg.leash || robots.is_empty() {
                 break;
             }
             let n = robots.len() as f64;
             let (mut dx, mut dy) = (0.0, 0.0);
             for (i, &(x, y)) in robots.iter().enumerate() {
-                let (sx, sy) = self.target_of(i);
+                let (sx, sy) = t[i];
                 dx += (x - sx) / n;
                 dy += (y - sy) / n;
             }

@@ -7,7 +7,7 @@ pub mod formation;
 pub mod zones;
 
 pub use controller::Controller;
-pub use formation::{wrap_angle, Formation, FormationConfig};
+pub use formation::{wrap_angle, Formation, FormationConfig, Targets};
 pub use zones::{zones, Zones};
 
 use crate::error::EnvError;
@@ -180,6 +180,11 @@ pub struct Swarm {
     tick: usize,
     unstick: Unstick,
     jams: Vec<Jam>,
+    /// The formation's targets, shared by `advance` and `control` within a
+    /// control period and kept to the next while the formation stays put.
+    targets: Targets,
+    /// Robot positions of the current control period (a buffer, not state).
+    pos: Vec<(f64, f64)>,
 }
 
 impl Swarm {
@@ -206,6 +211,8 @@ impl Swarm {
             tick: 0,
             unstick: Unstick::OFF,
             jams: vec![Jam::default(); n],
+            targets: Targets::new(),
+            pos: Vec::with_capacity(n),
         }
     }
 
@@ -244,6 +251,9 @@ impl Swarm {
     /// `Some((vtrans, vrot))` in `commands` is driven by that instead (and does
     /// not scan); robots past the end of `commands` run their controller.
     pub fn control(&mut self, world: &mut World, commands: &[Option<(f64, f64)>]) {
+        // Taken out for the loop, which needs `self` for the jam watch.
+        let mut targets = std::mem::take(&mut self.targets);
+        let t = targets.of(&self.formation);
         for i in 0..self.robots.len() {
             let r = self.robots[i];
             if let Some(&Some((vt, vr))) = commands.get(i) {
@@ -254,11 +264,12 @@ impl Swarm {
             world.scan(r, scan);
             let z = zones(scan);
             let pose = world.robot_pose(r);
-            let (dist, ang) = range_bearing(pose, self.formation.target_of(i));
+            let (dist, ang) = range_bearing(pose, t[i]);
             let (vt, vr) = self.controller.command(z, dist, ang);
             let (vt, vr) = self.unjam(i, pose, vt, vr, ang);
             world.set_command(r, vt, vr);
         }
+        self.targets = targets;
     }
 
     /// Robot `i`'s command after the jam watch: the controller's own, or
@@ -309,9 +320,21 @@ impl Swarm {
         let period = self.control_every as f64 * world.dt();
         for _ in 0..physics_steps {
             if self.tick.is_multiple_of(self.control_every) {
-                let pos = self.positions(world);
-                self.formation
-                    .advance(rates, period, cfg, &pos, half_extent);
+                let mut pos = std::mem::take(&mut self.pos);
+                pos.clear();
+                pos.extend(self.robots.iter().map(|&r| {
+                    let p = world.robot_pose(r);
+                    (p.x, p.y)
+                }));
+                self.formation.advance_with(
+                    rates,
+                    period,
+                    cfg,
+                    &pos,
+                    half_extent,
+                    &mut self.targets,
+                );
+                self.pos = pos;
                 self.control(world, commands);
             }
             self.tick += 1;

@@ -143,3 +143,100 @@ fn a_slot_past_the_wall_is_chased_at_the_wall_and_does_not_freeze_the_formation(
     f.advance([-cfg.max_speed, 0.0, 0.0], 1.0, &cfg, &robots, (2.5, 2.5));
     assert!((x0 - f.pose.x + cfg.max_speed).abs() < 1e-9, "{}", f.pose.x);
 }
+
+/// The wrap as it was before its fast path: rem_euclid (an fmod) always.
+fn wrap_angle_reference(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let mut r = a.rem_euclid(tau);
+    if r > std::f64::consts::PI {
+        r -= tau;
+    }
+    r
+}
+
+/// wrap_angle's fast path (no fmod below a turn) gives the same bits as
+/// rem_euclid everywhere: random angles of every scale, both signs, and the
+/// edges (0, ±π, ±τ and their neighbours, tiny, huge, infinite, NaN).
+#[test]
+fn wrap_angle_fast_path_is_bitwise_rem_euclid() {
+    use rand::{RngExt, SeedableRng};
+    let (pi, tau) = (std::f64::consts::PI, std::f64::consts::TAU);
+    let mut cases = vec![
+        0.0,
+        -0.0,
+        f64::MIN_POSITIVE,
+        1e-300,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        f64::MAX,
+        1e17,
+    ];
+    for e in [pi, tau, 2.0 * tau, 3.0 * pi] {
+        for v in [e, e.next_up(), e.next_down()] {
+            cases.extend([v, -v]);
+        }
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for scale in [1e-6, 0.1, 1.0, pi, tau, 7.0, 100.0, 1e6] {
+        for _ in 0..20_000 {
+            cases.push(rng.random_range(-scale..scale));
+        }
+    }
+    for a in cases {
+        let (got, want) = (wrap_angle(a), wrap_angle_reference(a));
+        assert_eq!(got.to_bits(), want.to_bits(), "wrap_angle({a:e})");
+    }
+}
+
+/// The cached targets follow every change of the formation, made from
+/// outside between calls (pose, radius, opening, assignment, reach), and are
+/// always the bits of target_of.
+#[test]
+fn cached_targets_follow_every_change_of_the_formation() {
+    let mut f = Formation::new(pose(0.2, -0.1, 0.4), 0.35, 1.5, 3);
+    let mut t = Targets::new();
+    let check = |t: &mut Targets, f: &Formation| {
+        let want: Vec<_> = (0..f.len()).map(|i| f.target_of(i)).collect();
+        let bits = |v: &[(f64, f64)]| {
+            v.iter()
+                .map(|p| (p.0.to_bits(), p.1.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(t.of(f)), bits(&want));
+    };
+    check(&mut t, &f);
+    check(&mut t, &f);
+    f.pose.x = 1.0;
+    check(&mut t, &f);
+    f.pose.theta = -2.0;
+    check(&mut t, &f);
+    f.radius = 0.5;
+    check(&mut t, &f);
+    f.alpha = 0.9;
+    check(&mut t, &f);
+    f.slot_of = vec![2, 0, 1];
+    check(&mut t, &f);
+    f.reach = (1.05, 0.2);
+    check(&mut t, &f);
+    f.pose.y = 0.0;
+    check(&mut t, &f);
+    f.pose.y = -0.0;
+    check(&mut t, &f);
+    f.slot_of = vec![0, 1];
+    check(&mut t, &f);
+    // advance_with with a kept cache is advance.
+    let cfg = FormationConfig::default();
+    let robots = [(0.9, 0.1), (1.4, -0.3), (0.2, 0.5), (3.0, 3.0)];
+    for n in [3, 4] {
+        let (mut a, mut b) = (Formation::new(pose(0.5, 0.2, 1.0), 0.35, 1.5, n), None);
+        let mut t = Targets::new();
+        for step in 0..50 {
+            let rates = [0.15, 0.6 * (step as f64 * 0.3).sin(), -0.05];
+            let c = b.get_or_insert_with(|| a.clone());
+            a.advance(rates, 1.0 / 15.0, &cfg, &robots[..n], (1.0, 1.0));
+            c.advance_with(rates, 1.0 / 15.0, &cfg, &robots[..n], (1.0, 1.0), &mut t);
+            assert!(a.same_bits(c), "n {n} step {step}: {a:?} vs {c:?}");
+        }
+    }
+}

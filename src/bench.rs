@@ -9,7 +9,7 @@
 use crate::driver::{Driver, MlpDriver};
 use crate::episode::{episode_seed, run_episode, run_many, SeedDomain};
 use crate::swarm::zones;
-use crate::swarm::{range_bearing, Controller};
+use crate::swarm::{range_bearing, Controller, Targets};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
 use forage_learn::{bench_ask_tell, bench_checkpoint, bench_generation, CmaMode};
 use forage_policy::{BatchWorkspace, Mlp, Scratch};
@@ -925,6 +925,8 @@ fn bench_split(opts: &BenchOptions, engine: PhysicsEngine) -> Section {
             let robots = env.swarm.robots.clone();
             let period = every as f64 * env.world.dt();
             let mut tick: usize = 0;
+            // Kept across ticks, as Swarm::run keeps them.
+            let mut targets = Targets::new();
             for _ in 0..steps {
                 let t = Instant::now();
                 driver.act(&env, &obs, &mut act);
@@ -943,9 +945,14 @@ fn bench_split(opts: &BenchOptions, engine: PhysicsEngine) -> Section {
                     if tick.is_multiple_of(every) {
                         let t = Instant::now();
                         let pos = env.swarm.positions(&env.world);
-                        env.swarm
-                            .formation
-                            .advance(rates, period, &fcfg, &pos, half);
+                        env.swarm.formation.advance_with(
+                            rates,
+                            period,
+                            &fcfg,
+                            &pos,
+                            half,
+                            &mut targets,
+                        );
                         t_other += t.elapsed().as_secs_f64();
                         let t = Instant::now();
                         z.clear();
@@ -955,9 +962,9 @@ fn bench_split(opts: &BenchOptions, engine: PhysicsEngine) -> Section {
                         }
                         t_scan += t.elapsed().as_secs_f64();
                         let t = Instant::now();
+                        let tg = targets.of(&env.swarm.formation);
                         for (i, &r) in robots.iter().enumerate() {
-                            let target = env.swarm.formation.target_of(i);
-                            let (d, a) = range_bearing(env.world.robot_pose(r), target);
+                            let (d, a) = range_bearing(env.world.robot_pose(r), tg[i]);
                             cmd[i] = ctrl.command(z[i], d, a);
                         }
                         t_fuzzy += t.elapsed().as_secs_f64();

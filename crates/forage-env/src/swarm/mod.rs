@@ -254,6 +254,9 @@ impl Swarm {
         // Taken out for the loop, which needs `self` for the jam watch.
         let mut targets = std::mem::take(&mut self.targets);
         let t = targets.of(&self.formation);
+        // A range over the robots, not over `t`: robots driven by `commands`
+        // need no target, and the loop body borrows `self`.
+        #[allow(clippy::needless_range_loop)]
         for i in 0..self.robots.len() {
             let r = self.robots[i];
             if let Some(&Some((vt, vr))) = commands.get(i) {

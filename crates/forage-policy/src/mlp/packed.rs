@@ -46,6 +46,21 @@ pub struct PackedMlp {
     input_dim: usize,
     output_dim: usize,
     max_width: usize,
+    /// The CPU has AVX: the same loop compiled for it does a block's eight
+    /// lanes in two multiplies and two adds instead of four and four.
+    avx: bool,
+}
+
+/// Whether this CPU runs AVX instructions (checked once, when packing).
+fn has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 impl PackedMlp {
@@ -94,6 +109,7 @@ impl PackedMlp {
             input_dim: mlp.input_dim(),
             output_dim: mlp.output_dim(),
             max_width: mlp.max_width(),
+            avx: has_avx(),
         }
     }
 
@@ -112,6 +128,30 @@ impl PackedMlp {
     /// `x.len()` must be the input size and `out.len()` the output size
     /// (panics otherwise).
     pub fn forward_with(&self, s: &mut Scratch, x: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: `avx` is set only where the CPU has AVX.
+            return unsafe { self.forward_avx(s, x, out) };
+        }
+        self.forward_portable(s, x, out);
+    }
+
+    /// The forward pass for the baseline target (SSE2 on x86-64).
+    fn forward_portable(&self, s: &mut Scratch, x: &[f64], out: &mut [f64]) {
+        self.forward_body(s, x, out);
+    }
+
+    /// The forward pass compiled for AVX: the same operations in the same
+    /// order on wider registers (AVX alone has no fused multiply–add), so the
+    /// same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn forward_avx(&self, s: &mut Scratch, x: &[f64], out: &mut [f64]) {
+        self.forward_body(s, x, out);
+    }
+
+    #[inline(always)]
+    fn forward_body(&self, s: &mut Scratch, x: &[f64], out: &mut [f64]) {
         assert_eq!(x.len(), self.input_dim, "PackedMlp::forward: input length");
         assert_eq!(
             out.len(),
@@ -170,5 +210,44 @@ fn block_sums<const L: usize>(block: &[f64], input: &[f64]) -> [f64; L] {
 fn emit(act: Activation, z: &[f64], dst: &mut [f64]) {
     for (d, &z) in dst.iter_mut().zip(z) {
         *d = act.apply(z);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Both compiled forms (baseline and, where the CPU has it, AVX) give the
+    /// bits of Mlp::forward, whichever one `forward_with` picks here.
+    #[test]
+    fn every_compiled_form_is_bitwise_mlp_forward() {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        for sizes in [vec![6, 64, 64, 3], vec![6, 7, 5, 3], vec![2, 13, 12, 9]] {
+            let mut m = Mlp::new(&sizes);
+            let p: Vec<f64> = (0..m.n_params())
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            m.set_flat(&p);
+            let packed = PackedMlp::new(&m);
+            let mut s = Scratch::new(&m);
+            for _ in 0..20 {
+                let x: Vec<f64> = (0..sizes[0]).map(|_| rng.random_range(-3.0..3.0)).collect();
+                let mut want = vec![0.0; m.output_dim()];
+                m.forward(&x, &mut want);
+                let mut got = vec![f64::NAN; m.output_dim()];
+                packed.forward_portable(&mut s, &x, &mut got);
+                assert_eq!(bits(&got), bits(&want), "portable, sizes {sizes:?}");
+                #[cfg(target_arch = "x86_64")]
+                if has_avx() {
+                    got.fill(f64::NAN);
+                    // SAFETY: the CPU has AVX (checked just above).
+                    unsafe { packed.forward_avx(&mut s, &x, &mut got) };
+                    assert_eq!(bits(&got), bits(&want), "avx, sizes {sizes:?}");
+                }
+            }
+        }
     }
 }

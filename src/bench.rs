@@ -12,7 +12,7 @@ use crate::swarm::zones;
 use crate::swarm::{range_bearing, Controller, Targets};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
 use forage_learn::{bench_ask_tell, bench_checkpoint, bench_generation, CmaMode};
-use forage_policy::{BatchWorkspace, Mlp, Scratch};
+use forage_policy::{BatchWorkspace, Mlp, PackedMlp, Scratch};
 use forage_sim::{PhysicsEngine, Pose, RobotId, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -367,18 +367,26 @@ pub fn bench_policy(opts: &BenchOptions) -> Section {
     let mut ws = BatchWorkspace::new();
     let mut s = Scratch::new(&mlp);
     let mut out = [0.0; ACT_DIM];
+    let packed = PackedMlp::new(&mlp);
     let mut inf = Vec::new();
+    let mut inf_packed = Vec::new();
     let mut upd = Vec::new();
     for _ in 0..opts.repeats {
-        let mut sink = 0.0;
-        let t = Instant::now();
-        for k in 0..n_inf {
-            let x = &xs[(k % SETS) * OBS_DIM..(k % SETS + 1) * OBS_DIM];
-            mlp.forward_with(&mut s, black_box(x), &mut out);
-            sink += out[0];
+        for (packed_run, rates) in [(false, &mut inf), (true, &mut inf_packed)] {
+            let mut sink = 0.0;
+            let t = Instant::now();
+            for k in 0..n_inf {
+                let x = &xs[(k % SETS) * OBS_DIM..(k % SETS + 1) * OBS_DIM];
+                if packed_run {
+                    packed.forward_with(&mut s, black_box(x), &mut out);
+                } else {
+                    mlp.forward_with(&mut s, black_box(x), &mut out);
+                }
+                sink += out[0];
+            }
+            rates.push(n_inf as f64 / t.elapsed().as_secs_f64());
+            black_box(sink);
         }
-        inf.push(n_inf as f64 / t.elapsed().as_secs_f64());
-        black_box(sink);
 
         let t = Instant::now();
         for _ in 0..n_upd {
@@ -390,6 +398,7 @@ pub fn bench_policy(opts: &BenchOptions) -> Section {
         upd.push(1e3 * t.elapsed().as_secs_f64() / n_upd as f64);
     }
     let us: Vec<f64> = inf.iter().map(|r| 1e6 / r).collect();
+    let us_packed: Vec<f64> = inf_packed.iter().map(|r| 1e6 / r).collect();
     Section {
         name: "policy".to_string(),
         setup: format!(
@@ -399,6 +408,12 @@ pub fn bench_policy(opts: &BenchOptions) -> Section {
         figures: vec![
             figure("policy inferences/s (single input)", "inf/s", inf),
             figure("policy inference", "µs", us),
+            figure(
+                "policy inferences/s (packed, MlpDriver)",
+                "inf/s",
+                inf_packed,
+            ),
+            figure("policy inference (packed)", "µs", us_packed),
             figure("batch-2048 forward + backward (PPO)", "ms", upd),
         ],
     }

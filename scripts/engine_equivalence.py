@@ -7,11 +7,13 @@ inside the other's interval (docs/PERFORMANCE.md, "Statistical equivalence").
 
     scripts/engine_equivalence.py [--forage target/release/forage] \
         [--policy policies/paper.json] [--episodes 1000] [--row-episodes 100] \
-        [--seed 4] [--threads 1] [--out equivalence.md] [--cache DIR] [--only ENGINE]
+        [--seed 4] [--threads 1] [--out equivalence.md] [--cache DIR] [--only ENGINE] \
+        [--sweep-seeds 1,2]
 
 --cache DIR keeps every forage report as DIR/<engine>-<what>.json and reuses it,
 so the slow rapier half can run once while the fast engine changes; --only
-ENGINE runs (and caches) one engine's half and prints no table.
+ENGINE runs (and caches) one engine's half and prints no table; --sweep-seeds
+runs every sweep once per seed (disjoint episodes) and sums each row.
 
 Standard library only. Every forage call is printed to stderr before it runs.
 """
@@ -75,6 +77,7 @@ def main():
     ap.add_argument("--out", default=None)
     ap.add_argument("--cache", default=None)
     ap.add_argument("--only", choices=["rapier", "fast"], default=None)
+    ap.add_argument("--sweep-seeds", default="1", help="comma-separated sweep seeds; each row sums them")
     a = ap.parse_args()
     common = ["--threads", str(a.threads), "--json"]
     lines = [
@@ -97,14 +100,24 @@ def main():
         zs.append(z)
     for param, unit in [("box-mass", " kg"), ("box-size", " m"), ("robots", " robots")]:
         for who, head in [("baseline", ["--baseline"]), ("policy", ["--policy", a.policy])]:
-            res = {}
-            for e in engines:
-                key = f"{e}-{who}-{param}-{a.row_episodes}"
-                res[e] = run([a.forage, "sweep"] + head + ["--param", param, "--episodes", str(a.row_episodes), "--engine", e] + common, a.cache, key)["rows"]
+            res = {e: None for e in engines}
+            for sd in [int(x) for x in a.sweep_seeds.split(",")]:
+                for e in engines:
+                    # Seed 1's key has no suffix (the sweeps' default seed).
+                    key = f"{e}-{who}-{param}-{a.row_episodes}" + (f"-s{sd}" if sd != 1 else "")
+                    cmd = [a.forage, "sweep"] + head + ["--param", param, "--episodes", str(a.row_episodes), "--seed", str(sd), "--engine", e]
+                    rows = run(cmd + common, a.cache, key)["rows"]
+                    if res[e] is None:
+                        res[e] = [dict(r) for r in rows]
+                    else:
+                        for acc, r in zip(res[e], rows):
+                            assert acc["value"] == r["value"]
+                            acc["episodes"] += r["episodes"]
+                            acc["successes"] += r["successes"]
             if a.only:
                 continue
             for r, f in zip(res["rapier"], res["fast"]):
-                assert r["value"] == f["value"] and r["seeds"] == f["seeds"]
+                assert r["value"] == f["value"] and r["episodes"] == f["episodes"]
                 v = r["value"]
                 label = f"{int(v)}{unit}" if unit == " robots" else f"{v:g}{unit}"
                 ok, z, line = row(f"{who}, {label}", r["episodes"], r["successes"], f["successes"])

@@ -164,6 +164,15 @@ pub fn range_bearing(from: Pose, to: (f64, f64)) -> (f64, f64) {
     )
 }
 
+/// `out` = the robots' positions, in order (a buffer the caller keeps).
+fn fill_positions(robots: &[RobotId], world: &World, out: &mut Vec<(f64, f64)>) {
+    out.clear();
+    out.extend(robots.iter().map(|&r| {
+        let p = world.robot_pose(r);
+        (p.x, p.y)
+    }));
+}
+
 /// Robots of one world driven by one rule base toward their formation slots.
 #[derive(Clone, Debug)]
 pub struct Swarm {
@@ -229,13 +238,9 @@ impl Swarm {
 
     /// Robot positions in formation order.
     pub fn positions(&self, world: &World) -> Vec<(f64, f64)> {
-        self.robots
-            .iter()
-            .map(|&r| {
-                let p = world.robot_pose(r);
-                (p.x, p.y)
-            })
-            .collect()
+        let mut out = Vec::with_capacity(self.robots.len());
+        fill_positions(&self.robots, world, &mut out);
+        out
     }
 
     /// Centroid of the robots.
@@ -323,21 +328,15 @@ impl Swarm {
         let period = self.control_every as f64 * world.dt();
         for _ in 0..physics_steps {
             if self.tick.is_multiple_of(self.control_every) {
-                let mut pos = std::mem::take(&mut self.pos);
-                pos.clear();
-                pos.extend(self.robots.iter().map(|&r| {
-                    let p = world.robot_pose(r);
-                    (p.x, p.y)
-                }));
+                fill_positions(&self.robots, world, &mut self.pos);
                 self.formation.advance_with(
                     rates,
                     period,
                     cfg,
-                    &pos,
+                    &self.pos,
                     half_extent,
                     &mut self.targets,
                 );
-                self.pos = pos;
                 self.control(world, commands);
             }
             self.tick += 1;

@@ -61,15 +61,19 @@ fn compare(e: &Engine, rng: &mut Rng, n: usize, text: &str) {
         }
         e.process(&mut si, &x, &mut yi);
         c.process(&mut sc, &x, &mut yc);
-        for o in 0..no {
-            assert_eq!(
-                yi[o].to_bits(),
-                yc[o].to_bits(),
-                "call {k}, output {o}: interpreter {} compiled {} at inputs {x:?}\n{text}",
-                yi[o],
-                yc[o]
-            );
-        }
+        assert_same_bits(&yi, &yc, &format!("call {k}"), &x, text);
+    }
+}
+
+/// The interpreter's outputs `yi` and the compiled ones `yc` are the same bits
+/// (`at` and the inputs `x` say where, `text` which rule base).
+fn assert_same_bits(yi: &[f64], yc: &[f64], at: &str, x: &[f64], text: &str) {
+    for (o, (a, b)) in yi.iter().zip(yc).enumerate() {
+        assert_eq!(
+            a.to_bits(),
+            b.to_bits(),
+            "{at}, output {o}: interpreter {a} compiled {b} at inputs {x:?}\n{text}"
+        );
     }
 }
 
@@ -265,15 +269,7 @@ fn compare_at_vertices(e: &Engine, rng: &mut Rng, text: &str) {
                 .collect();
             e.process(&mut si, &x, &mut yi);
             c.process(&mut sc, &x, &mut yc);
-            for o in 0..no {
-                assert_eq!(
-                    yi[o].to_bits(),
-                    yc[o].to_bits(),
-                    "output {o}: interpreter {} compiled {} at inputs {x:?}\n{text}",
-                    yi[o],
-                    yc[o]
-                );
-            }
+            assert_same_bits(&yi, &yc, "vertex", &x, text);
         }
     }
 }

@@ -28,33 +28,46 @@ static GLOBAL: Counting = Counting;
 /// for its whole run so no other test's allocations land in its window.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-#[test]
-fn process_allocates_nothing() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+/// The shipped rule base.
+fn paper() -> Engine {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../rules/paper.fll");
-    let e = Engine::from_fll(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let mut s = e.scratch();
-    let mut y = [0.0; 2];
-    let inputs: Vec<[f64; 5]> = (0..1000)
+    Engine::from_fll(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// 1,000 input rows sweeping every input across its range.
+fn inputs() -> Vec<[f64; 5]> {
+    (0..1000)
         .map(|k| {
             let t = k as f64 / 1000.0;
             [4.0 * t, 4.0 * (1.0 - t), 0.3 + t, 6.0 * t, 6.0 * t - 3.0]
         })
-        .collect();
+        .collect()
+}
+
+/// Allocations made while `f` runs; returns the count after `f` too.
+fn allocations_during(f: impl FnOnce()) -> (usize, usize) {
     let before = ALLOCATIONS.load(Ordering::SeqCst);
-    let mut acc = 0.0;
-    for x in &inputs {
-        e.process(&mut s, x, &mut y);
-        acc += y[0] + y[1] + e.firing_strengths(&s)[3];
-    }
+    f();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    std::hint::black_box(acc);
-    assert_eq!(
-        after - before,
-        0,
-        "process allocated {} times",
-        after - before
-    );
+    (after - before, after)
+}
+
+#[test]
+fn process_allocates_nothing() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let e = paper();
+    let mut s = e.scratch();
+    let mut y = [0.0; 2];
+    let inputs = inputs();
+    let (n, after) = allocations_during(|| {
+        let mut acc = 0.0;
+        for x in &inputs {
+            e.process(&mut s, x, &mut y);
+            acc += y[0] + y[1] + e.firing_strengths(&s)[3];
+        }
+        std::hint::black_box(acc);
+    });
+    assert_eq!(n, 0, "process allocated {n} times");
     // The counter works: a Vec allocates.
     let v = std::hint::black_box(vec![1u8; 16]);
     assert!(ALLOCATIONS.load(Ordering::SeqCst) > after);
@@ -64,29 +77,17 @@ fn process_allocates_nothing() {
 #[test]
 fn compiled_process_allocates_nothing() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../rules/paper.fll");
-    let e = Engine::from_fll(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let c = e.compile();
+    let c = paper().compile();
     let mut s = c.scratch();
     let mut y = [0.0; 2];
-    let inputs: Vec<[f64; 5]> = (0..1000)
-        .map(|k| {
-            let t = k as f64 / 1000.0;
-            [4.0 * t, 4.0 * (1.0 - t), 0.3 + t, 6.0 * t, 6.0 * t - 3.0]
-        })
-        .collect();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    let mut acc = 0.0;
-    for x in &inputs {
-        c.process(&mut s, x, &mut y);
-        acc += y[0] + y[1];
-    }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
-    std::hint::black_box(acc);
-    assert_eq!(
-        after - before,
-        0,
-        "compiled process allocated {} times",
-        after - before
-    );
+    let inputs = inputs();
+    let (n, _) = allocations_during(|| {
+        let mut acc = 0.0;
+        for x in &inputs {
+            c.process(&mut s, x, &mut y);
+            acc += y[0] + y[1];
+        }
+        std::hint::black_box(acc);
+    });
+    assert_eq!(n, 0, "compiled process allocated {n} times");
 }

@@ -130,7 +130,27 @@ fn paper_world() -> World {
 fn paper_world_on(engine: PhysicsEngine) -> World {
     let mut cfg = WorldConfig::default();
     cfg.physics.engine = engine;
-    let mut w = World::new(&cfg);
+    scene_on(&cfg)
+}
+
+/// VMAS `transport`'s time step (s): one physics step, no substeps.
+const VMAS_DT: f64 = 0.1;
+
+/// The paper's scene at VMAS `transport`'s fidelity, for a like-for-like
+/// comparison with its figure: dt = [`VMAS_DT`], one solver substep, no wheel
+/// noise (VMAS has none; the robots, the box and the walls are the paper's).
+fn vmas_world_on(engine: PhysicsEngine) -> World {
+    let mut cfg = WorldConfig::default();
+    cfg.physics.engine = engine;
+    cfg.physics.dt = VMAS_DT;
+    cfg.physics.solver_iterations = 1;
+    cfg.noise.actuator.enabled = false;
+    scene_on(&cfg)
+}
+
+/// 3 robots around the nest and one box, on world config `cfg`.
+fn scene_on(cfg: &WorldConfig) -> World {
+    let mut w = World::new(cfg);
     for i in 0..3 {
         let a = i as f64 * std::f64::consts::TAU / 3.0;
         w.add_robot(Pose::new(0.25 * a.cos(), 0.25 * a.sin(), a));
@@ -282,6 +302,22 @@ fn time_physics(w: &mut World, rng: &mut forage_sim::noise::SimRng, n_steps: usi
     }
     black_box(w.robot_pose(RobotId(0)));
     t.elapsed().as_secs_f64()
+}
+
+/// Simulated robot-seconds per wall-second of [`vmas_world_on`] on `engine` under
+/// new random commands every step (VMAS's benchmark draws random actions every
+/// step), `n_steps` steps from seed `rep`.
+fn vmas_robot_seconds(engine: PhysicsEngine, rep: u64, n_steps: usize) -> f64 {
+    let mut w = vmas_world_on(engine);
+    let mut rng = forage_sim::noise::SimRng::seed_from_u64(rep);
+    let t = Instant::now();
+    for _ in 0..n_steps {
+        drive(&mut w, &mut rng);
+        w.step();
+    }
+    black_box(w.robot_pose(RobotId(0)));
+    let secs = t.elapsed().as_secs_f64();
+    n_steps as f64 * VMAS_DT * w.n_robots() as f64 / secs
 }
 
 /// A figure from its repeats: median, min and max.
@@ -647,6 +683,8 @@ struct EngineSamples {
     step_us: Vec<f64>,
     scan_us: Vec<f64>,
     macro_per_s: Vec<f64>,
+    /// Robot-seconds per wall-second at VMAS's settings ([`vmas_world_on`]).
+    vmas_robot_s: Vec<f64>,
 }
 
 /// Both engines side by side: the physics step and the LiDAR scan on the paper's
@@ -678,6 +716,9 @@ fn bench_engines(opts: &BenchOptions) -> Section {
                 samples[k]
                     .scan_us
                     .push(1e6 * t.elapsed().as_secs_f64() / n_scans as f64);
+                samples[k]
+                    .vmas_robot_s
+                    .push(vmas_robot_seconds(e, rep as u64, n_steps));
                 let mut env = bench_env_on(e);
                 let mut d = driver.clone();
                 let t = Instant::now();
@@ -762,6 +803,16 @@ fn bench_engines(opts: &BenchOptions) -> Section {
             rs,
         ));
     }
+    for (name, v) in [
+        ("rapier", &rapier.vmas_robot_s),
+        ("fast", &fast.vmas_robot_s),
+    ] {
+        figures.push(figure(
+            &format!("robot-seconds per wall-second at VMAS's settings, {name}"),
+            "robot·s/s",
+            v.clone(),
+        ));
+    }
     figures.push(figure(
         "fast, 1 thread (batch): macro steps/s",
         "steps/s",
@@ -783,8 +834,10 @@ fn bench_engines(opts: &BenchOptions) -> Section {
             "rapier vs fast, same scenes and seeds, 1 thread: {n_steps} physics steps and \
              {n_scans} scans of the 3-robot + 1-box scene, {episodes} episode(s) of \
              Config::default() with the `episodes` policy per repeat; speed-up = rapier \
-             time / fast time, median of per-repeat ratios; then {batch} fast episodes on 1 \
-             thread and on all cores, per repeat"
+             time / fast time, median of per-repeat ratios; VMAS's settings: the same scene \
+             at dt = 0.1 s, one substep, no wheel noise, no LiDAR or controllers, new random \
+             commands every step ({n_steps} steps); then {batch} fast episodes on 1 thread and \
+             on all cores, per repeat"
         ),
         figures,
     }

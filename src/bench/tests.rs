@@ -68,3 +68,33 @@ fn quick_report_has_every_section_with_positive_figures() {
     assert!(i["git_commit"].as_str().is_some_and(|c| !c.is_empty()));
     assert_eq!(i["wall_time_s"], 9.5);
 }
+
+#[test]
+fn vmas_settings_scene_stays_physical_on_both_engines() {
+    // dt = 0.1 s with one substep is 6× the default step: the bench's figure at
+    // VMAS's settings only means something if the scene still behaves.
+    for engine in [PhysicsEngine::Rapier, PhysicsEngine::Fast] {
+        let mut w = vmas_world_on(engine);
+        let (hw, hh) = (2.5, 2.5);
+        let mut rng = forage_sim::noise::SimRng::seed_from_u64(3);
+        let start = w.robot_pose(RobotId(0));
+        let mut moved: f64 = 0.0;
+        for _ in 0..3_000 {
+            drive(&mut w, &mut rng);
+            w.step();
+            for i in 0..w.n_robots() {
+                let p = w.robot_pose(RobotId(i));
+                assert!(p.x.is_finite() && p.y.is_finite() && p.theta.is_finite());
+                assert!(
+                    p.x.abs() < hw && p.y.abs() < hh,
+                    "{engine:?}: robot {i} at {p:?}"
+                );
+            }
+            let b = w.box_pose(forage_sim::BoxId(0));
+            assert!(b.x.abs() < hw && b.y.abs() < hh, "{engine:?}: box at {b:?}");
+            let p = w.robot_pose(RobotId(0));
+            moved = moved.max((p.x - start.x).hypot(p.y - start.y));
+        }
+        assert!(moved > 0.5, "{engine:?}: robot 0 went only {moved} m");
+    }
+}

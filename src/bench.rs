@@ -128,9 +128,14 @@ fn paper_world() -> World {
 
 /// [`paper_world`] on engine `engine`.
 fn paper_world_on(engine: PhysicsEngine) -> World {
+    scene_on(&config_on(engine))
+}
+
+/// The default world config on engine `engine`.
+fn config_on(engine: PhysicsEngine) -> WorldConfig {
     let mut cfg = WorldConfig::default();
     cfg.physics.engine = engine;
-    scene_on(&cfg)
+    cfg
 }
 
 /// VMAS `transport`'s time step (s): one physics step, no substeps.
@@ -140,8 +145,7 @@ const VMAS_DT: f64 = 0.1;
 /// comparison with its figure: dt = [`VMAS_DT`], one solver substep, no wheel
 /// noise (VMAS has none; the robots, the box and the walls are the paper's).
 fn vmas_world_on(engine: PhysicsEngine) -> World {
-    let mut cfg = WorldConfig::default();
-    cfg.physics.engine = engine;
+    let mut cfg = config_on(engine);
     cfg.physics.dt = VMAS_DT;
     cfg.physics.solver_iterations = 1;
     cfg.noise.actuator.enabled = false;
@@ -160,8 +164,8 @@ fn scene_on(cfg: &WorldConfig) -> World {
     w
 }
 
-/// Drive the robots with fresh random commands (so they hit walls, each other and
-/// the box like in training) every `every` steps.
+/// Give the robots fresh random commands (so they hit walls, each other and the
+/// box like in training).
 fn drive(w: &mut World, rng: &mut forage_sim::noise::SimRng) {
     for i in 0..w.n_robots() {
         let v = rng.random_range(0.05..0.3);

@@ -75,7 +75,8 @@ fn vmas_settings_scene_stays_physical_on_both_engines() {
     // VMAS's settings only means something if the scene still behaves.
     for engine in [PhysicsEngine::Rapier, PhysicsEngine::Fast] {
         let mut w = vmas_world_on(engine);
-        let (hw, hh) = (2.5, 2.5);
+        let arena = WorldConfig::default().arena;
+        let (hw, hh) = (arena.width / 2.0, arena.height / 2.0);
         let mut rng = forage_sim::noise::SimRng::seed_from_u64(3);
         let start = w.robot_pose(RobotId(0));
         let mut moved: f64 = 0.0;

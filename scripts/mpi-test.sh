@@ -15,8 +15,20 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 TARGET="${CARGO_TARGET_DIR:-target}"
 
-if ! command -v mpirun >/dev/null || ! command -v mpicc >/dev/null \
-    || ! ls /usr/lib/x86_64-linux-gnu/libclang*.so* >/dev/null 2>&1; then
+# The library bindgen loads (clang-sys: libclang.so* or libclang-N*.so*), not
+# LLVM's C++ library libclang-cpp.so, which a machine can have without it.
+have_libclang() {
+  local d
+  for d in ${LIBCLANG_PATH:-} /usr/lib/x86_64-linux-gnu /usr/lib/llvm-*/lib /usr/lib64 /usr/lib; do
+    [ -d "$d" ] || continue
+    if compgen -G "$d/libclang.so*" >/dev/null || compgen -G "$d/libclang-[0-9]*.so*" >/dev/null; then
+      return 0
+    fi
+  done
+  return 1
+}
+
+if ! command -v mpirun >/dev/null || ! command -v mpicc >/dev/null || ! have_libclang; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
     libopenmpi-dev openmpi-bin libclang-dev

@@ -430,6 +430,7 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> anyhow::Result<()> {
 pub fn save_chart(path: &Path, param: Param, rows: &[SweepRow], who: &str) -> anyhow::Result<()> {
     let chart = BarChart {
         title: format!("{} — success rate, {who} vs the paper", param.table()),
+        subtitle: episodes_caption(rows),
         x_label: param.title().into(),
         y_label: "success (%)".into(),
         categories: rows.iter().map(|r| param.label(r.value)).collect(),
@@ -440,6 +441,10 @@ pub fn save_chart(path: &Path, param: Param, rows: &[SweepRow], who: &str) -> an
                     .iter()
                     .map(|r| Some(100.0 * r.summary.success_rate))
                     .collect(),
+                intervals: rows
+                    .iter()
+                    .map(|r| r.summary.success_ci95.map(|[a, b]| (100.0 * a, 100.0 * b)))
+                    .collect(),
             },
             BarGroup {
                 name: "paper".into(),
@@ -447,12 +452,30 @@ pub fn save_chart(path: &Path, param: Param, rows: &[SweepRow], who: &str) -> an
                     .iter()
                     .map(|r| r.paper.map(|p| p.success_pct))
                     .collect(),
+                // The paper gives no interval.
+                intervals: Vec::new(),
             },
         ],
         y_range: Some((0.0, 105.0)),
         ..BarChart::default()
     };
     grouped_bar_chart(path, &chart)
+}
+
+/// "N episodes a cell; whiskers: 95 % Wilson interval", or with the range
+/// of N where the cells differ; empty without rows.
+fn episodes_caption(rows: &[SweepRow]) -> String {
+    let lo = rows.iter().map(|r| r.summary.episodes).min();
+    let hi = rows.iter().map(|r| r.summary.episodes).max();
+    match (lo, hi) {
+        (Some(a), Some(b)) if a == b => {
+            format!("{a} episodes a cell; whiskers: 95 % Wilson interval (the paper gives none)")
+        }
+        (Some(a), Some(b)) => format!(
+            "{a}–{b} episodes a cell; whiskers: 95 % Wilson interval (the paper gives none)"
+        ),
+        _ => String::new(),
+    }
 }
 
 /// Write `<param>.csv` and `<param>.png` into `dir`; returns their paths.

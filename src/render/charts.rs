@@ -427,6 +427,9 @@ pub struct BarGroup {
     pub name: String,
     /// One value per category.
     pub values: Vec<Option<f64>>,
+    /// One (low, high) interval per category, drawn as a whisker on its bar
+    /// (e.g. a 95 % Wilson interval); empty for none.
+    pub intervals: Vec<Option<(f64, f64)>>,
 }
 
 /// A grouped bar chart: for every category one bar per group, side by side.
@@ -434,6 +437,8 @@ pub struct BarGroup {
 pub struct BarChart {
     /// Caption on top.
     pub title: String,
+    /// A smaller line under the caption (e.g. the episodes a bar stands for); empty for none.
+    pub subtitle: String,
     /// X axis description (the swept parameter).
     pub x_label: String,
     /// Y axis description.
@@ -456,6 +461,7 @@ impl Default for BarChart {
     fn default() -> Self {
         BarChart {
             title: String::new(),
+            subtitle: String::new(),
             x_label: String::new(),
             y_label: String::new(),
             categories: Vec::new(),
@@ -506,6 +512,54 @@ pub fn render_grouped_bar_chart_svg(c: &BarChart) -> Result<String> {
     })
 }
 
+/// Where a bar chart's parts go, in pixels ([x0, y0, x1, y1), y down): the
+/// title and the legend share a strip above the plot, so the legend can never
+/// cover a bar, a whisker or a value label.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BarLayout {
+    /// Font size everything scales with (px).
+    pub font: f64,
+    /// The strip that holds the title and the legend.
+    pub header: [i32; 4],
+    /// One colour swatch per group, left to right.
+    pub swatches: Vec<[i32; 4]>,
+}
+
+/// The layout [`render_grouped_bar_chart`] draws `c` with.
+pub fn bar_layout(c: &BarChart) -> BarLayout {
+    let fs = (c.height as f64 / 28.0).clamp(10.0, 30.0);
+    let sub_h = if c.subtitle.is_empty() { 0.0 } else { fs * 1.1 };
+    let title_h = (fs * 2.2 + sub_h).round() as i32;
+    let row_h = (fs * 1.6).round() as i32;
+    let header = [0, 0, c.width as i32, title_h + row_h];
+    // Swatch, gap, name, wide gap; the row centred. Text width is estimated
+    // at 0.45 em a character (the embedded sans font averages about that).
+    let sw = (fs * 1.2).round() as i32;
+    let item_w = |name: &str| {
+        sw + (fs * 0.4) as i32 + (name.chars().count() as f64 * fs * 0.8 * 0.45) as i32
+    };
+    let gap = (fs * 1.5) as i32;
+    let total: i32 = c.groups.iter().map(|g| item_w(&g.name)).sum::<i32>()
+        + gap * (c.groups.len() as i32 - 1).max(0);
+    let mut x = ((c.width as i32 - total) / 2).max(0);
+    let yc = title_h + row_h / 2;
+    let half = (fs * 0.4).round() as i32;
+    let swatches = c
+        .groups
+        .iter()
+        .map(|g| {
+            let r = [x, yc - half, x + sw, yc + half];
+            x += item_w(&g.name) + gap;
+            r
+        })
+        .collect();
+    BarLayout {
+        font: fs,
+        header,
+        swatches,
+    }
+}
+
 /// Draw a grouped bar chart on any plotters backend.
 fn draw_grouped_bar_chart<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -530,11 +584,25 @@ where
                 g.values.len()
             );
         }
+        if !g.intervals.is_empty() && g.intervals.len() != n {
+            bail!(
+                "bar chart '{}': group '{}' has {} intervals for {n} categories",
+                c.title,
+                g.name,
+                g.intervals.len()
+            );
+        }
     }
+    let interval = |g: &BarGroup, i: usize| g.intervals.get(i).copied().flatten();
     let finite_vals = || {
         c.groups
             .iter()
-            .flat_map(|g| g.values.iter().flatten().copied())
+            .flat_map(|g| {
+                let ends = (0..n)
+                    .filter_map(move |i| interval(g, i))
+                    .flat_map(|(a, b)| [a, b]);
+                g.values.iter().flatten().copied().chain(ends)
+            })
             .filter(|v| v.is_finite())
     };
     let (y0, y1) = match c.y_range {
@@ -551,10 +619,52 @@ where
         }
     };
     super::register_fonts();
-    let fs = (c.height as f64 / 28.0).clamp(10.0, 30.0);
+    let lay = bar_layout(c);
+    let fs = lay.font;
+    let (head, body) = root.split_vertically(lay.header[3]);
+    let centred = |size: f64| {
+        ("sans-serif", size)
+            .into_font()
+            .color(&BLACK)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ))
+    };
+    head.draw(&Text::new(
+        c.title.clone(),
+        (c.width as i32 / 2, (fs * 1.3) as i32),
+        centred(fs * 1.2),
+    ))
+    .map_err(pe)?;
+    if !c.subtitle.is_empty() {
+        head.draw(&Text::new(
+            c.subtitle.clone(),
+            (c.width as i32 / 2, (fs * 2.6) as i32),
+            centred(fs * 0.75),
+        ))
+        .map_err(pe)?;
+    }
+    let left = ("sans-serif", fs * 0.8).into_font().color(&BLACK).pos(
+        plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Left,
+            plotters::style::text_anchor::VPos::Center,
+        ),
+    );
+    for (j, (g, r)) in c.groups.iter().zip(&lay.swatches).enumerate() {
+        let col = rgb(PALETTE[j % PALETTE.len()]);
+        head.draw(&Rectangle::new([(r[0], r[1]), (r[2], r[3])], col.filled()))
+            .map_err(pe)?;
+        let yc = (r[1] + r[3]) / 2;
+        head.draw(&Text::new(
+            g.name.clone(),
+            (r[2] + (fs * 0.4) as i32, yc),
+            left.clone(),
+        ))
+        .map_err(pe)?;
+    }
     {
-        let mut chart = ChartBuilder::on(root)
-            .caption(&c.title, ("sans-serif", fs * 1.2))
+        let mut chart = ChartBuilder::on(&body)
             .margin(fs * 0.8)
             .x_label_area_size(fs * 2.8)
             .y_label_area_size(fs * 4.0)
@@ -587,6 +697,7 @@ where
         let g = c.groups.len();
         let w = 0.8 / g as f64;
         let base = 0.0f64.clamp(y0, y1);
+        let whisker = RGBColor(40, 40, 40).stroke_width(((fs / 8.0).round() as u32).max(1));
         for (j, grp) in c.groups.iter().enumerate() {
             let col = rgb(PALETTE[j % PALETTE.len()]);
             let bars: Vec<_> = grp
@@ -600,10 +711,26 @@ where
                 let xr = xl + 0.92 * w;
                 Rectangle::new([(xl, base), (xr, v.clamp(y0, y1))], col.filled())
             });
-            let series = chart.draw_series(rects).map_err(pe)?;
-            series
-                .label(grp.name.clone())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.filled()));
+            chart.draw_series(rects).map_err(pe)?;
+            let xc = |i: usize| i as f64 - 0.4 + (j as f64 + 0.5) * w;
+            // Whiskers: the interval's span and a cap at each end.
+            let spans: Vec<_> = (0..n)
+                .filter_map(|i| interval(grp, i).map(|iv| (i, iv)))
+                .filter(|(_, (a, b))| a.is_finite() && b.is_finite())
+                .collect();
+            for &(i, (a, b)) in &spans {
+                let (a, b) = (a.clamp(y0, y1), b.clamp(y0, y1));
+                let cap = 0.2 * w;
+                for seg in [
+                    vec![(xc(i), a), (xc(i), b)],
+                    vec![(xc(i) - cap, a), (xc(i) + cap, a)],
+                    vec![(xc(i) - cap, b), (xc(i) + cap, b)],
+                ] {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(seg, whisker)))
+                        .map_err(pe)?;
+                }
+            }
             if c.value_labels {
                 let style = ("sans-serif", fs * 0.7).into_font().color(&BLACK).pos(
                     plotters::style::text_anchor::Pos::new(
@@ -611,22 +738,15 @@ where
                         plotters::style::text_anchor::VPos::Bottom,
                     ),
                 );
+                // Above the whisker's top where there is one, so they do not overlap.
+                let top = |i: usize, v: f64| interval(grp, i).map_or(v, |(_, b)| b.max(v));
                 chart
                     .draw_series(bars.iter().map(|&(i, v)| {
-                        let xc = i as f64 - 0.4 + (j as f64 + 0.5) * w;
-                        Text::new(fmt_tick(v), (xc, v.clamp(y0, y1)), style.clone())
+                        Text::new(fmt_tick(v), (xc(i), top(i, v).clamp(y0, y1)), style.clone())
                     }))
                     .map_err(pe)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(("sans-serif", fs * 0.8))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .draw()
-            .map_err(pe)?;
         root.present().map_err(pe)?;
     }
     Ok(())

@@ -91,10 +91,17 @@ fn grouped_bars_png() {
             BarGroup {
                 name: "ours".into(),
                 values: vec![Some(90.0), Some(82.0), Some(60.0), Some(35.0)],
+                intervals: vec![
+                    Some((83.0, 95.0)),
+                    Some((73.0, 88.0)),
+                    None,
+                    Some((26.0, 45.0)),
+                ],
             },
             BarGroup {
                 name: "paper".into(),
                 values: vec![Some(84.0), Some(80.0), None, Some(47.0)],
+                intervals: Vec::new(),
             },
         ],
         y_range: Some((0.0, 100.0)),
@@ -125,7 +132,76 @@ fn grouped_bars_png() {
             .count()
     };
     assert_eq!((bars(PALETTE[0]), bars(PALETTE[1])), (5, 4), "{svg}");
+    // Three whiskers of three segments each (the third bar has no interval).
+    let whiskers = svg
+        .lines()
+        .filter(|l| l.starts_with("<polyline") && l.contains("stroke=\"#282828\""))
+        .count();
+    assert_eq!(whiskers, 9, "{svg}");
     std::fs::remove_dir_all(&dir).unwrap();
+    let mut short = c.clone();
+    short.groups[0].intervals.pop();
+    assert!(render_grouped_bar_chart(&short).is_err());
+}
+
+/// The legend sits in its own strip: a group's colour appears there only in
+/// its swatch, whatever the bars' heights (here up to the top of the axis).
+#[test]
+fn bar_legend_never_covers_data() {
+    let c = BarChart {
+        title: "Table 4 — success rate".into(),
+        subtitle: "100 episodes a cell; whiskers: 95 % Wilson interval".into(),
+        categories: (2..=10).map(|n| n.to_string()).collect(),
+        groups: vec![
+            BarGroup {
+                name: "ours (policies/robust.json)".into(),
+                values: vec![Some(100.0); 9],
+                intervals: vec![Some((96.0, 100.0)); 9],
+            },
+            BarGroup {
+                name: "paper".into(),
+                values: vec![Some(99.0); 9],
+                intervals: Vec::new(),
+            },
+        ],
+        y_range: Some((0.0, 100.0)),
+        ..BarChart::default()
+    };
+    let img = render_grouped_bar_chart(&c).unwrap();
+    look("bars_full.png", &img.encode_png().unwrap());
+    let lay = bar_layout(&c);
+    let w = c.width as usize;
+    for (j, sw) in lay.swatches.iter().enumerate() {
+        let (mut inside, mut outside_in_header, mut below) = (0, 0, 0);
+        for (k, p) in img.data.chunks_exact(3).enumerate() {
+            if *p != PALETTE[j] {
+                continue;
+            }
+            let (x, y) = ((k % w) as i32, (k / w) as i32);
+            let in_sw = x >= sw[0] && x <= sw[2] && y >= sw[1] && y <= sw[3];
+            if in_sw {
+                inside += 1;
+            } else if y < lay.header[3] {
+                outside_in_header += 1;
+            } else {
+                below += 1;
+            }
+        }
+        assert!(inside > 50, "swatch {j}: {inside} px");
+        assert_eq!(
+            outside_in_header, 0,
+            "group {j}'s colour leaks into the legend strip"
+        );
+        assert!(below > 10_000, "group {j}'s bars: {below} px");
+    }
+    // Swatches do not overlap and stay inside the picture.
+    for p in lay.swatches.windows(2) {
+        assert!(p[0][2] < p[1][0], "{:?}", lay.swatches);
+    }
+    assert!(lay
+        .swatches
+        .iter()
+        .all(|s| s[0] >= 0 && s[2] <= c.width as i32));
 }
 
 #[test]

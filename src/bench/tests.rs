@@ -1,4 +1,8 @@
+use super::report::{fmt_value, stats};
+use super::setup::{drive, vmas_world_on};
 use super::*;
+use forage_sim::{RobotId, WorldConfig};
+use rand::SeedableRng;
 
 #[test]
 fn median_and_format() {

@@ -10,8 +10,11 @@
 //! - [`episode`]: the one episode runner, its seeds, traces and summaries.
 //! - [`setting`]: the settings experiments vary (robots, box size and mass, ...),
 //!   one parser and one checked setter.
+/// The [`Env`](learn::Env) trait the foraging task implements, under the path
+/// its users know (`forage_env::learn::{Env, Step}`); it lives in forage-core so
+/// this crate links no optimiser (faer).
+pub use forage_core::env as learn;
 pub use forage_fuzzy as fuzzy;
-pub use forage_learn as learn;
 pub use forage_policy as policy;
 pub use forage_sim as sim;
 

@@ -14,7 +14,7 @@
 //! - [`ppo`]: configuration, learner and rollouts (`ppo/mod.rs`), the loss
 //!   and its gradient (`ppo/loss.rs`), the checkpointable [`ppo::PpoState`]
 //!   (`ppo/state.rs`).
-//! - [`env`](mod@env): the [`Env`] trait and what a step reports.
+//! - [`env`](mod@env): the [`Env`] trait and what a step reports (from forage-core).
 //! - [`bench`](mod@bench): timings of the strategies' generations and CMA-ES checkpoints.
 //! - [`toy`]: a tiny task for tests.
 //!
@@ -26,7 +26,9 @@
 
 pub mod bench;
 pub mod cmaes;
-pub mod env;
+/// The environment interface, from forage-core (so forage-env can implement it
+/// without linking the optimisers); `forage_learn::env` keeps its old path.
+pub use forage_core::env;
 pub mod openai_es;
 pub mod pgpe;
 pub mod ppo;

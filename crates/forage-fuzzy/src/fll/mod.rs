@@ -5,15 +5,18 @@
 //! `InputVariable:`, `OutputVariable:` and `RuleBlock:` collect the properties that follow.
 //! Rules are resolved after the whole file is read, so blocks may precede variables.
 //!
-//! `read` holds the statement reader, `rule` both directions of the rule grammar and
-//! `write` the writer; this module keeps the entry points and what they share.
+//! `read` holds the statement reader, `rule` both directions of the rule grammar,
+//! `write` the writer and `num` the number spelling all three share; this module
+//! keeps the entry points and what they share.
+mod num;
 mod read;
 mod rule;
 mod write;
 
+pub use num::fmt_num;
 pub use read::parse;
 pub use rule::rule_text;
-pub use write::{fmt_num, write};
+pub use write::write;
 
 /// A FLL parse error: 1-based line and column and what was expected.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

@@ -1,5 +1,6 @@
 //! The FLL statement reader: sections, properties and terms; rules are handed to
 //! the rule grammar once every variable is known.
+use super::num::parse_num;
 use super::rule::parse_rule;
 use super::{FllError, Src, RESERVED};
 use crate::engine::{
@@ -32,24 +33,6 @@ fn parse_bool(src: Src, v: &str) -> Result<bool, FllError> {
         "false" => Ok(false),
         _ => Err(src.err(v, format!("expected 'true' or 'false', found '{v}'"))),
     }
-}
-
-/// A number as fuzzylite writes them: decimal, exponent, `nan`, `inf`, `-inf`.
-pub(super) fn parse_num(src: Src, tok: &str) -> Result<f64, FllError> {
-    // Rust's parser also accepts these spellings; restrict to what FLL tools write.
-    let ok_chars = tok
-        .chars()
-        .all(|c| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E'));
-    let special = matches!(
-        tok.to_ascii_lowercase().as_str(),
-        "nan" | "inf" | "-inf" | "+inf" | "infinity" | "-infinity" | "+infinity"
-    );
-    if ok_chars || special {
-        if let Ok(x) = tok.parse::<f64>() {
-            return Ok(x);
-        }
-    }
-    Err(src.err(tok, format!("expected a number, found '{tok}'")))
 }
 
 /// A variable or term name must be one rule token and not a grammar word.

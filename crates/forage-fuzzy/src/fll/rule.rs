@@ -2,8 +2,8 @@
 //! and the text a resolved rule is written back as.
 use std::fmt::Write as _;
 
-use super::read::parse_num;
-use super::{fmt_num, FllError, Src, RESERVED};
+use super::num::{fmt_num, parse_num};
+use super::{FllError, Src, RESERVED};
 use crate::engine::{Conclusion, Engine, Node, Rule, RuleBlock};
 use crate::ops::Hedge;
 use crate::term::Term;

@@ -1,23 +1,10 @@
 //! The FLL writer: every property spelled out, so the text parses back to an equal engine.
 use std::fmt::Write as _;
 
+use super::num::fmt_num;
 use super::rule_text;
 use crate::engine::{Defuzzifier, Engine, Variable, WeightedType};
 use crate::term::Term;
-
-/// A number the way FLL tools read it back exactly: Rust's shortest round-trip `{}`,
-/// with fuzzylite's spellings of the specials.
-pub fn fmt_num(x: f64) -> String {
-    if x.is_nan() {
-        "nan".to_string()
-    } else if x == f64::INFINITY {
-        "inf".to_string()
-    } else if x == f64::NEG_INFINITY {
-        "-inf".to_string()
-    } else {
-        format!("{x}")
-    }
-}
 
 /// The section header and the properties both variable kinds have; terms come last, after
 /// the output-only properties, so the caller writes them.

@@ -3,7 +3,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Subcommand};
 use forage_fuzzy::Engine;
 use std::io::{BufRead, BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `forage fuzzy`.
 #[derive(Args, Debug)]
@@ -60,28 +60,11 @@ pub struct PlotArgs {
     pub height: u32,
 }
 
-/// Read and parse an FLL file, naming it in errors.
-pub fn load_engine(path: &Path) -> Result<Engine> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    Engine::from_fll(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
-}
-
-/// [`load_engine`], then refuse an engine that cannot compute its outputs (no
-/// rules, an output no rule sets…), naming the file and what is missing.
-pub fn load_ready_engine(path: &Path) -> Result<Engine> {
-    let engine = load_engine(path)?;
-    engine
-        .check_ready()
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    Ok(engine)
-}
-
 /// Run `forage fuzzy`.
 pub fn run(a: FuzzyArgs) -> Result<()> {
     match a.command {
         FuzzyCommand::Eval(a) => {
-            let engine = load_ready_engine(&a.rules)?;
+            let engine = forage_fuzzy::load_ready_engine(&a.rules)?;
             if a.explain {
                 for k in 0..engine.n_rules() {
                     eprintln!("rule{}: {}", k + 1, engine.rule_text(k).unwrap_or_default());
@@ -100,7 +83,7 @@ pub fn run(a: FuzzyArgs) -> Result<()> {
             Ok(())
         }
         FuzzyCommand::Plot(a) => {
-            let engine = load_engine(&a.rules)?;
+            let engine = forage_fuzzy::load_engine(&a.rules)?;
             let files = crate::render::membership::plot_engine(&engine, &a.out, a.width, a.height)?;
             for f in files {
                 println!("{}", f.display());

@@ -70,6 +70,7 @@
 pub mod compiled;
 pub mod engine;
 pub mod fll;
+pub mod load;
 pub mod ops;
 pub mod term;
 
@@ -79,6 +80,7 @@ pub use engine::{
     Rule, RuleBlock, Scratch, Variable, WeightedType,
 };
 pub use fll::FllError;
+pub use load::{load_engine, load_ready_engine, LoadError};
 pub use ops::{Hedge, SNorm, TNorm};
 pub use term::{Term, TermKind};
 

@@ -24,8 +24,8 @@ impl Engine {
             e.check_ready().map_err(|e| err(format!("FLL text: {e}")))?;
             e
         } else {
-            forage::cli::fuzzy::load_ready_engine(Path::new(source))
-                .map_err(|e| err(format!("{e:#}")))?
+            forage_env::fuzzy::load_ready_engine(Path::new(source))
+                .map_err(|e| err(e.to_string()))?
         };
         Ok(Engine { inner })
     }

@@ -2,8 +2,10 @@
 //!
 //! The physical world, the fuzzy engine, the policy network and the optimisers are
 //! their own crates (re-exported here); this crate binds them into the foraging
-//! system: microscopic controllers and the formation (`swarm`), the MDP (`task`),
-//! experiments (`eval`), pictures (`render`) and measurements (`bench`).
+//! system: training (`train`), experiments named for their commands (`sweep`,
+//! `paper`, `compare`, `study`, `stress`, `sim_demo`), pictures (`render`) and measurements
+//! (`bench`); the controllers, the formation and the MDP (`swarm`, `task`) are
+//! forage-env's, re-exported. `cli` is the command line, which nothing else uses.
 pub use forage_fuzzy as fuzzy;
 pub use forage_learn as learn;
 pub use forage_policy as policy;

@@ -20,7 +20,7 @@ use crate::driver::MlpDriver;
 use crate::episode::{eval_seeds, run_many, Summary};
 use crate::progress::{progress, with_threads};
 use crate::render::charts::{self, BandKind, LineChart};
-use crate::render::io::RgbImage;
+use crate::render::io::{PngImage, RgbImage};
 use crate::task::foraging::Foraging;
 use crate::train::run::read_log;
 use crate::train::{train, TrainMeter, TrainOptions};

@@ -282,7 +282,7 @@ pub fn run_demo(
         ends,
     }];
     let png = out.join("sim.png");
-    fin.save_png(&png, width)?;
+    crate::render::scene::save_png(&fin, &png, width)?;
     let gif = out.join("sim.gif");
     let opts = GifOptions {
         width_px: width.min(400),

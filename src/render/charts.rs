@@ -2,7 +2,7 @@
 //! return-vs-steps comparisons (optional shaded bands and vertical markers — the paper's
 //! Figure 6) and grouped bar charts for sweeps (ours vs the paper — Tables 2–4 as pictures).
 //! Every `save`/chart function writes its PNG, and an SVG of the same name beside it, atomically.
-use super::io::{check_size, RgbImage};
+use super::io::{check_size, PngImage, RgbImage};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, KeyPointWeight, Ranged};
 use plotters::coord::Shift;

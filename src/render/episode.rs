@@ -4,29 +4,8 @@ use std::path::{Path, PathBuf};
 
 use crate::episode::Trace;
 use crate::render::anim::{save_gif, GifOptions};
-use crate::render::scene::{FormationMark, Scene};
-
-/// The scene at macro step `k` of `trace`, with the paths walked so far, the
-/// formation, its slots and the robots' start marks.
-pub fn scene_at(trace: &Trace, k: usize, label: Option<String>) -> Scene {
-    let k = k.min(trace.worlds.len().saturating_sub(1));
-    let mut scene = Scene::new(trace.worlds[k].clone());
-    let trails = trace.trails();
-    scene.trails = trails.iter().map(|t| t[..=k].to_vec()).collect();
-    scene.starts = trails.iter().filter_map(|t| t.first().copied()).collect();
-    if let Some(f) = trace.formations.get(k) {
-        scene.slots = f.slots.clone();
-        scene.formation = Some(FormationMark {
-            x: f.pose.x,
-            y: f.pose.y,
-            theta: f.pose.theta,
-            radius: f.radius,
-            alpha: f.alpha,
-        });
-    }
-    scene.label = label;
-    scene
-}
+use crate::render::scene::save_png;
+pub use forage_draw::episode::scene_at;
 
 /// Write `episode.png` (final state and paths), `snapshot_NNN.png` at
 /// `snapshots` evenly spaced steps, and `episode.gif`; returns the files written.
@@ -56,7 +35,7 @@ pub fn save_episode(
         ))
     };
     let p = dir.join("episode.png");
-    scene_at(trace, last, label(last)).save_png(&p, 700)?;
+    save_png(&scene_at(trace, last, label(last)), &p, 700)?;
     written.push(p);
     for i in 0..snapshots {
         let k = if snapshots > 1 {
@@ -65,7 +44,7 @@ pub fn save_episode(
             last
         };
         let p = dir.join(format!("snapshot_{k:03}.png"));
-        scene_at(trace, k, label(k)).save_png(&p, 400)?;
+        save_png(&scene_at(trace, k, label(k)), &p, 400)?;
         written.push(p);
     }
     if gif {

@@ -3,7 +3,7 @@
 //!
 //! The slot positions are an input (the swarm module owns the real slot layout and assignment);
 //! [`u_slots`] gives the symmetric layout for a diagram when no swarm is at hand.
-use super::io::{check_size, RgbImage};
+use super::io::{check_size, PngImage, RgbImage};
 use anyhow::{anyhow, bail, Result};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

@@ -1,61 +1,27 @@
-//! Image buffers, PNG encoding and atomic file writes shared by every picture.
+//! Image buffers (forage-draw's), PNG encoding and atomic file writes shared by every picture.
 use anyhow::{bail, Context, Result};
-use std::path::{Path, PathBuf};
 
-/// An 8-bit RGB image, row-major, top row first (what plotters' bitmap backend draws into).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct RgbImage {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width * height * 3` bytes.
-    pub data: Vec<u8>,
+pub use forage_draw::image::{check_size, RgbImage};
+
+/// PNG output of an [`RgbImage`]: here and not in forage-draw, so the Python
+/// package, which hands images over as arrays, links no PNG encoder.
+pub trait PngImage {
+    /// PNG bytes of this image.
+    fn encode_png(&self) -> Result<Vec<u8>>;
+    /// Write this image as a PNG, atomically.
+    fn save_png(&self, path: &Path) -> Result<()>;
 }
 
-impl RgbImage {
-    /// A `width × height` image filled with one colour.
-    pub fn new(width: u32, height: u32, fill: [u8; 3]) -> RgbImage {
-        let n = width as usize * height as usize;
-        let mut data = Vec::with_capacity(n * 3);
-        for _ in 0..n {
-            data.extend_from_slice(&fill);
-        }
-        RgbImage {
-            width,
-            height,
-            data,
-        }
-    }
-
-    /// The image as RGBA with full opacity (for GIF frames).
-    pub fn to_rgba(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.data.len() / 3 * 4);
-        for p in self.data.chunks_exact(3) {
-            out.extend_from_slice(&[p[0], p[1], p[2], 255]);
-        }
-        out
-    }
-
-    /// PNG bytes of this image.
-    pub fn encode_png(&self) -> Result<Vec<u8>> {
+impl PngImage for RgbImage {
+    fn encode_png(&self) -> Result<Vec<u8>> {
         encode_png(self.width, self.height, png::ColorType::Rgb, &self.data)
     }
 
-    /// Write this image as a PNG, atomically.
-    pub fn save_png(&self, path: &Path) -> Result<()> {
+    fn save_png(&self, path: &Path) -> Result<()> {
         write_atomic(path, &self.encode_png()?)
     }
 }
-
-/// Check picture dimensions up front so that a bad width is an error, not a panic deep in a backend.
-pub fn check_size(width: u32, height: u32, what: &str) -> Result<()> {
-    const MAX: u32 = 16_384;
-    if width < 16 || height < 16 || width > MAX || height > MAX {
-        bail!("{what}: picture size {width}×{height} px is outside 16..={MAX} px per side");
-    }
-    Ok(())
-}
+use std::path::{Path, PathBuf};
 
 /// Encode raw 8-bit pixels (`Rgb` or `Rgba`) as PNG.
 pub fn encode_png(width: u32, height: u32, color: png::ColorType, data: &[u8]) -> Result<Vec<u8>> {

@@ -2,7 +2,7 @@
 //! input variable with every term drawn over the range and labelled, and one stem picture
 //! per output variable with its Constant consequents.
 use super::charts::PALETTE;
-use super::io::{check_size, RgbImage};
+use super::io::{check_size, PngImage, RgbImage};
 use anyhow::{anyhow, bail, Result};
 use forage_fuzzy::{Engine, TermKind};
 use plotters::prelude::*;

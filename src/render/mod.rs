@@ -9,8 +9,9 @@ pub mod membership;
 pub mod potential;
 pub mod scene;
 
-/// DejaVu Sans, embedded so that charts need no system fonts (fontconfig) at run time.
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+/// DejaVu Sans, embedded so that charts need no system fonts (fontconfig) at
+/// run time: forage-draw's copy, which the scene captions use.
+static FONT: &[u8] = forage_draw::label::FONT;
 
 /// Register the embedded font with plotters as "sans-serif"; call before drawing text.
 pub fn register_fonts() {

@@ -17,7 +17,7 @@
 //! strip behind the box where a pushing robot belongs.
 //!
 //! The math lives in `task::potential` (the reward uses it); this module draws it.
-use super::io::{check_size, RgbImage};
+use super::io::{check_size, PngImage, RgbImage};
 use crate::task::potential;
 use anyhow::{anyhow, bail, Result};
 use std::path::Path;

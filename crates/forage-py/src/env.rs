@@ -1,7 +1,7 @@
 //! The formation-level MDP (the paper's, as `forage eval` runs it) for one env
 //! and for N envs stepped in parallel with the GIL released.
-use forage::render::episode::scene_at;
-use forage::render::scene::{render_rgb, SceneOptions};
+use forage_draw::episode::scene_at;
+use forage_draw::scene::{render_rgb, SceneOptions};
 use forage_env::episode::{next_episode_seed, Trace};
 use forage_env::task::foraging::{ACT_DIM, OBS_DIM};
 use forage_env::task::{EpisodeStats, Foraging};

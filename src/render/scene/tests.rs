@@ -1,5 +1,23 @@
 use super::*;
-use forage_sim::{BoxShot, RobotShot};
+use crate::render::io::RgbImage;
+use forage_sim::{BoxShot, RobotShot, Snapshot};
+use std::f64::consts::PI;
+
+/// The renderer's world → pixel mapping (y flips), written out to check it from outside.
+struct View {
+    scale: f64,
+    ox: f64,
+    oy: f64,
+}
+
+impl View {
+    fn px(&self, (x, y): Point) -> (f32, f32) {
+        (
+            ((x - self.ox) * self.scale) as f32,
+            ((self.oy - y) * self.scale) as f32,
+        )
+    }
+}
 
 /// A paper-like scene: 5 m arena, nest in a corner, 3 robots, one box, all overlays.
 pub(crate) fn sample_scene(t: f64) -> Scene {
@@ -198,4 +216,55 @@ fn save_png_writes_the_file() {
     let (w, _, _, _) = decode_png(&std::fs::read(&p).unwrap());
     assert_eq!(w, 300);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The caption as the root crate drew it before forage-draw (plotters' text on
+/// its bitmap backend), kept as the reference forage-draw's label must match.
+fn plotters_label(img: &mut RgbImage, text: &str, font_px: f64) {
+    use plotters::prelude::*;
+    crate::render::register_fonts();
+    let (w, h) = (img.width, img.height);
+    let root = BitMapBackend::with_buffer(&mut img.data, (w, h)).into_drawing_area();
+    let font = ("sans-serif", font_px).into_font().color(&BLACK);
+    let (tw, th) = root.estimate_text_size(text, &font).unwrap();
+    let pad = (font_px * 0.3).round() as i32;
+    let (x0, y0) = ((font_px * 0.6) as i32, (font_px * 0.6) as i32);
+    root.draw(&Rectangle::new(
+        [
+            (x0 - pad, y0 - pad),
+            (x0 + tw as i32 + pad, y0 + th as i32 + pad),
+        ],
+        WHITE.mix(0.8).filled(),
+    ))
+    .unwrap();
+    root.draw(&Text::new(text.to_string(), (x0, y0), font))
+        .unwrap();
+    root.present().unwrap();
+}
+
+#[test]
+fn label_is_plotters_label() {
+    // forage-draw draws the caption without plotters (so the Python package
+    // links none); every pixel must be what plotters drew, on a plain floor and
+    // on a busy scene, at the sizes the commands use and odd ones, with
+    // kerning pairs, digits, punctuation and a glyph-less space.
+    let mut s = sample_scene(1.2);
+    s.label = None;
+    let busy = render_rgb(&s, 320, &SceneOptions::default()).unwrap();
+    let plain = RgbImage::new(200, 90, FLOOR);
+    for base in [&busy, &plain] {
+        for text in [
+            "step 120",
+            "paper.json  step 700  t = 467 s",
+            "AVWAY To, 1.5 ×",
+            "",
+        ] {
+            for font_px in [10.0, 14.2857, 17.857142857142858, 25.0, 32.0] {
+                let (mut ours, mut theirs) = (base.clone(), base.clone());
+                draw_label(&mut ours, text, font_px);
+                plotters_label(&mut theirs, text, font_px);
+                assert!(ours == theirs, "label {text:?} at {font_px} px differs");
+            }
+        }
+    }
 }

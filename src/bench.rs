@@ -580,7 +580,7 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
     let d = crate::train::TrainOptions::default();
     let textbook = d.textbook_cma_popsize();
     let es = |o: &BenchOptions| {
-        let popsize = crate::train::TrainOptions::defaults(crate::train::Strategy::Es).popsize;
+        let popsize = crate::train::TrainOptions::defaults(crate::train::algorithm("es")).popsize;
         let mut s = OpenAiEs::new(
             x0.clone(),
             OpenAiEsOptions {
@@ -592,7 +592,7 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
         1e3 * bench_ask_tell(&mut s, o.scale(10))
     };
     let pgpe = |o: &BenchOptions| {
-        let popsize = crate::train::TrainOptions::defaults(crate::train::Strategy::Pgpe).popsize;
+        let popsize = crate::train::TrainOptions::defaults(crate::train::algorithm("pgpe")).popsize;
         let mut s = Pgpe::new(
             x0.clone(),
             PgpeOptions {
@@ -601,6 +601,16 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
             },
         )
         .expect("valid options");
+        1e3 * bench_ask_tell(&mut s, o.scale(10))
+    };
+    // SNES at its registry defaults (λ = 4 + 3 ln n), as `forage train --algo snes`.
+    let snes_d = crate::train::TrainOptions::defaults(crate::train::algorithm("snes"));
+    let snes = |o: &BenchOptions| {
+        let opts = forage_learn::SnesOptions {
+            popsize: Some(snes_d.popsize),
+            ..forage_learn::SnesOptions::default()
+        };
+        let mut s = forage_learn::Snes::new(x0.clone(), opts).expect("valid options");
         1e3 * bench_ask_tell(&mut s, o.scale(10))
     };
     let sep = |o: &BenchOptions, lambda: usize| {
@@ -633,6 +643,10 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
             format!("sep-CMA-ES generation, λ = {textbook} (4 + 3 ln n)"),
             Vec::new(),
         ),
+        (
+            format!("SNES generation, λ = {}", snes_d.popsize),
+            Vec::new(),
+        ),
     ];
     for _ in 0..reps {
         rows[0].1.push(on_threads(1, || es(opts)));
@@ -641,6 +655,7 @@ fn bench_strategies(opts: &BenchOptions) -> Section {
         rows[3].1.push(on_threads(0, || pgpe(opts)));
         rows[4].1.push(on_threads(1, || sep(opts, d.popsize)));
         rows[5].1.push(on_threads(1, || sep(opts, textbook)));
+        rows[6].1.push(on_threads(1, || snes(opts)));
     }
     Section {
         name: "strategies".to_string(),

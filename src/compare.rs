@@ -1,7 +1,9 @@
 //! CMA-ES against PPO at an equal budget of simulated macro steps (the paper's
-//! Figure 4 question): for every seed, one CMA-ES run with the paper's settings,
-//! one run of `forage train`'s default (sep-CMA-ES, λ = 8, tanh output) and
-//! one PPO run per batch size, each into its own run folder under `--out`;
+//! Figure 4 question), and any other algorithm of the registry
+//! (`forage_learn::registry`): for every seed, one run of each algorithm of
+//! `--algos` (by default the paper's CMA-ES, `forage train`'s default
+//! sep-CMA-ES, λ = 8, tanh output, and PPO, one run per batch size), each
+//! into its own run folder under `--out`;
 //! then the training curves (mean return and success rate against macro steps,
 //! mean over seeds with a min–max band) as one PNG, and a table with the final
 //! and the best policy of every run evaluated on the same held-out episodes.
@@ -18,9 +20,11 @@ use serde::Serialize;
 use crate::config::Config;
 use crate::driver::MlpDriver;
 use crate::episode::{eval_seeds, run_many, Summary};
+use crate::learn::registry::{Algorithm, Runs};
 use crate::progress::{progress, with_threads};
 use crate::render::charts::{self, BandKind, LineChart};
 use crate::render::io::RgbImage;
+use crate::render::training::Charts;
 use crate::task::foraging::Foraging;
 use crate::train::run::read_log;
 use crate::train::{train, TrainMeter, TrainOptions};
@@ -37,6 +41,10 @@ pub struct CompareOptions {
     pub budget: u64,
     /// Run seeds (one run of every algorithm per seed).
     pub seeds: Vec<u64>,
+    /// The algorithms compared, from the registry: `cmaes` runs with the
+    /// paper's settings, `sepcma` is `forage train`'s default, `ppo` one run
+    /// per batch size, any other strategy its own defaults.
+    pub algos: Vec<Algorithm>,
     /// PPO batch sizes to compare, in whole episodes per update.
     pub batches: Vec<usize>,
     /// Held-out evaluation episodes for each run's final and best policy.
@@ -49,32 +57,51 @@ pub struct CompareOptions {
     pub plot_only: bool,
 }
 
-/// One training run of the comparison.
+/// One training run of the comparison: an algorithm of the registry (with
+/// its PPO batch size).
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Algo {
-    /// CMA-ES with the paper's settings.
-    CmaEs,
-    /// `forage train`'s default strategy ([`TrainOptions::default`]).
-    Default,
-    /// PPO with this many episodes per update.
-    Ppo(usize),
+pub struct Algo {
+    /// The registry's entry.
+    pub algo: Algorithm,
+    /// PPO's episodes per update (`None` for the evolution strategies).
+    pub batch: Option<usize>,
 }
 
 impl Algo {
+    /// The runs of `algos` (PPO once per batch size), in order.
+    pub fn all(algos: &[Algorithm], batches: &[usize]) -> Vec<Algo> {
+        let mut v = Vec::new();
+        for a in algos {
+            match a.runs {
+                Runs::Ppo => v.extend(batches.iter().map(|&b| Algo {
+                    algo: *a,
+                    batch: Some(b),
+                })),
+                Runs::AskTell { .. } => v.push(Algo {
+                    algo: *a,
+                    batch: None,
+                }),
+            }
+        }
+        v
+    }
+
     /// Name in legends and tables.
     pub fn label(&self) -> String {
-        match self {
-            Algo::CmaEs => "CMA-ES (pop 8 x 3 episodes)".into(),
-            Algo::Default => "sep-CMA-ES, tanh output (the default)".into(),
-            Algo::Ppo(b) => format!("PPO, batch {b} episodes"),
+        match (self.algo.name, self.batch) {
+            (_, Some(b)) => format!("PPO, batch {b} episodes"),
+            ("cmaes", _) => "CMA-ES (pop 8 x 3 episodes)".into(),
+            ("sepcma", _) => "sep-CMA-ES, tanh output (the default)".into(),
+            (_, None) => format!("{}, its defaults", self.algo.label),
         }
     }
 
     fn dir(&self, out: &Path, seed: u64) -> PathBuf {
-        match self {
-            Algo::CmaEs => out.join(format!("cmaes-s{seed}")),
-            Algo::Default => out.join(format!("default-s{seed}")),
-            Algo::Ppo(b) => out.join(format!("ppo-b{b}-s{seed}")),
+        match (self.algo.name, self.batch) {
+            (_, Some(b)) => out.join(format!("ppo-b{b}-s{seed}")),
+            // The folder names of the comparisons made before the registry.
+            ("sepcma", _) => out.join(format!("default-s{seed}")),
+            (name, None) => out.join(format!("{name}-s{seed}")),
         }
     }
 }
@@ -151,14 +178,14 @@ fn cma_options(seed: u64, budget: u64, max_steps: usize) -> TrainOptions {
     }
 }
 
-/// `forage train`'s default for `budget` steps, exactly as `forage train
-/// --max-sim-steps BUDGET` runs it (finalists included: they are how it
-/// picks the policy it ships).
-fn default_options(seed: u64, budget: u64) -> TrainOptions {
+/// A strategy's defaults for `budget` steps, exactly as `forage train --algo
+/// NAME --max-sim-steps BUDGET` runs it (finalists included: they are how it
+/// picks the policy it ships); for sep-CMA-ES that is `forage train`'s default.
+fn default_options(algo: &Algorithm, seed: u64, budget: u64) -> TrainOptions {
     TrainOptions {
         seed,
         max_sim_steps: budget,
-        ..TrainOptions::default()
+        ..TrainOptions::defaults(algo)
     }
 }
 
@@ -196,37 +223,49 @@ fn train_one(
     let dir = algo.dir(&a.out, seed);
     // A killed comparison continues each run from its checkpoint.
     let resume = dir.join("checkpoint.json").exists();
-    match algo {
-        Algo::CmaEs => {
+    match (algo.algo.name, algo.batch) {
+        (_, Some(b)) => {
+            let opts = ppo_options(seed, b, a.budget);
+            let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
+            let pb = progress(meter.len(1), what);
+            train_ppo(
+                cfg,
+                &opts,
+                &dir,
+                resume,
+                &mut Charts(|_, row: &_, it| pb.set_position(meter.position(1, row, it))),
+            )?;
+            pb.finish_and_clear();
+        }
+        ("cmaes", None) => {
             let opts = cma_options(seed, a.budget, cfg.task.max_steps);
             if logged(&dir) >= opts.iterations {
                 return Ok(());
             }
             let pb = progress(opts.iterations as u64, what);
-            train(cfg, &opts, &dir, resume, &mut |_, it| {
-                pb.set_position(it as u64)
-            })?;
+            train(
+                cfg,
+                &opts,
+                &dir,
+                resume,
+                &mut Charts(|_, _: &_, it| pb.set_position(it as u64)),
+            )?;
             pb.finish_and_clear();
         }
-        Algo::Default => {
-            let opts = default_options(seed, a.budget);
-            if crate::train::cmaes::finished(&dir, &opts)? {
+        (_, None) => {
+            let opts = default_options(&algo.algo, seed, a.budget);
+            if crate::train::finished(&dir, &opts)? {
                 return Ok(());
             }
             let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
             let pb = progress(meter.len(1), what);
-            train(cfg, &opts, &dir, resume, &mut |row, it| {
-                pb.set_position(meter.position(1, row, it))
-            })?;
-            pb.finish_and_clear();
-        }
-        Algo::Ppo(b) => {
-            let opts = ppo_options(seed, *b, a.budget);
-            let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
-            let pb = progress(meter.len(1), what);
-            train_ppo(cfg, &opts, &dir, resume, &mut |row, it| {
-                pb.set_position(meter.position(1, row, it))
-            })?;
+            train(
+                cfg,
+                &opts,
+                &dir,
+                resume,
+                &mut Charts(|_, row: &_, it| pb.set_position(meter.position(1, row, it))),
+            )?;
             pb.finish_and_clear();
         }
     }
@@ -254,7 +293,7 @@ fn result_of(
     }
     let seeds = eval_seeds(1, a.eval_episodes);
     let eval = |f: &str| -> anyhow::Result<Summary> {
-        // Before its first validation a CMA-ES run has no best.json yet.
+        // Before its first validation an evolution strategy's run has no best.json yet.
         let f = if dir.join(f).exists() { f } else { "mean.json" };
         let d = MlpDriver::load(&dir.join(f))?; // the error names the file
         Ok(Summary::of(&run_many(template, &d, &seeds)))
@@ -294,8 +333,10 @@ pub fn run_compare(a: &CompareOptions) -> anyhow::Result<String> {
     }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create `{}`", a.out.display()))?;
-    let mut algos = vec![Algo::CmaEs, Algo::Default];
-    algos.extend(a.batches.iter().map(|&b| Algo::Ppo(b)));
+    if a.algos.is_empty() {
+        anyhow::bail!("--algos: name at least one algorithm");
+    }
+    let algos = Algo::all(&a.algos, &a.batches);
     let n = algos.len() * a.seeds.len();
     with_threads(a.threads, || -> anyhow::Result<String> {
         if !a.plot_only {

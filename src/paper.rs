@@ -189,10 +189,10 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
                 *sessions,
                 &dir,
                 true,
-                &mut |k, row, it| {
+                &mut crate::render::training::Charts(|k, row: &crate::train::LogRow, it| {
                     pb.set_position(meter.position(k, row, it));
                     pb.set_message(format!("success {:.0} %", 100.0 * row.success_rate));
-                },
+                }),
             )?;
             pb.finish_and_clear();
             let p = dir.join("best.json");

@@ -96,17 +96,17 @@ fn resume_gives_the_same_next_update_as_not_stopping() {
     let cfg = short_config(40);
     let (straight, stopped, again_dir) = (tmp("straight"), tmp("stopped"), tmp("again"));
     let full = on_threads(2, || {
-        train_ppo(&cfg, &tiny_options(3), &straight, false, &mut |_, _| {})
+        train_ppo(&cfg, &tiny_options(3), &straight, false, &mut |_: &_, _| {})
     })
     .unwrap();
     let first = on_threads(2, || {
-        train_ppo(&cfg, &tiny_options(2), &stopped, false, &mut |_, _| {})
+        train_ppo(&cfg, &tiny_options(2), &stopped, false, &mut |_: &_, _| {})
     })
     .unwrap();
     assert_eq!(rows(&first), rows(&full[..2]));
     // The resumed update runs on another thread count.
     let resumed = on_threads(1, || {
-        train_ppo(&cfg, &tiny_options(3), &stopped, true, &mut |_, _| {})
+        train_ppo(&cfg, &tiny_options(3), &stopped, true, &mut |_: &_, _| {})
     })
     .unwrap();
     assert_eq!(rows(&resumed), rows(&full));
@@ -125,7 +125,13 @@ fn resume_gives_the_same_next_update_as_not_stopping() {
     // The update did change the policy (the comparison can fail).
     let p3 = PolicyFile::load(stopped.join("mean.json")).unwrap();
     let again = on_threads(2, || {
-        train_ppo(&cfg, &tiny_options(2), &again_dir, false, &mut |_, _| {})
+        train_ppo(
+            &cfg,
+            &tiny_options(2),
+            &again_dir,
+            false,
+            &mut |_: &_, _| {},
+        )
     })
     .unwrap();
     assert_eq!(rows(&again), rows(&first));
@@ -134,7 +140,7 @@ fn resume_gives_the_same_next_update_as_not_stopping() {
     // Changed options refuse to resume, naming the folder.
     let mut other = tiny_options(4);
     other.ppo.episodes_per_update = 5;
-    let err = train_ppo(&cfg, &other, &stopped, true, &mut |_, _| {}).unwrap_err();
+    let err = train_ppo(&cfg, &other, &stopped, true, &mut |_: &_, _| {}).unwrap_err();
     assert!(format!("{err:#}").contains("different options"), "{err:#}");
     for d in [straight, stopped, again_dir] {
         let _ = std::fs::remove_dir_all(d);
@@ -147,7 +153,7 @@ fn a_ppo_policy_runs_in_forage_eval() {
     let dir = tmp("eval");
     let mut opts = tiny_options(2);
     opts.ppo.seed = 4;
-    train_ppo(&cfg, &opts, &dir, false, &mut |_, _| {}).unwrap();
+    train_ppo(&cfg, &opts, &dir, false, &mut |_: &_, _| {}).unwrap();
     for f in [
         "config.toml",
         "train.json",

@@ -14,7 +14,7 @@ fn tiny() -> (Config, TrainOptions) {
     let o = TrainOptions {
         iterations: 3,
         seed: 5,
-        cma: forage::train::cmaes::Covariance::Full,
+        cma: forage::train::Covariance::Full,
         popsize: 4,
         sigma0: 0.1,
         episodes: 2,
@@ -39,7 +39,7 @@ fn run(dir: &Path, c: &Config, o: &TrainOptions, resume: bool, threads: usize) -
         .num_threads(threads)
         .build()
         .unwrap();
-    pool.install(|| train(c, o, dir, resume, &mut |_, _| {}).unwrap())
+    pool.install(|| train(c, o, dir, resume, &mut |_: &_, _| {}).unwrap())
 }
 
 fn params(p: &Path) -> Vec<f64> {
@@ -119,7 +119,7 @@ fn resume_and_thread_count_give_the_same_run() {
             .build()
             .unwrap()
             .install(|| {
-                train(&c, &o, &b, false, &mut |_, it| {
+                train(&c, &o, &b, false, &mut |_: &_, it| {
                     assert!(it < 1, "killed after iteration {it}");
                 })
             })
@@ -184,7 +184,7 @@ fn resume_and_thread_count_give_the_same_run() {
         .build()
         .unwrap();
     let e = pool
-        .install(|| train(&other, &o, &a, true, &mut |_, _| {}))
+        .install(|| train(&other, &o, &a, true, &mut |_: &_, _| {}))
         .unwrap_err();
     assert!(e.to_string().contains("config differs"), "{e}");
     let _ = std::fs::remove_dir_all(&tmp);
@@ -202,7 +202,7 @@ fn sessions_ship_the_best_and_resume_session_by_session() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| train_sessions(&c, &o, k, dir, resume, &mut |_, _, _| {}).unwrap())
+            .install(|| train_sessions(&c, &o, k, dir, resume, &mut |_: &_, _| {}).unwrap())
     };
     let out = go(&a, 3, false, 1);
     assert_eq!(out.scores.len(), 3);
@@ -253,7 +253,7 @@ fn sessions_ship_the_best_and_resume_session_by_session() {
         csv
     );
     // Zero sessions is a clear error.
-    let e = train_sessions(&c, &o, 0, &tmp.join("z"), false, &mut |_, _, _| {}).unwrap_err();
+    let e = train_sessions(&c, &o, 0, &tmp.join("z"), false, &mut |_: &_, _| {}).unwrap_err();
     assert!(e.to_string().contains("at least one"), "{e}");
     let _ = std::fs::remove_dir_all(&tmp);
 }

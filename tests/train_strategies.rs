@@ -1,5 +1,5 @@
-//! The evolution strategies of issue #17 (OpenAI-ES, PGPE, sep-CMA-ES) in the
-//! training loop: a killed run (a panic in-process, or `kill -9` of the
+//! The evolution strategies of issue #17 (OpenAI-ES, PGPE, sep-CMA-ES) and
+//! SNES (issue #32) in the training loop: a killed run (a panic in-process, or `kill -9` of the
 //! binary) resumes to the same policy, whatever the thread count, with each
 //! variance-control option.
 mod common;
@@ -9,10 +9,9 @@ use std::process::{Command, Stdio};
 
 use forage::config::Config;
 use forage::policy::PolicyFile;
-use forage::train::cmaes::Covariance;
-use forage::train::{train, LogRow, Strategy, TrainOptions};
+use forage::train::{algorithm, train, Covariance, LogRow, TrainOptions};
 
-fn tiny(algo: Strategy) -> (Config, TrainOptions) {
+fn tiny(algo: &str) -> (Config, TrainOptions) {
     let mut c = Config::default();
     c.task.max_steps = 12;
     let o = TrainOptions {
@@ -27,7 +26,7 @@ fn tiny(algo: Strategy) -> (Config, TrainOptions) {
         finalists: 2,
         final_episodes: 3,
         keep_checkpoints: true,
-        ..TrainOptions::defaults(algo)
+        ..TrainOptions::defaults(algorithm(algo))
     };
     (c, o)
 }
@@ -49,12 +48,12 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
     let tmp = std::env::temp_dir().join(format!("forage-strategies-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let variants: Vec<(&str, TrainOptions)> = vec![
-        ("es", tiny(Strategy::Es).1),
+        ("es", tiny("es").1),
         (
             "es-own-episodes",
             TrainOptions {
                 crn: false,
-                ..tiny(Strategy::Es).1
+                ..tiny("es").1
             },
         ),
         (
@@ -63,7 +62,7 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
                 crn: false,
                 pair_episodes: false,
                 reevaluate: true,
-                ..tiny(Strategy::Pgpe).1
+                ..tiny("pgpe").1
             },
         ),
         (
@@ -72,7 +71,7 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
                 cma: Covariance::Sep,
                 reevaluate: true,
                 output_activation: forage::policy::Activation::Linear,
-                ..tiny(Strategy::Cmaes).1
+                ..tiny("sepcma").1
             },
         ),
         (
@@ -80,25 +79,34 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
             TrainOptions {
                 cma: Covariance::Sep,
                 output_activation: forage::policy::Activation::Tanh,
-                ..tiny(Strategy::Cmaes).1
+                ..tiny("sepcma").1
             },
         ),
+        // SNES (issue #32): not mirrored, each candidate on episodes of its own.
+        (
+            "snes-own-episodes",
+            TrainOptions {
+                crn: false,
+                ..tiny("snes").1
+            },
+        ),
+        ("snes", tiny("snes").1),
     ];
-    let c = tiny(Strategy::Es).0;
+    let c = tiny("es").0;
     let mut means = Vec::new();
     for (name, o) in &variants {
         let (a, b) = (tmp.join(name).join("a"), tmp.join(name).join("b"));
-        let la = run_on(1, || train(&c, o, &a, false, &mut |_, _| {}).unwrap());
+        let la = run_on(1, || train(&c, o, &a, false, &mut |_: &_, _| {}).unwrap());
         let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             run_on(2, || {
-                train(&c, o, &b, false, &mut |_, it| {
+                train(&c, o, &b, false, &mut |_: &_, it| {
                     assert!(it < 3, "killed after iteration {it}");
                 })
                 .unwrap()
             })
         }));
         assert!(killed.is_err(), "{name}");
-        let lb = run_on(2, || train(&c, o, &b, true, &mut |_, _| {}).unwrap());
+        let lb = run_on(2, || train(&c, o, &b, true, &mut |_: &_, _| {}).unwrap());
         assert_eq!(la.len(), 4, "{name}");
         assert_eq!(strip_wall(&la), strip_wall(&lb), "{name}");
         for f in ["best.json", "mean.json"] {
@@ -187,7 +195,7 @@ fn kill_9_then_resume_ends_with_the_same_policy() {
     let bin = env!("CARGO_BIN_EXE_forage");
     let tmp = std::env::temp_dir().join(format!("forage-kill9-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
-    for algo in ["es", "pgpe", "sepcma"] {
+    for algo in ["es", "pgpe", "sepcma", "snes"] {
         let (a, b) = (tmp.join(algo).join("a"), tmp.join(algo).join("b"));
         let ok = Command::new(bin)
             .args(cli_args(algo, &a, "1"))

@@ -63,12 +63,12 @@ fn two_and_three_ranks_ship_the_one_process_bytes_and_resume_on_one() {
     let _ = std::fs::remove_dir_all(&tmp);
     let (c, o) = tiny();
     let solo = tmp.join("solo");
-    let log1 = train(&c, &o, &solo, false, &mut |_, _| {}).unwrap();
+    let log1 = train(&c, &o, &solo, false, &mut |_: &_, _| {}).unwrap();
     assert_eq!(log1.len(), 4);
     for p in [2, 3] {
         let dir = tmp.join(format!("p{p}"));
         let logs = on_ranks(p, |t| {
-            train_on(t, &c, &o, &dir, false, &mut |_, _| {}).unwrap()
+            train_on(t, &c, &o, &dir, false, &mut |_: &_, _| {}).unwrap()
         });
         for (r, l) in logs.into_iter().enumerate() {
             // Every rank holds the same run, not only rank 0.
@@ -89,12 +89,12 @@ fn two_and_three_ranks_ship_the_one_process_bytes_and_resume_on_one() {
     // rank 0 wrote the checkpoint), resumed on one process: the same bytes.
     let cut = tmp.join("cut");
     let killed = on_ranks(3, |t| {
-        train_on(t, &c, &o, &cut, false, &mut |_, it| {
+        train_on(t, &c, &o, &cut, false, &mut |_: &_, it| {
             assert!(it < 2, "killed after iteration {it}");
         })
     });
     assert!(killed.iter().all(|r| r.is_err()), "every rank was killed");
-    let resumed = train(&c, &o, &cut, true, &mut |_, _| {}).unwrap();
+    let resumed = train(&c, &o, &cut, true, &mut |_: &_, _| {}).unwrap();
     assert_eq!(strip_wall(&resumed), strip_wall(&log1));
     for f in SHIPPED {
         assert!(
@@ -112,9 +112,9 @@ fn sessions_on_two_ranks_select_the_one_process_winner() {
     let (c, mut o) = tiny();
     o.iterations = 2;
     let (solo, two) = (tmp.join("solo"), tmp.join("two"));
-    let want = train_sessions(&c, &o, 2, &solo, false, &mut |_, _, _| {}).unwrap();
+    let want = train_sessions(&c, &o, 2, &solo, false, &mut |_: &_, _| {}).unwrap();
     let got = on_ranks(2, |t| {
-        train_sessions_on(t, &c, &o, 2, &two, false, &mut |_, _, _| {}).unwrap()
+        train_sessions_on(t, &c, &o, 2, &two, false, &mut |_: &_, _| {}).unwrap()
     });
     for g in got {
         assert_eq!(g.unwrap(), want);
@@ -138,7 +138,7 @@ fn ranks_that_train_different_runs_stop_with_an_error() {
             seed: o.seed + t.rank() as u64,
             ..o.clone()
         };
-        train_on(t, &c, &o, &dir, false, &mut |_, _| {})
+        train_on(t, &c, &o, &dir, false, &mut |_: &_, _| {})
             .unwrap_err()
             .to_string()
     });

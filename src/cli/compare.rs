@@ -1,5 +1,5 @@
-//! `forage compare`: CMA-ES (the paper's and the default) against PPO at an
-//! equal budget of simulated steps.
+//! `forage compare`: CMA-ES (the paper's and the default) against PPO, or any
+//! algorithms of the registry, at an equal budget of simulated steps.
 use std::path::PathBuf;
 
 use clap::Args;
@@ -21,6 +21,16 @@ pub struct CompareArgs {
     /// Run seeds (one run of every algorithm per seed).
     #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     pub seeds: Vec<u64>,
+    /// Algorithms to compare (any of `forage train --algo`): cmaes runs with
+    /// the paper's settings, sepcma is `forage train`'s default, ppo one run
+    /// per --batches, any other its own defaults.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "cmaes,sepcma,ppo"
+    )]
+    pub algos: Vec<crate::learn::Algorithm>,
     /// PPO batch sizes to compare, in whole episodes per update.
     #[arg(long, value_delimiter = ',', default_value = "3,12,48")]
     pub batches: Vec<usize>,
@@ -46,6 +56,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<()> {
         out: a.out,
         budget: a.budget,
         seeds: a.seeds,
+        algos: a.algos,
         batches: a.batches,
         eval_episodes: a.eval_episodes,
         png: a.png,

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::progress::with_threads;
+use crate::render::training::Charts;
 use crate::train::sessions::select_sessions;
 use crate::train::team::with_team;
 
@@ -22,7 +23,9 @@ pub struct SelectArgs {
 pub fn run(a: SelectArgs) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
     with_team(|team| {
-        let outcome = with_threads(a.threads, || select_sessions(team, &a.run_dir))??;
+        let outcome = with_threads(a.threads, || {
+            select_sessions(team, &a.run_dir, &mut Charts(|_, _: &_, _| {}))
+        })??;
         if team.is_root() {
             print(&a, &outcome, t0)?;
         }
@@ -36,9 +39,8 @@ fn print(
     outcome: &crate::train::sessions::SessionsOutcome,
     t0: std::time::Instant,
 ) -> anyhow::Result<()> {
-    let episodes =
-        crate::train::cmaes::read_options(&crate::train::sessions::session_dir(&a.run_dir, 1))?
-            .final_episodes;
+    let episodes = crate::train::read_options(&crate::train::sessions::session_dir(&a.run_dir, 1))?
+        .final_episodes;
     println!("run folder      {}", a.run_dir.display());
     super::train::print_outcome(&a.run_dir, outcome, episodes);
     println!("selection       {:.1} s wall", t0.elapsed().as_secs_f64());

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use clap::{Args, Parser};
 
-use super::train::{es_options, Algo, TrainArgs};
+use super::train::{es_options, TrainArgs};
 use crate::episode::eval_seeds;
 use crate::progress::with_threads;
 use crate::study::{outcome, plot, table, StudyRun};
 use crate::task::foraging::Foraging;
-use crate::train::cmaes::finished;
+use crate::train::finished;
 
 /// Arguments of `forage study`.
 #[derive(Args, Debug, Clone)]
@@ -149,7 +149,7 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
                     anyhow::anyhow!("--variant `{name}`: {}", e.render().to_string().trim())
                 })?
                 .train;
-            if t.algo == Algo::Ppo {
+            if !t.algo.is_ask_tell() {
                 bail!("--variant `{name}`: a study compares evolution strategies; PPO is `forage compare`'s");
             }
             if seed == a.seeds[0] {

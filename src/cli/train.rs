@@ -1,52 +1,31 @@
-//! `forage train`: learn a formation policy with CMA-ES (the paper's method),
-//! sep-CMA-ES, OpenAI-ES, PGPE or PPO.
+//! `forage train`: learn a formation policy with any algorithm of
+//! `forage_learn`'s registry (the paper's CMA-ES, sep-CMA-ES, OpenAI-ES,
+//! PGPE, SNES, PPO); its progress bar and charts come through the run's
+//! [`Observer`](crate::train::Observer).
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 
 use super::common::SettingArgs;
+use crate::learn::registry::{Algorithm, Params, Runs};
 use crate::progress::{with_threads, RunProgress};
-use crate::train::cmaes::Covariance;
+use crate::render::training::Charts;
 use crate::train::sessions::{
     session_dir, train_session, train_sessions_on, SessionsOutcome, PAPER_SESSIONS,
 };
 use crate::train::team::{with_team, Team};
 use crate::train::{
-    EsParams, PpoTrainOptions, Strategy, TrainMeter, TrainOptions, DEFAULT_ITERATIONS,
-    UNLIMITED_ITERATIONS,
+    Covariance, PpoTrainOptions, TrainMeter, TrainOptions, DEFAULT_ITERATIONS, UNLIMITED_ITERATIONS,
 };
 
-/// The CMA-ES defaults, the one place they are written (`TrainOptions::default`).
+/// The defaults of the run, the one place they are written (`TrainOptions::default`).
 fn cma() -> TrainOptions {
     TrainOptions::default()
-}
-
-/// The OpenAI-ES / PGPE defaults (`EsParams::default`, from forage-learn).
-fn es() -> EsParams {
-    EsParams::default()
 }
 
 /// The PPO defaults, the one place they are written (`PpoTrainOptions::default`).
 fn ppo() -> PpoTrainOptions {
     PpoTrainOptions::default()
-}
-
-/// The training algorithms.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Algo {
-    /// CMA-ES with the full covariance, the paper's method (--preset paper
-    /// for its settings; --cma sep = sepcma).
-    #[value(alias = "cma-es")]
-    Cmaes,
-    /// sep-CMA-ES (diagonal covariance), the default: λ = 8, chosen by the
-    /// 10-seed study of docs/TRAINING.md (the textbook 4 + 3 ln n is 29).
-    Sepcma,
-    /// OpenAI-ES (Salimans et al. 2017): mirrored, centred ranks, Adam, weight decay.
-    Es,
-    /// PGPE with the ClipUp optimiser (Toklu et al. 2020).
-    Pgpe,
-    /// PPO, the comparison (docs/PPO.md).
-    Ppo,
 }
 
 /// Named settings.
@@ -96,14 +75,16 @@ pub struct TrainArgs {
     #[arg(long, value_enum)]
     pub cma: Option<Covariance>,
     /// Population size λ. Default: 8 (sepcma, cmaes), 200 (es, pgpe; even:
-    /// mirrored pairs).
+    /// mirrored pairs), 4 + 3 ln n (snes: 29 at the paper's network).
     #[arg(long)]
     pub popsize: Option<usize>,
     /// Initial step size: CMA-ES's σ₀, OpenAI-ES's fixed σ, PGPE's initial
-    /// standard deviation per parameter. Default: 0.1 (cmaes, sepcma), 0.02 (es, pgpe).
+    /// standard deviation per parameter (SNES's too). Default: 0.1 (cmaes,
+    /// sepcma, snes), 0.02 (es, pgpe).
     #[arg(long)]
     pub sigma0: Option<f64>,
-    /// Episodes per candidate per iteration. Default: 3 (cmaes, sepcma), 1 (es, pgpe).
+    /// Episodes per candidate per iteration. Default: 3 (cmaes, sepcma,
+    /// snes), 1 (es, pgpe).
     #[arg(long)]
     pub episodes: Option<usize>,
     /// Variance control: give each candidate episodes of its own instead of
@@ -186,41 +167,21 @@ pub struct TrainArgs {
     /// state either way. (PPO's one small checkpoint is always kept.)
     #[arg(long)]
     pub keep_checkpoints: bool,
-    /// Training algorithm. --cma is CMA-ES only; --popsize, --sigma0,
-    /// --episodes and the variance-control flags apply to the evolution
-    /// strategies (not PPO); flags marked ES / PGPE / PPO are theirs only.
-    #[arg(long, value_enum, default_value_t = Algo::Sepcma)]
-    pub algo: Algo,
+    /// Training algorithm (the registry, `forage_learn::registry`). --cma is
+    /// CMA-ES only; --popsize, --sigma0, --episodes and the variance-control
+    /// flags apply to the evolution strategies (not PPO); flags marked ES /
+    /// PGPE / SNES / PPO are theirs only.
+    #[arg(long, value_enum, default_value = "sepcma")]
+    pub algo: Algorithm,
     /// ES and PPO: Adam's learning rate. Default: 0.01 (es), 3e-4 (ppo).
     #[arg(long)]
     pub lr: Option<f64>,
+    /// The strategies' own flags, each default read from its options
+    /// struct in forage-learn (boxed like the PPO ones).
     #[command(flatten)]
-    pub es: Box<EsArgs>,
+    pub es: Box<Params>,
     #[command(flatten)]
     pub ppo: Box<PpoArgs>,
-}
-
-/// The OpenAI-ES and PGPE flags (boxed like the PPO ones).
-#[derive(Args, Debug)]
-pub struct EsArgs {
-    /// ES: L2 weight decay on the mean.
-    #[arg(long, default_value_t = es().weight_decay)]
-    pub weight_decay: f64,
-    /// PGPE: ClipUp's maximum speed (the norm of one step of the mean).
-    #[arg(long, default_value_t = es().max_speed)]
-    pub max_speed: f64,
-    /// PGPE: ClipUp's step size (default: --max-speed / 2).
-    #[arg(long)]
-    pub center_lr: Option<f64>,
-    /// PGPE: ClipUp's momentum.
-    #[arg(long, default_value_t = es().momentum)]
-    pub momentum: f64,
-    /// PGPE: learning rate of the standard deviations.
-    #[arg(long, default_value_t = es().stdev_lr)]
-    pub stdev_lr: f64,
-    /// PGPE: largest relative change of a standard deviation per generation.
-    #[arg(long, default_value_t = es().stdev_max_change)]
-    pub stdev_max_change: f64,
 }
 
 /// The PPO flags of `forage train --algo ppo` (boxed: they would make every
@@ -249,7 +210,7 @@ pub struct PpoArgs {
 
 /// Run `forage train`.
 pub fn run(a: TrainArgs) -> anyhow::Result<()> {
-    if a.algo == Algo::Ppo {
+    if let Runs::Ppo = a.algo.runs {
         return run_ppo(a);
     }
     let cfg = a.setting.training_config()?;
@@ -285,7 +246,7 @@ fn run_es(
             sessions,
             &a.out,
             a.resume,
-            &mut |k, row, it| {
+            &mut Charts(|k, row: &_, it| {
                 pb.set(
                     meter.position(k, row, it),
                     format!(
@@ -293,7 +254,7 @@ fn run_es(
                         progress_text(row.mean_reward, row.max_reward, row.success_rate)
                     ),
                 );
-            },
+            }),
         )
     })??;
     pb.finish();
@@ -321,12 +282,12 @@ fn print_limits(cfg: &crate::config::Config, opts: &TrainOptions, sessions: usiz
     let each = if sessions > 1 { " per session" } else { "" };
     println!(
         "trained         {}, λ = {}, {} output, {} engine",
-        opts.algo.label(opts.cma),
+        opts.label(),
         opts.popsize,
         opts.output_activation.name(),
         cfg.world.physics.engine.name()
     );
-    if opts.max_sim_steps > 0 && crate::train::cmaes::budget_only(opts.iterations) {
+    if opts.max_sim_steps > 0 && crate::train::run::budget_only(opts.iterations) {
         println!("budget          {} macro steps{each}", opts.max_sim_steps);
     } else if opts.max_sim_steps > 0 {
         println!(
@@ -431,12 +392,12 @@ fn run_one_session(
             k,
             &a.out,
             a.resume,
-            &mut |_, row, it| {
+            &mut Charts(|_, row: &_, it| {
                 pb.set(
                     meter.position(1, row, it),
                     progress_text(row.mean_reward, row.max_reward, row.success_rate),
                 );
-            },
+            }),
         )
     })??;
     pb.finish();
@@ -459,15 +420,13 @@ fn run_one_session(
 /// The evolution strategy's options from the flags: the algorithm's
 /// defaults (`TrainOptions::defaults`), then what the flags override.
 pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
-    let strategy = match a.algo {
-        Algo::Cmaes | Algo::Sepcma => Strategy::Cmaes,
-        Algo::Es => Strategy::Es,
-        Algo::Pgpe => Strategy::Pgpe,
-        Algo::Ppo => unreachable!("PPO has options of its own"),
-    };
+    let algo = &a.algo;
+    if !algo.is_ask_tell() {
+        anyhow::bail!("--algo {}: not an evolution strategy", algo.name);
+    }
     let paper = a.preset == Some(Preset::Paper);
     if paper {
-        if a.algo != Algo::Cmaes {
+        if algo.name != "cmaes" {
             anyhow::bail!("--preset paper is the paper's CMA-ES: use it with --algo cmaes");
         }
         if a.popsize.is_some()
@@ -482,18 +441,18 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
             );
         }
     }
-    if a.algo != Algo::Cmaes && a.cma.is_some() {
+    if algo.name != "cmaes" && a.cma.is_some() {
         anyhow::bail!(
             "--cma is CMA-ES's covariance: use --algo cmaes --cma sep (or --algo sepcma)"
         );
     }
-    if a.lr.is_some() && a.algo != Algo::Es {
+    if a.lr.is_some() && algo.name != "es" {
         anyhow::bail!("--lr is the learning rate of --algo es and --algo ppo");
     }
     let d = if paper {
         TrainOptions::paper()
     } else {
-        TrainOptions::defaults(strategy)
+        TrainOptions::defaults(algo)
     };
     let max_sim_steps = a.max_sim_steps.unwrap_or(d.max_sim_steps);
     let iterations = match a.iterations {
@@ -502,24 +461,14 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
         None if max_sim_steps > 0 => UNLIMITED_ITERATIONS,
         None => DEFAULT_ITERATIONS,
     };
+    let mut es = (*a.es).clone();
+    es.es.learning_rate = a.lr.unwrap_or(d.es.es.learning_rate);
     let mut o = TrainOptions {
         iterations,
         seed: a.seed,
-        cma: match a.algo {
-            Algo::Sepcma => Covariance::Sep,
-            Algo::Cmaes => a.cma.unwrap_or(Covariance::Full),
-            _ => d.cma,
-        },
+        cma: a.cma.unwrap_or(d.cma),
         sigma0: a.sigma0.unwrap_or(d.sigma0),
-        es: EsParams {
-            learning_rate: a.lr.unwrap_or(d.es.learning_rate),
-            weight_decay: a.es.weight_decay,
-            max_speed: a.es.max_speed,
-            center_lr: a.es.center_lr,
-            momentum: a.es.momentum,
-            stdev_lr: a.es.stdev_lr,
-            stdev_max_change: a.es.stdev_max_change,
-        },
+        es,
         episodes: a.episodes.unwrap_or(d.episodes),
         crn: !a.no_crn,
         pair_episodes: !a.no_pair_episodes,
@@ -540,7 +489,14 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
         keep_checkpoints: a.keep_checkpoints,
         ..d
     };
-    o.popsize = a.popsize.unwrap_or(d.popsize);
+    // A population that scales with the network (SNES's) is the one of the
+    // network these flags train, not the paper's.
+    let n = crate::policy::Mlp::count_params(&o.sizes());
+    o.popsize = match (a.popsize, paper) {
+        (Some(p), _) => p,
+        (None, true) => d.popsize,
+        (None, false) => algo.defaults(n).map_or(d.popsize, |x| x.popsize),
+    };
     Ok(o)
 }
 
@@ -595,12 +551,18 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
     let pb = RunProgress::new(meter.len(1), "train ppo", a.progress_every);
     let t0 = std::time::Instant::now();
     let log = with_threads(a.threads, || {
-        train_ppo(&cfg, &opts, &a.out, a.resume, &mut |row, it| {
-            pb.set(
-                meter.position(1, row, it),
-                progress_text(row.mean_reward, row.max_reward, row.success_rate),
-            );
-        })
+        train_ppo(
+            &cfg,
+            &opts,
+            &a.out,
+            a.resume,
+            &mut Charts(|_, row: &_, it| {
+                pb.set(
+                    meter.position(1, row, it),
+                    progress_text(row.mean_reward, row.max_reward, row.success_rate),
+                );
+            }),
+        )
     })??;
     pb.finish();
     println!("run folder      {}", a.out.display());
@@ -687,6 +649,21 @@ mod tests {
         .is_err());
         let es = options(&["--algo", "es"]).unwrap();
         assert_eq!((es.popsize, es.cma), (200, Covariance::Full));
+        // SNES: the textbook population of the network trained.
+        let snes = options(&["--algo", "snes"]).unwrap();
+        assert_eq!((snes.popsize, snes.episodes, snes.sigma0), (29, 3, 0.1));
+        assert_eq!(snes.label(), "snes");
+        // 6-8-3: 83 parameters, 4 + ⌊3 ln 83⌋ = 17.
+        assert_eq!(
+            options(&["--algo", "snes", "--hidden", "8"])
+                .unwrap()
+                .popsize,
+            17
+        );
+        // Every ask/tell entry of the registry is a --algo value.
+        for algo in crate::learn::registry::ask_tell() {
+            assert_eq!(options(&["--algo", algo.name]).unwrap().label(), algo.label);
+        }
     }
 
     #[test]

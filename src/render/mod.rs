@@ -8,6 +8,7 @@ pub mod io;
 pub mod membership;
 pub mod potential;
 pub mod scene;
+pub mod training;
 
 /// DejaVu Sans, embedded so that charts need no system fonts (fontconfig) at run time.
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");

@@ -1,5 +1,5 @@
 //! `forage train --algo ppo`: the PPO run folder, the update loop, checkpoints
-//! and resume — the same layout as CMA-ES's (`cmaes.rs`): `config.toml`,
+//! and resume — the same layout as the evolution strategies' (`es_loop.rs`): `config.toml`,
 //! `train.json`, `log.csv`, `checkpoint.json`, `best.json`, `mean.json`,
 //! `curve.png`.
 //!
@@ -21,6 +21,7 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 
+use super::observer::{Curve, Observer};
 use super::run::{
     check_resumable, mean_or, null_as_nan, wall_seconds, write_csv, write_log, LogRow, RunDir,
     GIT_COMMIT,
@@ -32,7 +33,6 @@ use crate::episode::{episode_seed, run_many, SeedDomain};
 use crate::learn::ppo::{Ppo, PpoConfig, PpoState, UpdateStats};
 use crate::learn::{Env, Step};
 use crate::policy::{write_atomic, PolicyFile};
-use crate::render::charts;
 use crate::task::foraging::Foraging;
 
 /// PPO training options (stored in the run folder as `train.json`).
@@ -181,9 +181,6 @@ impl Env for FreshForaging {
     }
 }
 
-/// Called after every update with the new log row and the update number.
-pub type OnUpdate<'a> = &'a mut dyn FnMut(&LogRow, usize);
-
 /// Mean of some values (NaN when there are none: no episode ended).
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     mean_or(v, f64::NAN)
@@ -261,7 +258,7 @@ pub fn train_ppo(
     opts: &PpoTrainOptions,
     out: &Path,
     resume: bool,
-    on_update: OnUpdate,
+    obs: &mut dyn Observer,
 ) -> anyhow::Result<Vec<LogRow>> {
     opts.check()?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
@@ -366,13 +363,16 @@ pub fn train_ppo(
         write_atomic(&ckpt_path, serde_json::to_string(&ck)?.as_bytes())?;
         policy_file(&ppo, cfg, opts, it, row.mean_reward).save(out.join("mean.json"))?;
         write_logs(out, &ck.log, &ck.diag)?;
-        on_update(&row, it);
+        obs.iteration(1, &row, it);
     }
     if !out.join("best.json").exists() {
         // Validation never ran (too few updates): the latest policy is the best known.
         policy_file(&ppo, cfg, opts, ck.updates_done, f64::NAN).save(out.join("best.json"))?;
     }
-    draw_curve(out, &ck.log)?;
+    let c = curve(out, &ck.log);
+    if !c.points.is_empty() {
+        obs.curve(&c)?;
+    }
     Ok(ck.log)
 }
 
@@ -387,20 +387,16 @@ fn write_logs(out: &Path, log: &[LogRow], diag: &[PpoDiagRow]) -> anyhow::Result
     write_csv(&out.join("ppo_stats.csv"), diag)
 }
 
-/// `curve.png`: mean and max episode return per update.
-fn draw_curve(out: &Path, log: &[LogRow]) -> anyhow::Result<()> {
-    let rows: Vec<(f64, f64, f64)> = log
-        .iter()
-        .filter(|r| r.mean_reward.is_finite())
-        .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
-        .collect();
-    if rows.is_empty() {
-        return Ok(());
+/// `curve.png`'s data: mean and max episode return per update.
+fn curve(out: &Path, log: &[LogRow]) -> Curve {
+    Curve {
+        path: out.join("curve.png"),
+        points: log
+            .iter()
+            .filter(|r| r.mean_reward.is_finite())
+            .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
+            .collect(),
+        marker: None,
+        title: "PPO: episode return per update".into(),
     }
-    charts::training_curve(
-        &out.join("curve.png"),
-        &rows,
-        None,
-        "PPO: episode return per update",
-    )
 }

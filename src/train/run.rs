@@ -13,6 +13,15 @@ pub use crate::policy::write_atomic;
 /// the repository it happens to be run in.
 pub const GIT_COMMIT: &str = env!("FORAGE_GIT_COMMIT");
 
+/// The iteration limit of a run bounded by its budget instead: high enough
+/// never to be reached before the default budget (≈ 800 generations).
+pub const UNLIMITED_ITERATIONS: usize = 100_000_000;
+
+/// Whether a run with this iteration limit stops at its step budget only.
+pub fn budget_only(iterations: usize) -> bool {
+    iterations >= UNLIMITED_ITERATIONS
+}
+
 /// The files of a run folder.
 pub struct RunDir {
     /// The folder.
@@ -172,11 +181,7 @@ impl TrainMeter {
     /// The meter of a run with these limits (`budget` 0 = none).
     pub fn new(iterations: usize, budget: u64) -> TrainMeter {
         TrainMeter {
-            budget: if super::cmaes::budget_only(iterations) {
-                budget
-            } else {
-                0
-            },
+            budget: if budget_only(iterations) { budget } else { 0 },
             iterations,
             session: 0,
             steps: 0,

@@ -15,9 +15,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 
-use super::cmaes::{final_pick, finished, read_options, train_on, TrainOptions};
+use super::checkpoint::{final_pick, finished, read_options};
+use super::es_loop::train_on;
+use super::observer::{InSession, Observer, SessionsChart};
+use super::options::TrainOptions;
 use super::randomize::EnvSource;
-use super::run::{read_log, write_atomic, write_csv, LogRow};
+use super::run::{read_log, write_atomic, write_csv};
 use super::score::{better_validation, score_on, success_and_return};
 use super::team::{from_root, Solo, Team};
 use crate::config::Config;
@@ -74,9 +77,6 @@ pub struct SessionsOutcome {
     pub winner: usize,
 }
 
-/// Called after every iteration: (session, log row, iteration within the session).
-pub type OnSessionIteration<'a> = &'a mut dyn FnMut(usize, &LogRow, usize);
-
 /// Train `sessions` independent sessions into `out` (or resume them) and ship
 /// the best. With one session, `out` is the plain run folder.
 pub fn train_sessions(
@@ -85,9 +85,9 @@ pub fn train_sessions(
     sessions: usize,
     out: &Path,
     resume: bool,
-    on_iter: OnSessionIteration,
+    obs: &mut dyn Observer,
 ) -> anyhow::Result<SessionsOutcome> {
-    train_sessions_on(&Solo, cfg, opts, sessions, out, resume, on_iter)
+    train_sessions_on(&Solo, cfg, opts, sessions, out, resume, obs)
 }
 
 /// [`train_sessions`] on the ranks of `team` (see [`train_on`]): each session
@@ -99,15 +99,13 @@ pub fn train_sessions_on(
     sessions: usize,
     out: &Path,
     resume: bool,
-    on_iter: OnSessionIteration,
+    obs: &mut dyn Observer,
 ) -> anyhow::Result<SessionsOutcome> {
     if sessions == 0 {
         bail!("--sessions 0: expected at least one training session");
     }
     if sessions == 1 {
-        train_on(team, cfg, opts, out, resume, &mut |row, it| {
-            on_iter(1, row, it)
-        })?;
+        train_on(team, cfg, opts, out, resume, obs)?;
         return Ok(SessionsOutcome {
             scores: Vec::new(),
             winner: 0,
@@ -121,9 +119,9 @@ pub fn train_sessions_on(
             .with_context(|| format!("cannot create `{}`", out.display()))?;
     }
     for k in 1..=sessions {
-        run_session(team, cfg, opts, k, out, resume, on_iter)?;
+        run_session(team, cfg, opts, k, out, resume, obs)?;
     }
-    finish(team, cfg, opts, sessions, out)
+    finish(team, cfg, opts, sessions, out, obs)
 }
 
 /// Train (or resume) session `k` of the run in `out` into [`session_dir`].
@@ -134,7 +132,7 @@ fn run_session(
     k: usize,
     out: &Path,
     resume: bool,
-    on_iter: OnSessionIteration,
+    obs: &mut dyn Observer,
 ) -> anyhow::Result<()> {
     let dir = session_dir(out, k);
     let o = TrainOptions {
@@ -143,9 +141,14 @@ fn run_session(
     };
     // A session not started yet starts fresh without a "no checkpoint" note.
     let resume_k = resume && dir.join("checkpoint.json").exists();
-    train_on(team, cfg, &o, &dir, resume_k, &mut |row, it| {
-        on_iter(k, row, it)
-    })?;
+    train_on(
+        team,
+        cfg,
+        &o,
+        &dir,
+        resume_k,
+        &mut InSession { k, inner: obs },
+    )?;
     Ok(())
 }
 
@@ -157,12 +160,13 @@ fn finish(
     opts: &TrainOptions,
     sessions: usize,
     out: &Path,
+    obs: &mut dyn Observer,
 ) -> anyhow::Result<SessionsOutcome> {
     let outcome = select(team, cfg, opts, sessions, out)?;
     if team.is_root() {
         // Only now: a resume with another config fails in session 1 first.
         write_atomic(&out.join("config.toml"), cfg.to_toml().as_bytes())?;
-        write_outcome(out, &outcome, opts.final_episodes)?;
+        write_outcome(out, &outcome, opts.final_episodes, obs)?;
     }
     Ok(outcome)
 }
@@ -198,7 +202,7 @@ pub fn train_session(
     k: usize,
     out: &Path,
     resume: bool,
-    on_iter: OnSessionIteration,
+    obs: &mut dyn Observer,
 ) -> anyhow::Result<()> {
     if sessions < 2 {
         bail!(
@@ -234,7 +238,7 @@ pub fn train_session(
             .with_context(|| format!("cannot create `{}`", out.display()))?;
         write_atomic(&path, serde_json::to_string_pretty(&jobs)?.as_bytes())?;
     }
-    run_session(team, cfg, opts, k, out, resume, on_iter)
+    run_session(team, cfg, opts, k, out, resume, obs)
 }
 
 /// `jobs.json` of a run folder, if it has one.
@@ -256,7 +260,11 @@ fn read_jobs(out: &Path) -> anyhow::Result<Option<Jobs>> {
 /// and the run seed come from `jobs.json` (written by `--session K`), else
 /// from the `session-K` folders present and session 1's seed. Every session
 /// must have the same config and options but its seed.
-pub fn select_sessions(team: &dyn Team, out: &Path) -> anyhow::Result<SessionsOutcome> {
+pub fn select_sessions(
+    team: &dyn Team,
+    out: &Path,
+    obs: &mut dyn Observer,
+) -> anyhow::Result<SessionsOutcome> {
     let (sessions, seed) = match read_jobs(out)? {
         Some(j) => (j.sessions, j.seed),
         None => {
@@ -318,7 +326,7 @@ pub fn select_sessions(team: &dyn Team, out: &Path) -> anyhow::Result<SessionsOu
         }
     }
     let (cfg, opts) = first.expect("at least two sessions");
-    finish(team, &cfg, &opts, sessions, out)
+    finish(team, &cfg, &opts, sessions, out, obs)
 }
 
 /// Score every session's `best.json` on the common selection episodes.
@@ -419,7 +427,12 @@ struct SessionRow {
 
 /// `sessions.csv`, `sessions.png`, and the winner's `best.json`, `log.csv` and `curve.png` at
 /// the top of the run folder.
-fn write_outcome(out: &Path, o: &SessionsOutcome, episodes: usize) -> anyhow::Result<()> {
+fn write_outcome(
+    out: &Path,
+    o: &SessionsOutcome,
+    episodes: usize,
+    obs: &mut dyn Observer,
+) -> anyhow::Result<()> {
     let rows: Vec<SessionRow> = o
         .scores
         .iter()
@@ -447,9 +460,13 @@ fn write_outcome(out: &Path, o: &SessionsOutcome, episodes: usize) -> anyhow::Re
         "scores": o.scores,
     });
     best.save(out.join("best.json"))?;
-    draw_sessions(out, o)?;
+    obs.sessions(&sessions_chart(out, o)?)?;
     for name in ["log.csv", "curve.png"] {
         let from = dir.join(name);
+        if name == "curve.png" && !from.exists() {
+            // Drawn by the observer that ran the session, if it draws.
+            continue;
+        }
         let bytes =
             std::fs::read(&from).with_context(|| format!("cannot read {}", from.display()))?;
         write_atomic(&out.join(name), &bytes)?;
@@ -457,11 +474,10 @@ fn write_outcome(out: &Path, o: &SessionsOutcome, episodes: usize) -> anyhow::Re
     Ok(())
 }
 
-/// `sessions.png`: every session's mean reward per iteration (a trailing
-/// 10-iteration mean, so the lines can be told apart), the run-to-run spread
-/// at a glance.
-fn draw_sessions(out: &Path, o: &SessionsOutcome) -> anyhow::Result<()> {
-    use crate::render::charts::{line_chart, LineChart, Series};
+/// `sessions.png`'s data: every session's mean reward per iteration (a
+/// trailing 10-iteration mean, so the lines can be told apart), the
+/// run-to-run spread at a glance.
+fn sessions_chart(out: &Path, o: &SessionsOutcome) -> anyhow::Result<SessionsChart> {
     let mut series = Vec::new();
     for (i, s) in o.scores.iter().enumerate() {
         let rows = read_log(&session_dir(out, s.session).join("log.csv"))?;
@@ -475,7 +491,7 @@ fn draw_sessions(out: &Path, o: &SessionsOutcome) -> anyhow::Result<()> {
             })
             .collect();
         let chosen = if i == o.winner { ", shipped" } else { "" };
-        series.push(Series::new(
+        series.push((
             format!(
                 "session {}: {:.0} % on selection{chosen}",
                 s.session,
@@ -484,14 +500,9 @@ fn draw_sessions(out: &Path, o: &SessionsOutcome) -> anyhow::Result<()> {
             pts,
         ));
     }
-    line_chart(
-        &out.join("sessions.png"),
-        &LineChart {
-            title: "CMA-ES sessions: mean reward per iteration (10-iteration mean)".into(),
-            x_label: "iteration".into(),
-            y_label: "reward".into(),
-            series,
-            ..LineChart::default()
-        },
-    )
+    Ok(SessionsChart {
+        path: out.join("sessions.png"),
+        series,
+        title: "CMA-ES sessions: mean reward per iteration (10-iteration mean)".into(),
+    })
 }

@@ -1,6 +1,6 @@
 //! Learning for forage: evolution strategies on one ask/tell interface
 //! ([`AskTell`]: CMA-ES with a full covariance and a lazy eigendecomposition
-//! or a separable one, OpenAI-ES, PGPE with ClipUp), PPO, and the
+//! or a separable one, OpenAI-ES, PGPE with ClipUp, SNES), PPO, and the
 //! environment interface they drive. It knows nothing of foraging: the root crate implements
 //! [`Env`] for its task and runs its own episodes.
 //!
@@ -9,8 +9,13 @@
 //!   the binary checkpoint format (`cmaes/checkpoint.rs`).
 //! - [`openai_es`]: OpenAI-ES (Salimans et al. 2017), one file.
 //! - [`pgpe`]: PGPE with ClipUp (Toklu et al. 2020), one file.
+//! - [`snes`]: SNES (Schaul et al. 2011, Wierstra et al. 2014), one file.
 //! - [`strategy`]: what the strategies share: [`AskTell`], centred ranks,
-//!   seeded noise, Adam, state files.
+//!   seeded noise, Adam.
+//! - [`state`]: the one serde path of the JSON strategies' state files.
+//! - [`search`]: [`Search`], any strategy behind one object-safe interface
+//!   that saves itself into a run folder.
+//! - [`registry`]: the one list of training algorithms every command reads.
 //! - [`ppo`]: configuration, learner and rollouts (`ppo/mod.rs`), the loss
 //!   and its gradient (`ppo/loss.rs`), the checkpointable [`ppo::PpoState`]
 //!   (`ppo/state.rs`).
@@ -30,8 +35,12 @@ pub mod env;
 pub mod openai_es;
 pub mod pgpe;
 pub mod ppo;
+pub mod registry;
 #[cfg(test)]
 mod rollout;
+pub mod search;
+pub mod snes;
+pub mod state;
 pub mod strategy;
 #[cfg(test)]
 mod strategy_tests;
@@ -42,7 +51,10 @@ pub use bench::{
 };
 pub use cmaes::{CmaError, CmaEs, CmaMode, CmaOptions};
 pub use env::{Env, EpisodeInfo, Step};
-pub use openai_es::{OpenAiEs, OpenAiEsOptions};
-pub use pgpe::{Pgpe, PgpeOptions};
+pub use openai_es::{OpenAiEs, OpenAiEsOptions, OpenAiEsParams};
+pub use pgpe::{Pgpe, PgpeOptions, PgpeParams};
 pub use ppo::{Ppo, PpoConfig, PpoError, UpdateStats};
+pub use registry::{Algorithm, Params, ALGORITHMS};
+pub use search::Search;
+pub use snes::{Snes, SnesOptions, SnesParams};
 pub use strategy::{AskTell, EsError};

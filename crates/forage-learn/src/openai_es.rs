@@ -15,27 +15,49 @@
 //! σ is fixed, as in the paper. Everything is a function of the seed and the
 //! fitness values told: the result does not depend on the thread count.
 
+use crate::state::{bits, check_len, load_json, save_json, JsonState};
 use crate::strategy::{
-    argmin, bad_state, centred_ranks, check_fitness, check_popsize, check_positive, check_start,
-    from_bits, load_state, noises, perturbation_seed, save_state, to_bits, Adam, AskTell, EsError,
+    argmin, centred_ranks, check_fitness, check_popsize, check_positive, check_start, noises,
+    perturbation_seed, Adam, AskTell, EsError,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// OpenAI-ES's hyper-parameters beyond population, σ and seed (the paper's
+/// values; `forage train` takes each as a flag, its default read from here).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default)]
+pub struct OpenAiEsParams {
+    /// ES: Adam's learning rate (the paper: 0.01; the flag is --lr, shared with PPO).
+    #[cfg_attr(feature = "clap", arg(skip = OpenAiEsParams::default().learning_rate))]
+    pub learning_rate: f64,
+    /// ES: L2 weight decay on the mean (the paper: 0.005).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = OpenAiEsParams::default().weight_decay))]
+    pub weight_decay: f64,
+}
+
+impl Default for OpenAiEsParams {
+    fn default() -> Self {
+        OpenAiEsParams {
+            learning_rate: 0.01,
+            weight_decay: 0.005,
+        }
+    }
+}
+
 /// Options of [`OpenAiEs::new`] (the defaults are the paper's).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct OpenAiEsOptions {
     /// Population λ: candidates per generation, an even number (mirrored pairs).
     pub popsize: usize,
     /// Noise standard deviation σ (the paper: 0.02).
     pub sigma: f64,
-    /// Adam learning rate (the paper: 0.01).
-    pub learning_rate: f64,
-    /// L2 weight decay coefficient (the paper: 0.005).
-    pub weight_decay: f64,
     /// Seed of the perturbations.
     pub seed: u64,
+    /// Learning rate and weight decay.
+    #[serde(flatten)]
+    pub params: OpenAiEsParams,
 }
 
 impl Default for OpenAiEsOptions {
@@ -43,9 +65,8 @@ impl Default for OpenAiEsOptions {
         OpenAiEsOptions {
             popsize: 200,
             sigma: 0.02,
-            learning_rate: 0.01,
-            weight_decay: 0.005,
             seed: 0,
+            params: OpenAiEsParams::default(),
         }
     }
 }
@@ -53,32 +74,34 @@ impl Default for OpenAiEsOptions {
 /// Adam's ε (the authors' value).
 const ADAM_EPS: f64 = 1e-8;
 
-/// An ask/tell OpenAI-ES.
-#[derive(Clone, Debug)]
+/// An ask/tell OpenAI-ES. Its serde form is its state file (the layout of
+/// the files written before issue #32).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct OpenAiEs {
+    #[serde(rename = "options")]
     opts: OpenAiEsOptions,
-    theta: Vec<f64>,
-    adam: Adam,
     generation: u64,
+    #[serde(with = "bits::vec")]
+    theta: Vec<f64>,
+    #[serde(flatten)]
+    adam: Adam,
+    #[serde(with = "bits::vec")]
     best_x: Vec<f64>,
+    #[serde(with = "bits")]
     best_f: f64,
 }
 
-const FORMAT: &str = "forage-openai-es-state";
+impl JsonState for OpenAiEs {
+    const FORMAT: &'static str = "forage-openai-es-state";
 
-/// The state file's content.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct State {
-    format: String,
-    options: OpenAiEsOptions,
-    generation: u64,
-    theta: Vec<u64>,
-    adam_m: Vec<u64>,
-    adam_v: Vec<u64>,
-    adam_t: u64,
-    best_x: Vec<u64>,
-    best_f: u64,
+    fn check(&self) -> Result<(), String> {
+        check_options(&self.opts).map_err(|e| e.to_string())?;
+        let n = self.theta.len();
+        check_start(&self.theta).map_err(|e| e.to_string())?;
+        check_len(&self.adam.m, n, "adam_m")?;
+        check_len(&self.adam.v, n, "adam_v")?;
+        check_len(&self.best_x, n, "best_x")
+    }
 }
 
 impl OpenAiEs {
@@ -118,55 +141,23 @@ impl OpenAiEs {
     /// Write the whole state to `path` (JSON, atomically); [`OpenAiEs::load`]
     /// continues bit-identically.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), EsError> {
-        save_state(
-            path.as_ref(),
-            &State {
-                format: FORMAT.into(),
-                options: self.opts.clone(),
-                generation: self.generation,
-                theta: to_bits(&self.theta),
-                adam_m: to_bits(&self.adam.m),
-                adam_v: to_bits(&self.adam.v),
-                adam_t: self.adam.t,
-                best_x: to_bits(&self.best_x),
-                best_f: self.best_f.to_bits(),
-            },
-        )
+        save_json(path.as_ref(), self)
     }
 
     /// Read a state written by [`OpenAiEs::save`].
     pub fn load(path: impl AsRef<Path>) -> Result<OpenAiEs, EsError> {
-        let path = path.as_ref();
-        let s: State = load_state(path, FORMAT)?;
-        let bad = |m: String| bad_state(path, FORMAT, m);
-        check_options(&s.options).map_err(|e| bad(e.to_string()))?;
-        let n = s.theta.len();
-        let theta = from_bits(&s.theta, n, "theta").map_err(bad)?;
-        check_start(&theta).map_err(|e| bad(e.to_string()))?;
-        let adam = Adam {
-            m: from_bits(&s.adam_m, n, "adam_m").map_err(bad)?,
-            v: from_bits(&s.adam_v, n, "adam_v").map_err(bad)?,
-            t: s.adam_t,
-        };
-        Ok(OpenAiEs {
-            opts: s.options,
-            theta,
-            adam,
-            generation: s.generation,
-            best_x: from_bits(&s.best_x, n, "best_x").map_err(bad)?,
-            best_f: f64::from_bits(s.best_f),
-        })
+        load_json(path.as_ref())
     }
 }
 
 fn check_options(o: &OpenAiEsOptions) -> Result<(), EsError> {
     check_popsize(o.popsize)?;
     check_positive("sigma", o.sigma)?;
-    check_positive("learning rate", o.learning_rate)?;
-    if !(o.weight_decay.is_finite() && o.weight_decay >= 0.0) {
+    check_positive("learning rate", o.params.learning_rate)?;
+    if !(o.params.weight_decay.is_finite() && o.params.weight_decay >= 0.0) {
         return Err(EsError::Invalid(format!(
             "weight decay must be ≥ 0, got {}",
-            o.weight_decay
+            o.params.weight_decay
         )));
     }
     Ok(())
@@ -217,12 +208,16 @@ impl AskTell for OpenAiEs {
             }
         }
         // Adam descends: the negative gradient plus the weight decay.
-        let wd = self.opts.weight_decay;
+        let wd = self.opts.params.weight_decay;
         for (gi, ti) in g.iter_mut().zip(&self.theta) {
             *gi = -*gi + wd * ti;
         }
-        self.adam
-            .step(&mut self.theta, &g, self.opts.learning_rate, ADAM_EPS);
+        self.adam.step(
+            &mut self.theta,
+            &g,
+            self.opts.params.learning_rate,
+            ADAM_EPS,
+        );
         self.generation += 1;
         Ok(())
     }

@@ -16,33 +16,69 @@
 //!
 //! Deterministic for a seed, whatever the thread count.
 
+use crate::state::{bits, check_len, load_json, save_json, JsonState};
 use crate::strategy::{
-    argmin, bad_state, centred_ranks, check_fitness, check_popsize, check_positive, check_start,
-    from_bits, load_state, noises, perturbation_seed, save_state, to_bits, AskTell, EsError,
+    argmin, centred_ranks, check_fitness, check_popsize, check_positive, check_start, noises,
+    perturbation_seed, AskTell, EsError,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// PGPE's hyper-parameters beyond population, initial σ and seed (the
+/// authors' values; `forage train` takes each as a flag, its default read
+/// from here).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default)]
+pub struct PgpeParams {
+    /// PGPE: ClipUp's maximum speed (the norm of one step of the mean).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = PgpeParams::default().max_speed))]
+    pub max_speed: f64,
+    /// PGPE: ClipUp's step size (default: --max-speed / 2, the authors' advice).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub center_lr: Option<f64>,
+    /// PGPE: ClipUp's momentum (the authors: 0.9).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = PgpeParams::default().momentum))]
+    pub momentum: f64,
+    /// PGPE: learning rate of the standard deviations (the authors: 0.1).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = PgpeParams::default().stdev_lr))]
+    pub stdev_lr: f64,
+    /// PGPE: largest relative change of a standard deviation per generation (0.2).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = PgpeParams::default().stdev_max_change))]
+    pub stdev_max_change: f64,
+}
+
+impl Default for PgpeParams {
+    fn default() -> Self {
+        PgpeParams {
+            max_speed: 0.7,
+            center_lr: None,
+            momentum: 0.9,
+            stdev_lr: 0.1,
+            stdev_max_change: 0.2,
+        }
+    }
+}
+
+impl PgpeParams {
+    /// α as used: `center_lr`, or v_max / 2.
+    pub fn step_size(&self) -> f64 {
+        self.center_lr.unwrap_or(self.max_speed / 2.0)
+    }
+}
+
 /// Options of [`Pgpe::new`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct PgpeOptions {
     /// Population λ: candidates per generation, an even number (mirrored pairs).
     pub popsize: usize,
     /// Initial standard deviation of every coordinate.
     pub stdev_init: f64,
-    /// ClipUp's maximum speed v_max (the norm of one step of μ).
-    pub max_speed: f64,
-    /// ClipUp's step size α; `None` = v_max / 2 (the authors' advice).
-    pub center_lr: Option<f64>,
-    /// ClipUp's momentum (the authors: 0.9).
-    pub momentum: f64,
-    /// Learning rate of σ (the authors: 0.1).
-    pub stdev_lr: f64,
-    /// Largest relative change of a coordinate's σ in one generation (0.2).
-    pub stdev_max_change: f64,
     /// Seed of the perturbations.
     pub seed: u64,
+    /// ClipUp's and σ's rates.
+    #[serde(flatten)]
+    pub params: PgpeParams,
 }
 
 impl Default for PgpeOptions {
@@ -50,62 +86,59 @@ impl Default for PgpeOptions {
         PgpeOptions {
             popsize: 200,
             stdev_init: 0.02,
-            max_speed: 0.7,
-            center_lr: None,
-            momentum: 0.9,
-            stdev_lr: 0.1,
-            stdev_max_change: 0.2,
             seed: 0,
+            params: PgpeParams::default(),
         }
     }
 }
 
-impl PgpeOptions {
-    /// α as used: `center_lr`, or v_max / 2.
-    pub fn step_size(&self) -> f64 {
-        self.center_lr.unwrap_or(self.max_speed / 2.0)
-    }
-}
-
-/// An ask/tell PGPE with ClipUp.
-#[derive(Clone, Debug)]
+/// An ask/tell PGPE with ClipUp. Its serde form is its state file (the
+/// layout of the files written before issue #32).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Pgpe {
+    #[serde(rename = "options")]
     opts: PgpeOptions,
-    mu: Vec<f64>,
-    stdev: Vec<f64>,
-    velocity: Vec<f64>,
     generation: u64,
+    #[serde(with = "bits::vec")]
+    mu: Vec<f64>,
+    #[serde(with = "bits::vec")]
+    stdev: Vec<f64>,
+    #[serde(with = "bits::vec")]
+    velocity: Vec<f64>,
+    #[serde(with = "bits::vec")]
     best_x: Vec<f64>,
+    #[serde(with = "bits")]
     best_f: f64,
 }
 
-const FORMAT: &str = "forage-pgpe-state";
+impl JsonState for Pgpe {
+    const FORMAT: &'static str = "forage-pgpe-state";
 
-/// The state file's content.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct State {
-    format: String,
-    options: PgpeOptions,
-    generation: u64,
-    mu: Vec<u64>,
-    stdev: Vec<u64>,
-    velocity: Vec<u64>,
-    best_x: Vec<u64>,
-    best_f: u64,
+    fn check(&self) -> Result<(), String> {
+        check_options(&self.opts).map_err(|e| e.to_string())?;
+        let n = self.mu.len();
+        check_start(&self.mu).map_err(|e| e.to_string())?;
+        check_len(&self.stdev, n, "stdev")?;
+        if let Some(i) = self.stdev.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(format!("stdev[{i}] = {} is not positive", self.stdev[i]));
+        }
+        check_len(&self.velocity, n, "velocity")?;
+        check_len(&self.best_x, n, "best_x")
+    }
 }
 
 fn check_options(o: &PgpeOptions) -> Result<(), EsError> {
+    let p = &o.params;
     check_popsize(o.popsize)?;
     check_positive("stdev_init", o.stdev_init)?;
-    check_positive("max_speed", o.max_speed)?;
-    check_positive("center_lr", o.step_size())?;
-    check_positive("stdev_lr", o.stdev_lr)?;
-    check_positive("stdev_max_change", o.stdev_max_change)?;
-    if !(0.0..1.0).contains(&o.momentum) {
+    check_positive("max_speed", p.max_speed)?;
+    check_positive("center_lr", p.step_size())?;
+    check_positive("stdev_lr", p.stdev_lr)?;
+    check_positive("stdev_max_change", p.stdev_max_change)?;
+    if !(0.0..1.0).contains(&p.momentum) {
         return Err(EsError::Invalid(format!(
             "momentum must be in [0, 1), got {}",
-            o.momentum
+            p.momentum
         )));
     }
     Ok(())
@@ -165,43 +198,12 @@ impl Pgpe {
     /// Write the whole state to `path` (JSON, atomically); [`Pgpe::load`]
     /// continues bit-identically.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), EsError> {
-        save_state(
-            path.as_ref(),
-            &State {
-                format: FORMAT.into(),
-                options: self.opts.clone(),
-                generation: self.generation,
-                mu: to_bits(&self.mu),
-                stdev: to_bits(&self.stdev),
-                velocity: to_bits(&self.velocity),
-                best_x: to_bits(&self.best_x),
-                best_f: self.best_f.to_bits(),
-            },
-        )
+        save_json(path.as_ref(), self)
     }
 
     /// Read a state written by [`Pgpe::save`].
     pub fn load(path: impl AsRef<Path>) -> Result<Pgpe, EsError> {
-        let path = path.as_ref();
-        let s: State = load_state(path, FORMAT)?;
-        let bad = |m: String| bad_state(path, FORMAT, m);
-        check_options(&s.options).map_err(|e| bad(e.to_string()))?;
-        let n = s.mu.len();
-        let mu = from_bits(&s.mu, n, "mu").map_err(bad)?;
-        check_start(&mu).map_err(|e| bad(e.to_string()))?;
-        let stdev = from_bits(&s.stdev, n, "stdev").map_err(bad)?;
-        if let Some(i) = stdev.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
-            return Err(bad(format!("stdev[{i}] = {} is not positive", stdev[i])));
-        }
-        Ok(Pgpe {
-            opts: s.options,
-            mu,
-            stdev,
-            velocity: from_bits(&s.velocity, n, "velocity").map_err(bad)?,
-            generation: s.generation,
-            best_x: from_bits(&s.best_x, n, "best_x").map_err(bad)?,
-            best_f: f64::from_bits(s.best_f),
-        })
+        load_json(path.as_ref())
     }
 }
 
@@ -256,9 +258,9 @@ impl AskTell for Pgpe {
         // ClipUp: a normalised gradient step with momentum, speed clipped.
         let norm = g_mu.iter().map(|x| x * x).sum::<f64>().sqrt();
         let (alpha, m, vmax) = (
-            self.opts.step_size(),
-            self.opts.momentum,
-            self.opts.max_speed,
+            self.opts.params.step_size(),
+            self.opts.params.momentum,
+            self.opts.params.max_speed,
         );
         for (v, g) in self.velocity.iter_mut().zip(&g_mu) {
             let step = if norm > 0.0 { alpha * g / norm } else { 0.0 };
@@ -273,7 +275,7 @@ impl AskTell for Pgpe {
         for (mu, v) in self.mu.iter_mut().zip(&self.velocity) {
             *mu += v;
         }
-        let (lr, cap) = (self.opts.stdev_lr, self.opts.stdev_max_change);
+        let (lr, cap) = (self.opts.params.stdev_lr, self.opts.params.stdev_max_change);
         for (s, g) in self.stdev.iter_mut().zip(&g_sd) {
             let new = *s + lr * g;
             *s = new.clamp(*s * (1.0 - cap), *s * (1.0 + cap));

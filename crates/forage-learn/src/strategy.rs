@@ -1,6 +1,6 @@
 //! What the evolution strategies share: the [`AskTell`] interface, centred-rank
-//! fitness shaping, search noise regenerated from a seed, Adam, and the exact
-//! JSON state files of [`crate::OpenAiEs`] and [`crate::Pgpe`].
+//! fitness shaping, search noise regenerated from a seed and Adam (their
+//! state files are [`crate::state`]'s).
 //!
 //! Every strategy minimises: `tell` takes fitness values where lower is
 //! better, in the order `ask` returned the candidates (NaN = worst).
@@ -9,9 +9,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
-use serde::de::DeserializeOwned;
-use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// An ask/tell search over real vectors, minimising.
 pub trait AskTell {
@@ -162,11 +160,15 @@ pub(crate) fn check_fitness(fitness: &[f64], popsize: usize) -> Result<(), EsErr
 }
 
 /// Adam (Kingma & Ba 2015) over one flat parameter vector, β₁ = 0.9,
-/// β₂ = 0.999; PPO's and OpenAI-ES's optimiser.
-#[derive(Clone, Debug, PartialEq)]
+/// β₂ = 0.999; PPO's and OpenAI-ES's optimiser. Its serde names are
+/// OpenAI-ES's state-file fields (it is flattened into that file).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Adam {
+    #[serde(rename = "adam_m", with = "crate::state::bits::vec")]
     pub(crate) m: Vec<f64>,
+    #[serde(rename = "adam_v", with = "crate::state::bits::vec")]
     pub(crate) v: Vec<f64>,
+    #[serde(rename = "adam_t")]
     pub(crate) t: u64,
 }
 
@@ -192,67 +194,6 @@ impl Adam {
             let vhat = self.v[i] / bc2;
             params[i] -= lr * mhat / (vhat.sqrt() + eps);
         }
-    }
-}
-
-/// The bit patterns of `v`, so that a JSON round trip is exact (and keeps ±∞).
-pub(crate) fn to_bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
-
-/// `bits` decoded, refusing a length other than `n` or a NaN.
-pub(crate) fn from_bits(bits: &[u64], n: usize, what: &str) -> Result<Vec<f64>, String> {
-    if bits.len() != n {
-        return Err(format!("{what}: {} values, expected {n}", bits.len()));
-    }
-    let v: Vec<f64> = bits.iter().map(|&b| f64::from_bits(b)).collect();
-    if let Some(i) = v.iter().position(|x| x.is_nan()) {
-        return Err(format!("{what}[{i}] is NaN"));
-    }
-    Ok(v)
-}
-
-/// Write a strategy's state as JSON, atomically (temp file + rename).
-pub(crate) fn save_state<T: Serialize>(path: &Path, state: &T) -> Result<(), EsError> {
-    let io = |error| EsError::Io {
-        path: path.to_path_buf(),
-        error,
-    };
-    let text = serde_json::to_string(state).map_err(|e| io(std::io::Error::other(e)))?;
-    forage_policy::write_atomic(path, text.as_bytes()).map_err(io)
-}
-
-/// Read a state file written by [`save_state`] whose `format` field must be
-/// `format`.
-pub(crate) fn load_state<T: DeserializeOwned>(
-    path: &Path,
-    format: &'static str,
-) -> Result<T, EsError> {
-    let text = std::fs::read_to_string(path).map_err(|error| EsError::Io {
-        path: path.to_path_buf(),
-        error,
-    })?;
-    let bad = |message: String| EsError::State {
-        path: path.to_path_buf(),
-        format,
-        message,
-    };
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    if v.get("format").and_then(|f| f.as_str()) != Some(format) {
-        return Err(bad(format!(
-            "its \"format\" is {}, expected \"{format}\"",
-            v.get("format").map_or("missing".into(), |f| f.to_string())
-        )));
-    }
-    serde_json::from_value(v).map_err(|e| bad(e.to_string()))
-}
-
-/// An error for a state file whose content is inconsistent.
-pub(crate) fn bad_state(path: &Path, format: &'static str, message: String) -> EsError {
-    EsError::State {
-        path: path.to_path_buf(),
-        format,
-        message,
     }
 }
 

@@ -2,8 +2,9 @@
 //! resumes exactly from its state file and ignores the thread count.
 
 use crate::cmaes::{CmaEs, CmaMode, CmaOptions};
-use crate::openai_es::{OpenAiEs, OpenAiEsOptions};
-use crate::pgpe::{Pgpe, PgpeOptions};
+use crate::openai_es::{OpenAiEs, OpenAiEsOptions, OpenAiEsParams};
+use crate::pgpe::{Pgpe, PgpeOptions, PgpeParams};
+use crate::snes::{Snes, SnesOptions, SnesParams};
 use crate::strategy::AskTell;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -42,9 +43,11 @@ fn es(popsize: usize, sigma: f64, lr: f64, wd: f64, seed: u64) -> OpenAiEsOption
     OpenAiEsOptions {
         popsize,
         sigma,
-        learning_rate: lr,
-        weight_decay: wd,
         seed,
+        params: OpenAiEsParams {
+            learning_rate: lr,
+            weight_decay: wd,
+        },
     }
 }
 
@@ -52,9 +55,20 @@ fn pgpe(popsize: usize, stdev: f64, vmax: f64, seed: u64) -> PgpeOptions {
     PgpeOptions {
         popsize,
         stdev_init: stdev,
-        max_speed: vmax,
         seed,
-        ..PgpeOptions::default()
+        params: PgpeParams {
+            max_speed: vmax,
+            ..PgpeParams::default()
+        },
+    }
+}
+
+fn snes(popsize: Option<usize>, sigma: f64, seed: u64) -> SnesOptions {
+    SnesOptions {
+        popsize,
+        sigma_init: sigma,
+        seed,
+        params: SnesParams::default(),
     }
 }
 
@@ -80,6 +94,9 @@ fn every_strategy_solves_the_sphere() {
         let mut c = CmaEs::new(x0.clone(), 0.3, sep(None, seed)).unwrap();
         let fc = solve(&mut c, sphere, 300, 0.0);
         assert!(fc < 1e-6 * f0, "sep-CMA-ES seed {seed}: {fc}");
+        let mut n = Snes::new(x0.clone(), snes(None, 0.3, seed)).unwrap();
+        let fn_ = solve(&mut n, sphere, 300, 0.0);
+        assert!(fn_ < 1e-6 * f0, "SNES seed {seed}: {fn_}");
     }
 }
 
@@ -99,6 +116,13 @@ fn every_strategy_goes_down_rosenbrocks_valley() {
         let fc = solve(&mut c, rosenbrock, 1500, 0.0);
         // A diagonal model learns the curved valley slowly: the same bar.
         assert!(fc < 1.0, "sep-CMA-ES seed {seed}: {fc}");
+        // SNES has no covariance at all, only step sizes (Schaul et al.
+        // 2011 show it slow on non-separable functions): at its default
+        // λ = 10 it is near f = 4.5-5 after 1,500 generations; λ = 30 and
+        // 5,000 generations take it below the same bar.
+        let mut n = Snes::new(x0.clone(), snes(Some(30), 0.3, seed)).unwrap();
+        let fn_ = solve(&mut n, rosenbrock, 5000, 0.0);
+        assert!(fn_ < 1.0, "SNES seed {seed}: {fn_}");
     }
 }
 
@@ -118,6 +142,9 @@ fn every_strategy_solves_a_noisy_sphere() {
         let mut c = CmaEs::new(x0.clone(), 0.3, sep(Some(100), seed)).unwrap();
         let fc = solve(&mut c, sphere, 300, 1.0);
         assert!(fc < 0.1 * f0, "sep-CMA-ES seed {seed}: {fc}");
+        let mut n = Snes::new(x0.clone(), snes(Some(100), 0.3, seed)).unwrap();
+        let fn_ = solve(&mut n, sphere, 300, 1.0);
+        assert!(fn_ < 0.1 * f0, "SNES seed {seed}: {fn_}");
     }
 }
 
@@ -164,6 +191,18 @@ fn state_files_resume_bit_identically() {
     assert_eq!(drive(&mut c, 4), pa[4..]);
     assert_eq!(bits(c.mean()), bits(a.mean()));
     assert_eq!(bits(c.stdev()), bits(a.stdev()));
+    // SNES likewise.
+    let mut a = Snes::new(x0.clone(), snes(Some(7), 0.1, 4)).unwrap();
+    let mut b = a.clone();
+    let pa = drive(&mut a, 8);
+    drive(&mut b, 4);
+    let spath = dir.join("snes.json");
+    b.save(&spath).unwrap();
+    let mut c = Snes::load(&spath).unwrap();
+    assert_eq!(drive(&mut c, 4), pa[4..]);
+    assert_eq!(bits(c.mean()), bits(a.mean()));
+    assert_eq!(bits(c.stdev()), bits(a.stdev()));
+    assert!(Snes::load(&path).is_err(), "a PGPE file is not SNES's");
     // A file of the other strategy, a truncated one and a missing one are
     // errors naming the file.
     let e = OpenAiEs::load(&path).unwrap_err().to_string();
@@ -191,9 +230,17 @@ fn results_do_not_depend_on_thread_count() {
             .install(|| {
                 let mut a = OpenAiEs::new(x0.clone(), es(16, 0.1, 0.05, 0.005, 2)).unwrap();
                 let mut p = Pgpe::new(x0.clone(), pgpe(16, 0.1, 0.3, 2)).unwrap();
+                let mut n = Snes::new(x0.clone(), snes(Some(9), 0.1, 2)).unwrap();
                 drive(&mut a, 5);
                 drive(&mut p, 5);
-                (bits(a.mean()), bits(p.mean()), bits(p.stdev()))
+                drive(&mut n, 5);
+                (
+                    bits(a.mean()),
+                    bits(p.mean()),
+                    bits(p.stdev()),
+                    bits(n.mean()),
+                    bits(n.stdev()),
+                )
             })
     };
     assert_eq!(run(1), run(4));
@@ -225,4 +272,95 @@ fn mirrored_pairs_and_seeds_rebuild_the_candidates() {
         .tell(&[1.0])
         .unwrap_err();
     assert!(e.to_string().contains("population of 4"), "{e}");
+}
+
+/// State files written before issue #32 (each strategy's own writer): the
+/// same layout, read by the one serde path.
+#[test]
+fn state_files_of_the_old_writers_still_load() {
+    let dir = std::env::temp_dir().join(format!("forage-old-state-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+    let es = serde_json::json!({
+        "format": "forage-openai-es-state",
+        "options": {"popsize": 4, "sigma": 0.1, "learning_rate": 0.05, "weight_decay": 0.005, "seed": 7},
+        "generation": 3,
+        "theta": b(&[0.5, -0.25]),
+        "adam_m": b(&[0.01, 0.02]),
+        "adam_v": b(&[0.001, 0.002]),
+        "adam_t": 3,
+        "best_x": b(&[0.4, -0.2]),
+        "best_f": f64::INFINITY.to_bits(),
+    });
+    let path = dir.join("es.json");
+    std::fs::write(&path, es.to_string()).unwrap();
+    let e = OpenAiEs::load(&path).unwrap();
+    assert_eq!(e.mean(), &[0.5, -0.25]);
+    assert_eq!(e.options().params.learning_rate, 0.05);
+    assert_eq!((e.generation(), e.best().1), (3, f64::INFINITY));
+    e.save(&path).unwrap();
+    let again: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(again, es, "written back field for field");
+    let pgpe = serde_json::json!({
+        "format": "forage-pgpe-state",
+        "options": {"popsize": 4, "stdev_init": 0.1, "max_speed": 0.7, "center_lr": null,
+                    "momentum": 0.9, "stdev_lr": 0.1, "stdev_max_change": 0.2, "seed": 7},
+        "generation": 2,
+        "mu": b(&[0.5, -0.25]),
+        "stdev": b(&[0.1, 0.2]),
+        "velocity": b(&[0.0, 0.01]),
+        "best_x": b(&[0.4, -0.2]),
+        "best_f": 1.5f64.to_bits(),
+    });
+    let path = dir.join("pgpe.json");
+    std::fs::write(&path, pgpe.to_string()).unwrap();
+    let p = Pgpe::load(&path).unwrap();
+    assert_eq!(p.stdev(), &[0.1, 0.2]);
+    assert_eq!(p.best().1, 1.5);
+    p.save(&path).unwrap();
+    let again: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(again, pgpe, "written back field for field");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// SNES (issue #32) learns a policy on the toy task: a 2-8-1 network steering
+/// a point to a target, scored on whole episodes like `forage train` scores
+/// the formation policy.
+#[test]
+fn snes_learns_the_point_target_policy() {
+    use crate::rollout::{evaluate, mean_returns};
+    use crate::toy::PointTarget;
+    use forage_policy::Mlp;
+    let mut net = Mlp::new(&[2, 8, 1]);
+    net.init(3);
+    let mut s = Snes::new(net.flat().to_vec(), snes(None, 0.1, 5)).unwrap();
+    assert_eq!(
+        s.popsize(),
+        4 + (3.0 * (net.n_params() as f64).ln()) as usize
+    );
+    let held_out: Vec<u64> = (1000..1020).collect();
+    let score = |x: &[f64]| {
+        let r = evaluate(|| PointTarget::new(40), &net, None, &[x], &held_out, 1000);
+        let success = r[0].iter().filter(|e| e.done).count();
+        (mean_returns(&r)[0], success)
+    };
+    let (before, _) = score(s.mean());
+    for g in 0..60u64 {
+        let pop = s.ask();
+        let seeds: Vec<u64> = (0..4).map(|e| g * 4 + e).collect();
+        let r = evaluate(|| PointTarget::new(40), &net, None, &pop, &seeds, 1000);
+        let f: Vec<f64> = mean_returns(&r).iter().map(|x| -x).collect();
+        s.tell(&f).unwrap();
+    }
+    let (after, success) = score(s.mean());
+    assert!(
+        after > before + 1.0,
+        "mean return {before:.2} -> {after:.2}"
+    );
+    assert!(
+        success >= 15,
+        "{success} of 20 held-out episodes reach the target"
+    );
 }

@@ -1,0 +1,110 @@
+//! The one serde path of the JSON strategies' state files: a strategy derives
+//! `Serialize`/`Deserialize` on itself (floats through [`bits`], so a round
+//! trip is exact and keeps ±∞), names its file format and checks what it read
+//! ([`JsonState`]); [`save_json`] and [`load_json`] do the rest for all of
+//! them. CMA-ES keeps its binary format (`cmaes/checkpoint.rs`): at n = 4,803
+//! its covariance is 92 MB, not a JSON document.
+
+use crate::strategy::EsError;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::path::Path;
+
+/// A strategy whose whole state is one JSON document.
+pub trait JsonState: Serialize + DeserializeOwned {
+    /// The file's `"format"` field: a file of another strategy is refused.
+    const FORMAT: &'static str;
+    /// Checks a state just read (lengths agree, no NaN where none can be).
+    fn check(&self) -> Result<(), String>;
+}
+
+/// Write `state` to `path` as JSON with its `"format"` field, atomically
+/// (temp file + rename), so a kill leaves the old file or the new one.
+pub fn save_json<T: JsonState>(path: &Path, state: &T) -> Result<(), EsError> {
+    let io = |error| EsError::Io {
+        path: path.to_path_buf(),
+        error,
+    };
+    let mut v = serde_json::to_value(state).map_err(|e| io(std::io::Error::other(e)))?;
+    if let Some(map) = v.as_object_mut() {
+        map.insert("format".into(), T::FORMAT.into());
+    }
+    let text = serde_json::to_string(&v).map_err(|e| io(std::io::Error::other(e)))?;
+    forage_policy::write_atomic(path, text.as_bytes()).map_err(io)
+}
+
+/// Read a state written by [`save_json`] (or by the strategies' own writers
+/// before issue #32: the layout is the same), refusing another format.
+pub fn load_json<T: JsonState>(path: &Path) -> Result<T, EsError> {
+    let text = std::fs::read_to_string(path).map_err(|error| EsError::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let bad = |message: String| EsError::State {
+        path: path.to_path_buf(),
+        format: T::FORMAT,
+        message,
+    };
+    let mut v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let format = v.as_object_mut().and_then(|m| m.remove("format"));
+    if format.as_ref().and_then(|f| f.as_str()) != Some(T::FORMAT) {
+        return Err(bad(format!(
+            "its \"format\" is {}, expected \"{}\"",
+            format.map_or("missing".into(), |f| f.to_string()),
+            T::FORMAT
+        )));
+    }
+    let state: T = serde_json::from_value(v).map_err(|e| bad(e.to_string()))?;
+    state.check().map_err(bad)?;
+    Ok(state)
+}
+
+/// `f64` values as their bit patterns (`u64`) in a state file: exact, and
+/// JSON has no ∞ (the best fitness before the first `tell`).
+pub mod bits {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// One `f64` as its bits.
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u64(x.to_bits())
+    }
+
+    /// One `f64` from its bits.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(f64::from_bits(u64::deserialize(d)?))
+    }
+
+    /// A vector of `f64` as bit patterns.
+    pub mod vec {
+        use serde::ser::SerializeSeq;
+        use serde::{Deserialize, Deserializer, Serializer};
+
+        /// The bits of every value.
+        pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+            let mut seq = s.serialize_seq(Some(v.len()))?;
+            for x in v {
+                seq.serialize_element(&x.to_bits())?;
+            }
+            seq.end()
+        }
+
+        /// Values from their bits.
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+            Ok(Vec::<u64>::deserialize(d)?
+                .into_iter()
+                .map(f64::from_bits)
+                .collect())
+        }
+    }
+}
+
+/// `v` must hold `n` values, none NaN (a state file's arrays).
+pub(crate) fn check_len(v: &[f64], n: usize, what: &str) -> Result<(), String> {
+    if v.len() != n {
+        return Err(format!("{what}: {} values, expected {n}", v.len()));
+    }
+    if let Some(i) = v.iter().position(|x| x.is_nan()) {
+        return Err(format!("{what}[{i}] is NaN"));
+    }
+    Ok(())
+}

@@ -153,7 +153,9 @@ fn a_ppo_policy_runs_in_forage_eval() {
     let dir = tmp("eval");
     let mut opts = tiny_options(2);
     opts.ppo.seed = 4;
-    train_ppo(&cfg, &opts, &dir, false, &mut |_: &_, _| {}).unwrap();
+    // The charts are drawn by the observer that wants them (as `forage train`'s).
+    let mut charts = forage::render::training::Charts(|_, _: &_, _| {});
+    train_ppo(&cfg, &opts, &dir, false, &mut charts).unwrap();
     for f in [
         "config.toml",
         "train.json",

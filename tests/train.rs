@@ -39,7 +39,13 @@ fn run(dir: &Path, c: &Config, o: &TrainOptions, resume: bool, threads: usize) -
         .num_threads(threads)
         .build()
         .unwrap();
-    pool.install(|| train(c, o, dir, resume, &mut |_: &_, _| {}).unwrap())
+    // With the charts `forage train` draws (curve.png, sessions.png).
+    pool.install(|| train(c, o, dir, resume, &mut charts()).unwrap())
+}
+
+/// The observer of `forage train` without its progress bar: it draws the charts.
+fn charts() -> forage::render::training::Charts<impl FnMut(usize, &LogRow, usize)> {
+    forage::render::training::Charts(|_, _: &LogRow, _| {})
 }
 
 fn params(p: &Path) -> Vec<f64> {
@@ -202,7 +208,7 @@ fn sessions_ship_the_best_and_resume_session_by_session() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| train_sessions(&c, &o, k, dir, resume, &mut |_: &_, _| {}).unwrap())
+            .install(|| train_sessions(&c, &o, k, dir, resume, &mut charts()).unwrap())
     };
     let out = go(&a, 3, false, 1);
     assert_eq!(out.scores.len(), 3);

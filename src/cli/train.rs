@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::common::SettingArgs;
-use crate::learn::registry::{Algorithm, Params, Runs};
+use crate::learn::registry::{Algorithm, Defaults, Params, Runs};
 use crate::progress::{with_threads, RunProgress};
 use crate::render::training::Charts;
 use crate::train::sessions::{
@@ -26,6 +26,26 @@ fn cma() -> TrainOptions {
 /// The PPO defaults, the one place they are written (`PpoTrainOptions::default`).
 fn ppo() -> PpoTrainOptions {
     PpoTrainOptions::default()
+}
+
+/// `what`, then the registry's default of every evolution strategy at the
+/// paper's network, equal values grouped: "Default: 8 (sepcma, cmaes), ...",
+/// so that no default is written twice.
+fn defaults_help(what: &str, field: fn(&Defaults) -> String) -> String {
+    let n = crate::policy::Mlp::count_params(&crate::train::PAPER_SIZES);
+    let mut groups: Vec<(String, Vec<&str>)> = Vec::new();
+    for a in crate::learn::registry::ask_tell() {
+        let v = field(&a.defaults(n).expect("an ask/tell entry has defaults"));
+        match groups.iter_mut().find(|g| g.0 == v) {
+            Some(g) => g.1.push(a.name),
+            None => groups.push((v, vec![a.name])),
+        }
+    }
+    let list: Vec<String> = groups
+        .iter()
+        .map(|(v, names)| format!("{v} ({})", names.join(", ")))
+        .collect();
+    format!("{what} Default: {}.", list.join(", "))
 }
 
 /// Named settings.
@@ -74,18 +94,25 @@ pub struct TrainArgs {
     /// sep (diagonal, = --algo sepcma).
     #[arg(long, value_enum)]
     pub cma: Option<Covariance>,
-    /// Population size λ. Default: 8 (sepcma, cmaes), 200 (es, pgpe; even:
-    /// mirrored pairs), 4 + 3 ln n (snes: 29 at the paper's network).
-    #[arg(long)]
+    /// Population size λ (defaults: the registry's).
+    #[arg(long, help = defaults_help(
+        "Population size λ (even for es, pgpe: mirrored pairs; snes: 4 + 3 ln n of the \
+         network trained).",
+        |d| d.popsize.to_string(),
+    ))]
     pub popsize: Option<usize>,
-    /// Initial step size: CMA-ES's σ₀, OpenAI-ES's fixed σ, PGPE's initial
-    /// standard deviation per parameter (SNES's too). Default: 0.1 (cmaes,
-    /// sepcma, snes), 0.02 (es, pgpe).
-    #[arg(long)]
+    /// Initial step size (defaults: the registry's).
+    #[arg(long, help = defaults_help(
+        "Initial step size: CMA-ES's σ₀, OpenAI-ES's fixed σ, PGPE's and SNES's initial \
+         standard deviation per parameter.",
+        |d| d.sigma.to_string(),
+    ))]
     pub sigma0: Option<f64>,
-    /// Episodes per candidate per iteration. Default: 3 (cmaes, sepcma,
-    /// snes), 1 (es, pgpe).
-    #[arg(long)]
+    /// Episodes per candidate per iteration (defaults: the registry's).
+    #[arg(long, help = defaults_help(
+        "Episodes per candidate per iteration.",
+        |d| d.episodes.to_string(),
+    ))]
     pub episodes: Option<usize>,
     /// Variance control: give each candidate episodes of its own instead of
     /// common random numbers (by default every candidate of an iteration

@@ -23,10 +23,10 @@ use super::score::{better_validation, score_each_on, score_on, success_and_retur
 use super::team::{agree, hash_f64s, Solo, Team};
 use crate::config::Config;
 use crate::episode::{episode_seed, SeedDomain};
-use crate::learn::registry::{Runs, Spec};
+use crate::learn::registry::{LoadSearch, NewSearch, Runs, Spec};
 use crate::learn::search::remove_state_files;
 use crate::learn::Search;
-use crate::policy::PolicyFile;
+use crate::policy::{Mlp, PolicyFile};
 use crate::task::EpisodeStats;
 
 /// Train (or resume) into `out`; returns the log.
@@ -77,72 +77,14 @@ pub fn train_on(
         bail!("{} is not an evolution strategy", opts.label());
     };
     let net = opts.network();
-    let sizes = opts.sizes();
     let prog_path = run.path("checkpoint.json");
-    let (mut es, mut prog): (Box<dyn Search>, Progress) = if resume && prog_path.exists() {
-        let stored = read_options(out)?;
-        let same = TrainOptions {
-            iterations: opts.iterations,
-            keep_checkpoints: opts.keep_checkpoints,
-            ..stored.clone()
-        } == *opts;
-        check_resumable(out, same, &stored, cfg)?;
-        let prog = read_progress(out)?;
-        // Every rank must start from the same checkpoint (one call in each branch).
-        agree(team, prog.iterations_done as u64 + 1, "the iterations done")?;
-        if prog.checkpoints_removed {
-            if prog.iterations_done >= opts.iterations {
-                // Finished: every file of the run is in place; nothing to do.
-                return Ok(prog.log);
-            }
-            bail!(
-                "{}: cannot extend the run to {} iterations: it finished at {} and its \
-                 optimiser state was deleted then (train with --keep-checkpoints to be \
-                 able to extend a finished run)",
-                out.display(),
-                opts.iterations,
-                prog.iterations_done
-            );
+    let (mut es, mut prog) = if resume && prog_path.exists() {
+        match resumed(team, cfg, opts, &run, load)? {
+            Start::Go(es, prog) => (es, prog),
+            Start::Finished(log) => return Ok(log),
         }
-        // The strategies' errors name the file already.
-        let es = load(&run.path(&prog.cma_file)).map_err(|e| anyhow::anyhow!(e))?;
-        (es, prog)
     } else {
-        agree(team, 0, "the iterations done")?;
-        if resume && root {
-            tracing::warn!(
-                "note: no checkpoint in {}, starting a new run",
-                out.display()
-            );
-        }
-        if root {
-            write_atomic(&run.path("config.toml"), cfg.to_toml().as_bytes())?;
-            write_atomic(
-                &run.path("train.json"),
-                serde_json::to_string_pretty(opts)?.as_bytes(),
-            )?;
-        }
-        let mut mlp = net.clone();
-        mlp.init(opts.seed);
-        if let Some(path) = &opts.init {
-            let start = PolicyFile::load(path)?.mlp()?;
-            if start.sizes() != sizes.as_slice() {
-                bail!(
-                    "--init {path}: network {:?} does not match this run's {:?}",
-                    start.sizes(),
-                    sizes
-                );
-            }
-            mlp.set_flat(start.flat());
-        }
-        let spec = Spec {
-            popsize: opts.popsize,
-            sigma: opts.sigma0,
-            seed: opts.seed,
-            params: &opts.es,
-        };
-        let es = new(mlp.flat().to_vec(), &spec).map_err(|e| anyhow::anyhow!(e))?;
-        (es, Progress::fresh(mlp.flat().to_vec()))
+        fresh(team, cfg, opts, &run, resume, new)?
     };
     let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
     agree(
@@ -203,53 +145,15 @@ pub fn train_on(
                 >= opts.max_sim_steps;
         let last_chance = (it == opts.iterations || budget_spent) && prog.best_validation.is_none();
         if opts.validate_every > 0 && (it % opts.validate_every == 0 || last_chance) {
-            let group = if opts.reevaluate {
-                reevaluation_group(it)
-            } else {
-                0
+            let ctx = Ctx {
+                team,
+                cfg,
+                opts,
+                run: &run,
+                envs: &envs,
+                net: &net,
             };
-            let vseeds: Vec<u64> = (0..opts.validate_episodes as u64)
-                .map(|e| episode_seed(SeedDomain::Validation, opts.seed, group, e))
-                .collect();
-            let mut pair = vec![es.mean().to_vec(), cands[bi].clone()];
-            let incumbent = opts.reevaluate && prog.best_validation.is_some();
-            if incumbent {
-                pair.push(prog.best_params.clone());
-            }
-            let vstats = score_on(team, &envs, &net, &pair, &vseeds)?;
-            if incumbent {
-                // Pool the incumbent's new episodes with its earlier ones.
-                let (old, n_old) = (prog.best_validation.expect("incumbent"), prog.best_episodes);
-                let new = success_and_return(&vstats[2]);
-                let n_new = vseeds.len();
-                let w =
-                    |a: f64, b: f64| (a * n_old as f64 + b * n_new as f64) / (n_old + n_new) as f64;
-                let pooled = (w(old.0, new.0), w(old.1, new.1));
-                prog.best_validation = Some(pooled);
-                prog.best_episodes = n_old + n_new;
-                prog.best_fitness = pooled.1;
-                let best = prog.best_params.clone();
-                finalists::rescore(&mut prog.finalists, opts.finalists, &best, pooled);
-            }
-            for (params, st) in pair.iter().zip(&vstats).take(2) {
-                let v = success_and_return(st);
-                finalists::offer(&mut prog.finalists, opts.finalists, it, params, v);
-                let better = match prog.best_validation {
-                    None => true,
-                    Some(b) => better_validation(v, b),
-                };
-                if better {
-                    prog.best_validation = Some(v);
-                    prog.best_episodes = vseeds.len();
-                    prog.best_fitness = v.1;
-                    prog.best_params = params.clone();
-                    prog.best_iteration = it;
-                    if root {
-                        policy_file(&net, params, cfg, opts, it, v.1)
-                            .save(run.path("best.json"))?;
-                    }
-                }
-            }
+            validate(&ctx, &mut prog, es.mean(), &cands[bi], it)?;
             if let Some(b) = prog.best_validation {
                 (val_success, val_return) = b;
             }
@@ -363,4 +267,168 @@ fn curve(run: &RunDir, prog: &Progress, opts: &TrainOptions) -> Curve {
 /// Mean of some values (0 when there are none).
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     mean_or(v, 0.0)
+}
+
+/// How a resumed run starts: from its checkpoint, or finished already.
+enum Start {
+    /// Continue from this state.
+    Go(Box<dyn Search>, Progress),
+    /// Every file of the run is in place: its log.
+    Finished(Vec<LogRow>),
+}
+
+/// The state of the run in `run` after its last checkpoint, once its options
+/// and config are the ones asked for.
+fn resumed(
+    team: &dyn Team,
+    cfg: &Config,
+    opts: &TrainOptions,
+    run: &RunDir,
+    load: LoadSearch,
+) -> anyhow::Result<Start> {
+    let out = run.dir.as_path();
+    let stored = read_options(out)?;
+    let same = TrainOptions {
+        iterations: opts.iterations,
+        keep_checkpoints: opts.keep_checkpoints,
+        ..stored.clone()
+    } == *opts;
+    check_resumable(out, same, &stored, cfg)?;
+    let prog = read_progress(out)?;
+    // Every rank must start from the same checkpoint (one call in each branch).
+    agree(team, prog.iterations_done as u64 + 1, "the iterations done")?;
+    if prog.checkpoints_removed {
+        if prog.iterations_done >= opts.iterations {
+            // Finished: every file of the run is in place; nothing to do.
+            return Ok(Start::Finished(prog.log));
+        }
+        bail!(
+            "{}: cannot extend the run to {} iterations: it finished at {} and its \
+             optimiser state was deleted then (train with --keep-checkpoints to be \
+             able to extend a finished run)",
+            out.display(),
+            opts.iterations,
+            prog.iterations_done
+        );
+    }
+    // The strategies' errors name the file already.
+    let es = load(&run.path(&prog.cma_file)).map_err(|e| anyhow::anyhow!(e))?;
+    Ok(Start::Go(es, prog))
+}
+
+/// A new run: `config.toml` and `train.json` written, the network
+/// initialised (or read from `--init`), the strategy built at it.
+fn fresh(
+    team: &dyn Team,
+    cfg: &Config,
+    opts: &TrainOptions,
+    run: &RunDir,
+    resume: bool,
+    new: NewSearch,
+) -> anyhow::Result<(Box<dyn Search>, Progress)> {
+    agree(team, 0, "the iterations done")?;
+    if resume && team.is_root() {
+        tracing::warn!(
+            "note: no checkpoint in {}, starting a new run",
+            run.dir.display()
+        );
+    }
+    if team.is_root() {
+        write_atomic(&run.path("config.toml"), cfg.to_toml().as_bytes())?;
+        write_atomic(
+            &run.path("train.json"),
+            serde_json::to_string_pretty(opts)?.as_bytes(),
+        )?;
+    }
+    let net = opts.network();
+    let sizes = opts.sizes();
+    let mut mlp = net.clone();
+    mlp.init(opts.seed);
+    if let Some(path) = &opts.init {
+        let start = PolicyFile::load(path)?.mlp()?;
+        if start.sizes() != sizes.as_slice() {
+            bail!(
+                "--init {path}: network {:?} does not match this run's {:?}",
+                start.sizes(),
+                sizes
+            );
+        }
+        mlp.set_flat(start.flat());
+    }
+    let spec = Spec {
+        popsize: opts.popsize,
+        sigma: opts.sigma0,
+        seed: opts.seed,
+        params: &opts.es,
+    };
+    let es = new(mlp.flat().to_vec(), &spec).map_err(|e| anyhow::anyhow!(e))?;
+    Ok((es, Progress::fresh(mlp.flat().to_vec())))
+}
+
+/// What a validation needs of the run.
+struct Ctx<'a> {
+    team: &'a dyn Team,
+    cfg: &'a Config,
+    opts: &'a TrainOptions,
+    run: &'a RunDir,
+    envs: &'a EnvSource,
+    net: &'a Mlp,
+}
+
+/// Validate the distribution's `mean` and the iteration's best candidate
+/// `cand` (and, under `reevaluate`, the incumbent again) on held-out
+/// episodes: offer them to the finalists and keep the better as `best.json`.
+fn validate(
+    c: &Ctx,
+    prog: &mut Progress,
+    mean: &[f64],
+    cand: &[f64],
+    it: usize,
+) -> anyhow::Result<()> {
+    let group = if c.opts.reevaluate {
+        reevaluation_group(it)
+    } else {
+        0
+    };
+    let vseeds: Vec<u64> = (0..c.opts.validate_episodes as u64)
+        .map(|e| episode_seed(SeedDomain::Validation, c.opts.seed, group, e))
+        .collect();
+    let mut pair = vec![mean.to_vec(), cand.to_vec()];
+    let incumbent = c.opts.reevaluate && prog.best_validation.is_some();
+    if incumbent {
+        pair.push(prog.best_params.clone());
+    }
+    let vstats = score_on(c.team, c.envs, c.net, &pair, &vseeds)?;
+    if incumbent {
+        // Pool the incumbent's new episodes with its earlier ones.
+        let (old, n_old) = (prog.best_validation.expect("incumbent"), prog.best_episodes);
+        let new = success_and_return(&vstats[2]);
+        let n_new = vseeds.len();
+        let w = |a: f64, b: f64| (a * n_old as f64 + b * n_new as f64) / (n_old + n_new) as f64;
+        let pooled = (w(old.0, new.0), w(old.1, new.1));
+        prog.best_validation = Some(pooled);
+        prog.best_episodes = n_old + n_new;
+        prog.best_fitness = pooled.1;
+        let best = prog.best_params.clone();
+        finalists::rescore(&mut prog.finalists, c.opts.finalists, &best, pooled);
+    }
+    for (params, st) in pair.iter().zip(&vstats).take(2) {
+        let v = success_and_return(st);
+        finalists::offer(&mut prog.finalists, c.opts.finalists, it, params, v);
+        let better = match prog.best_validation {
+            None => true,
+            Some(b) => better_validation(v, b),
+        };
+        if better {
+            prog.best_validation = Some(v);
+            prog.best_episodes = vseeds.len();
+            prog.best_fitness = v.1;
+            prog.best_params = params.clone();
+            prog.best_iteration = it;
+            if c.team.is_root() {
+                policy_file(c.net, params, c.cfg, c.opts, it, v.1).save(c.run.path("best.json"))?;
+            }
+        }
+    }
+    Ok(())
 }

@@ -17,7 +17,7 @@ pub(super) fn bench_strategies(opts: &BenchOptions) -> Section {
     let d = crate::train::TrainOptions::default();
     let textbook = d.textbook_cma_popsize();
     let es = |o: &BenchOptions| {
-        let popsize = crate::train::TrainOptions::defaults(crate::train::Strategy::Es).popsize;
+        let popsize = crate::train::TrainOptions::defaults(crate::train::algorithm("es")).popsize;
         let mut s = OpenAiEs::new(
             x0.clone(),
             OpenAiEsOptions {
@@ -29,7 +29,7 @@ pub(super) fn bench_strategies(opts: &BenchOptions) -> Section {
         1e3 * bench_ask_tell(&mut s, o.scale(10))
     };
     let pgpe = |o: &BenchOptions| {
-        let popsize = crate::train::TrainOptions::defaults(crate::train::Strategy::Pgpe).popsize;
+        let popsize = crate::train::TrainOptions::defaults(crate::train::algorithm("pgpe")).popsize;
         let mut s = Pgpe::new(
             x0.clone(),
             PgpeOptions {
@@ -38,6 +38,16 @@ pub(super) fn bench_strategies(opts: &BenchOptions) -> Section {
             },
         )
         .expect("valid options");
+        1e3 * bench_ask_tell(&mut s, o.scale(10))
+    };
+    // SNES at its registry defaults (λ = 4 + 3 ln n), as `forage train --algo snes`.
+    let snes_d = crate::train::TrainOptions::defaults(crate::train::algorithm("snes"));
+    let snes = |o: &BenchOptions| {
+        let opts = forage_learn::SnesOptions {
+            popsize: Some(snes_d.popsize),
+            ..forage_learn::SnesOptions::default()
+        };
+        let mut s = forage_learn::Snes::new(x0.clone(), opts).expect("valid options");
         1e3 * bench_ask_tell(&mut s, o.scale(10))
     };
     let sep = |o: &BenchOptions, lambda: usize| {
@@ -70,6 +80,10 @@ pub(super) fn bench_strategies(opts: &BenchOptions) -> Section {
             format!("sep-CMA-ES generation, λ = {textbook} (4 + 3 ln n)"),
             Vec::new(),
         ),
+        (
+            format!("SNES generation, λ = {}", snes_d.popsize),
+            Vec::new(),
+        ),
     ];
     for _ in 0..reps {
         rows[0].1.push(on_threads(1, || es(opts)));
@@ -78,6 +92,7 @@ pub(super) fn bench_strategies(opts: &BenchOptions) -> Section {
         rows[3].1.push(on_threads(0, || pgpe(opts)));
         rows[4].1.push(on_threads(1, || sep(opts, d.popsize)));
         rows[5].1.push(on_threads(1, || sep(opts, textbook)));
+        rows[6].1.push(on_threads(1, || snes(opts)));
     }
     Section {
         name: "strategies".to_string(),

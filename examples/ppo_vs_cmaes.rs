@@ -25,6 +25,14 @@ struct Cli {
     /// Run seeds (one run of every algorithm per seed).
     #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     seeds: Vec<u64>,
+    /// The algorithms compared (names of `forage train --algo`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "cmaes,sepcma,ppo"
+    )]
+    algos: Vec<forage::learn::Algorithm>,
     /// PPO batch sizes to compare, in whole episodes per update.
     #[arg(long, value_delimiter = ',', default_value = "3,12,48")]
     batches: Vec<usize>,
@@ -55,6 +63,7 @@ fn main() {
             out: a.out.clone(),
             budget: a.budget,
             seeds: a.seeds.clone(),
+            algos: a.algos.clone(),
             batches: a.batches.clone(),
             eval_episodes: a.eval_episodes,
             png: a.png.clone(),

@@ -12,8 +12,10 @@
 //! - [`world`]: [`World`], the one API over both engines: the step (wheel forces,
 //!   floor friction, shared) and the ray casts (LiDAR noise, shared); `Clone` is
 //!   the episode reset.
+//! - `engine` (private): the one trait both engines implement.
 //! - `rapier` (private): the bodies, contacts and ray casts on rapier2d.
 //! - [`fast`]: the same on discs, squares and four half-plane walls, by hand.
+//! - [`geometry`]: [`Pose`] and the walls, shared by the world and the engines.
 //! - [`drive`]: commands → wheel speeds → bounded wheel forces.
 //! - [`lidar`]: beam directions.
 //! - [`noise`]: the LiDAR beam mixture and wheel-speed noise.
@@ -51,7 +53,9 @@
 //!   is clipped first, then the translation reduced to fit the wheel limit.
 pub mod config;
 pub mod drive;
+mod engine;
 pub mod fast;
+pub mod geometry;
 pub mod lidar;
 pub mod noise;
 mod rapier;
@@ -63,5 +67,6 @@ pub use config::{
     NestConfig, NoiseConfig, PhysicsConfig, PhysicsEngine, RobotConfig, WorldConfig, N_BEAMS,
     PAPER_LIDAR_ANGLES_DEG,
 };
+pub use geometry::Pose;
 pub use snapshot::{BoxShot, RobotShot, Snapshot};
-pub use world::{BoxId, Pose, RobotId, World};
+pub use world::{BoxId, RobotId, World};

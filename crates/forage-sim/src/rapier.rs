@@ -1,11 +1,13 @@
-//! The rapier2d engine behind [`crate::World`]: rigid bodies and colliders for
+//! The rapier2d engine behind [`crate::World`] (its [`Engine`]): rigid bodies and colliders for
 //! walls, robots and boxes, its contact solver, and ray casts through its query
 //! pipeline. rapier runs in f32; values cross this module's boundary as f64.
 //!
 //! Top-down: the engine's gravity is zero, and the floor acts through the forces
 //! [`crate::World`] computes and sets here before every step.
+use crate::config::PhysicsEngine;
 use crate::config::WorldConfig;
-use crate::world::Pose;
+use crate::engine::{BodyState, Engine};
+use crate::geometry::{wall_boxes, Pose};
 use rapier2d::prelude::*;
 
 /// rapier's state for one world; robots and boxes by insertion index.
@@ -94,7 +96,7 @@ impl RapierWorld {
             restitution: cfg.physics.restitution as f32,
             dirty: true,
         };
-        for (x, y, ex, ey) in crate::world::wall_boxes(cfg) {
+        for (x, y, ex, ey) in wall_boxes(&cfg.arena) {
             let c = ColliderBuilder::cuboid(ex as f32, ey as f32)
                 .translation(v2(x, y))
                 .friction(w.friction)
@@ -123,19 +125,6 @@ impl RapierWorld {
         (body, collider)
     }
 
-    pub(crate) fn add_robot(&mut self, pose: Pose, radius: f64, mass: f64) {
-        let col = ColliderBuilder::ball(radius as f32).mass(mass as f32);
-        let h = self.add_body(pose, col);
-        self.robots.push(h);
-    }
-
-    pub(crate) fn add_box(&mut self, pose: Pose, size: f64, mass: f64) {
-        let col =
-            ColliderBuilder::cuboid((size / 2.0) as f32, (size / 2.0) as f32).mass(mass as f32);
-        let h = self.add_body(pose, col);
-        self.boxes.push(h);
-    }
-
     fn teleport(&mut self, h: RigidBodyHandle, pose: Pose) {
         if let Some(b) = self.bodies.get_mut(h) {
             b.set_position(Pose2::new(v2(pose.x, pose.y), pose.theta as f32), true);
@@ -145,16 +134,8 @@ impl RapierWorld {
         self.dirty = true;
     }
 
-    pub(crate) fn set_robot_pose(&mut self, i: usize, pose: Pose) {
-        self.teleport(self.robots[i].0, pose);
-    }
-
-    pub(crate) fn set_box_pose(&mut self, k: usize, pose: Pose) {
-        self.teleport(self.boxes[k].0, pose);
-    }
-
     /// (vx, vy, ω, θ) of a body, if it exists.
-    fn state(&self, h: RigidBodyHandle) -> Option<(f64, f64, f64, f64)> {
+    fn state(&self, h: RigidBodyHandle) -> Option<BodyState> {
         let b = self.bodies.get(h)?;
         let v = b.linvel();
         Some((
@@ -165,14 +146,6 @@ impl RapierWorld {
         ))
     }
 
-    pub(crate) fn robot_state(&self, i: usize) -> Option<(f64, f64, f64, f64)> {
-        self.state(self.robots[i].0)
-    }
-
-    pub(crate) fn box_state(&self, k: usize) -> Option<(f64, f64, f64, f64)> {
-        self.state(self.boxes[k].0)
-    }
-
     fn set_force(&mut self, h: RigidBodyHandle, fx: f64, fy: f64, torque: f64) {
         if let Some(b) = self.bodies.get_mut(h) {
             // add_force accumulates across steps in rapier 0.36: reset first.
@@ -181,14 +154,6 @@ impl RapierWorld {
             b.add_force(v2(fx, fy), true);
             b.add_torque(torque as f32, true);
         }
-    }
-
-    pub(crate) fn set_robot_force(&mut self, i: usize, fx: f64, fy: f64, torque: f64) {
-        self.set_force(self.robots[i].0, fx, fy, torque);
-    }
-
-    pub(crate) fn set_box_force(&mut self, k: usize, fx: f64, fy: f64, torque: f64) {
-        self.set_force(self.boxes[k].0, fx, fy, torque);
     }
 
     /// Bring the ray-cast structures up to date after bodies were added, moved or
@@ -210,7 +175,79 @@ impl RapierWorld {
         self.dirty = false;
     }
 
-    pub(crate) fn step(&mut self) {
+    fn pose_of(&self, h: RigidBodyHandle) -> Pose {
+        match self.bodies.get(h) {
+            Some(b) => {
+                let t = b.translation();
+                Pose::new(t.x as f64, t.y as f64, b.rotation().angle() as f64)
+            }
+            None => Pose::new(f64::NAN, f64::NAN, f64::NAN),
+        }
+    }
+
+    fn velocity(&self, h: RigidBodyHandle) -> (f64, f64, f64) {
+        match self.state(h) {
+            Some((vx, vy, w, _)) => (vx, vy, w),
+            None => (0.0, 0.0, 0.0),
+        }
+    }
+}
+
+impl Engine for RapierWorld {
+    fn kind(&self) -> PhysicsEngine {
+        PhysicsEngine::Rapier
+    }
+
+    fn clone_box(&self) -> Box<dyn Engine> {
+        Box::new(self.clone())
+    }
+
+    fn add_robot(&mut self, pose: Pose, radius: f64, mass: f64) {
+        let col = ColliderBuilder::ball(radius as f32).mass(mass as f32);
+        let h = self.add_body(pose, col);
+        self.robots.push(h);
+    }
+
+    fn add_box(&mut self, pose: Pose, size: f64, mass: f64) {
+        let col =
+            ColliderBuilder::cuboid((size / 2.0) as f32, (size / 2.0) as f32).mass(mass as f32);
+        let h = self.add_body(pose, col);
+        self.boxes.push(h);
+    }
+
+    fn set_robot_pose(&mut self, i: usize, pose: Pose) {
+        self.teleport(self.robots[i].0, pose);
+    }
+
+    fn set_box_pose(&mut self, k: usize, pose: Pose) {
+        self.teleport(self.boxes[k].0, pose);
+    }
+
+    fn robot_state(&self, i: usize) -> Option<BodyState> {
+        self.state(self.robots[i].0)
+    }
+
+    fn box_state(&self, k: usize) -> Option<BodyState> {
+        self.state(self.boxes[k].0)
+    }
+
+    fn set_robot_force(&mut self, i: usize, fx: f64, fy: f64, torque: f64) {
+        self.set_force(self.robots[i].0, fx, fy, torque);
+    }
+
+    fn set_box_force(&mut self, k: usize, fx: f64, fy: f64, torque: f64) {
+        self.set_force(self.boxes[k].0, fx, fy, torque);
+    }
+
+    fn begin_step(&mut self) {
+        self.refresh_queries();
+    }
+
+    fn sin_cos(&self) -> fn(f64) -> (f64, f64) {
+        f64::sin_cos
+    }
+
+    fn step(&mut self) {
         self.pipeline.step(
             Vector::ZERO,
             &self.params,
@@ -229,8 +266,7 @@ impl RapierWorld {
         self.dirty = false;
     }
 
-    /// Exact beam distances from robot `i`'s centre (see [`crate::World::scan_exact`]).
-    pub(crate) fn scan_exact(&mut self, i: usize, beams: &[f64], range: f64, out: &mut [f64]) {
+    fn scan_exact(&mut self, i: usize, beams: &[f64], range: f64, out: &mut [f64]) {
         self.refresh_queries();
         let (body, own) = self.robots[i];
         let Some(b) = self.bodies.get(body) else {
@@ -258,40 +294,23 @@ impl RapierWorld {
         }
     }
 
-    fn pose_of(&self, h: RigidBodyHandle) -> Pose {
-        match self.bodies.get(h) {
-            Some(b) => {
-                let t = b.translation();
-                Pose::new(t.x as f64, t.y as f64, b.rotation().angle() as f64)
-            }
-            None => Pose::new(f64::NAN, f64::NAN, f64::NAN),
-        }
-    }
-
-    pub(crate) fn robot_pose(&self, i: usize) -> Pose {
+    fn robot_pose(&self, i: usize) -> Pose {
         self.pose_of(self.robots[i].0)
     }
 
-    pub(crate) fn box_pose(&self, k: usize) -> Pose {
+    fn box_pose(&self, k: usize) -> Pose {
         self.pose_of(self.boxes[k].0)
     }
 
-    fn velocity(&self, h: RigidBodyHandle) -> (f64, f64, f64) {
-        match self.state(h) {
-            Some((vx, vy, w, _)) => (vx, vy, w),
-            None => (0.0, 0.0, 0.0),
-        }
-    }
-
-    pub(crate) fn robot_velocity(&self, i: usize) -> (f64, f64, f64) {
+    fn robot_velocity(&self, i: usize) -> (f64, f64, f64) {
         self.velocity(self.robots[i].0)
     }
 
-    pub(crate) fn box_velocity(&self, k: usize) -> (f64, f64, f64) {
+    fn box_velocity(&self, k: usize) -> (f64, f64, f64) {
         self.velocity(self.boxes[k].0)
     }
 
-    pub(crate) fn remove_box(&mut self, k: usize) {
+    fn remove_box(&mut self, k: usize) {
         let (body, collider) = self.boxes[k];
         if let Some(b) = self.bodies.get_mut(body) {
             b.set_enabled(false);

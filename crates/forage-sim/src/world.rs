@@ -4,36 +4,21 @@
 //! This module holds everything the engines share: the robots' commands, wheel
 //! biases and drive integrals, the boxes' sizes and delivery state, the random
 //! streams, the wheel forces (`drive`), the floor friction and the LiDAR noise. The
-//! engine ([`crate::rapier`] or [`crate::fast`], chosen by
-//! `world.physics.engine`) holds the bodies, solves the contacts and casts the
-//! rays. The public API is f64 and SI. Top-down: neither engine has gravity; the
+//! engine (rapier or [`crate::fast`], chosen by `world.physics.engine`) holds the
+//! bodies, solves the contacts and casts the rays; the world reaches it through
+//! the one `engine::Engine` trait, and [`Pose`] and the walls come from
+//! [`crate::geometry`], so neither engine imports this module. The public API is f64 and SI. Top-down: neither engine has gravity; the
 //! floor acts through forces computed here before every step.
 use crate::config::{PhysicsEngine, WorldConfig};
 use crate::drive::{self, command_to_wheels};
+use crate::engine::Engine;
 use crate::fast::FastWorld;
+pub use crate::geometry::Pose;
 use crate::lidar::beam_offsets;
 use crate::noise::{self, FastRng, SimRng};
 use crate::rapier::RapierWorld;
 use crate::snapshot::{BoxShot, RobotShot, Snapshot};
 use rand::SeedableRng;
-
-/// A pose in the world frame: position (m) and heading (rad, CCW from +x).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Pose {
-    /// x (m).
-    pub x: f64,
-    /// y (m).
-    pub y: f64,
-    /// Heading (rad), counter-clockwise from +x.
-    pub theta: f64,
-}
-
-impl Pose {
-    /// A pose from its parts.
-    pub fn new(x: f64, y: f64, theta: f64) -> Pose {
-        Pose { x, y, theta }
-    }
-}
 
 /// A robot, by insertion order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -63,35 +48,14 @@ struct BoxBody {
     last_pose: Pose,
 }
 
-/// The engine holding the bodies. Dispatch is one `match` per call.
-#[derive(Clone)]
-enum Engine {
-    Rapier(Box<RapierWorld>),
-    Fast(Box<FastWorld>),
-}
-
-/// Calls the same method on whichever engine this world runs.
-macro_rules! on_engine {
-    ($self:expr, $e:ident => $call:expr) => {
-        match &$self.engine {
-            Engine::Rapier($e) => $call,
-            Engine::Fast($e) => $call,
-        }
-    };
-    (mut $self:expr, $e:ident => $call:expr) => {
-        match &mut $self.engine {
-            Engine::Rapier($e) => $call,
-            Engine::Fast($e) => $call,
-        }
-    };
-}
-
 /// The physical world. `Clone` is the cheap episode reset: prepare a world once,
 /// clone it per episode, `reseed` the clone.
 #[derive(Clone)]
 pub struct World {
     cfg: WorldConfig,
-    engine: Engine,
+    /// The bodies, contacts and ray casts, behind one trait (one indirect call
+    /// per query; `forage bench`'s engines section puts the cost in the noise).
+    engine: Box<dyn Engine>,
     robots: Vec<Robot>,
     boxes: Vec<BoxBody>,
     beams: Vec<f64>,
@@ -147,19 +111,6 @@ macro_rules! with_stream {
     };
 }
 
-/// The four walls as boxes (centre x, centre y, half-extent x, half-extent y): their
-/// inner faces are the arena edges; the corners overlap.
-pub(crate) fn wall_boxes(cfg: &WorldConfig) -> [(f64, f64, f64, f64); 4] {
-    let a = &cfg.arena;
-    let (hw, hh, t) = (a.width / 2.0, a.height / 2.0, a.wall_thickness);
-    [
-        (0.0, hh + t / 2.0, hw + t, t / 2.0),
-        (0.0, -hh - t / 2.0, hw + t, t / 2.0),
-        (hw + t / 2.0, 0.0, t / 2.0, hh + t),
-        (-hw - t / 2.0, 0.0, t / 2.0, hh + t),
-    ]
-}
-
 /// Coulomb floor friction on a box moving at (vx, vy) spinning at ω: force against
 /// the motion and torque against the spin, each capped at what stops the box within
 /// this step (so friction alone cannot reverse it). The torque is exactly 0 at ω = 0.
@@ -187,7 +138,7 @@ fn box_floor_friction(
 
 impl World {
     /// Like [`World::new`], after checking `cfg` with [`WorldConfig::validate`].
-    pub fn try_new(cfg: &WorldConfig) -> Result<World, crate::ConfigError> {
+    pub fn try_new(cfg: &WorldConfig) -> Result<World, crate::config::ConfigError> {
         cfg.validate()?;
         Ok(World::new(cfg))
     }
@@ -197,9 +148,9 @@ impl World {
     /// [`World::try_new`]); values are used as given. Ids passed to the other
     /// methods must come from this world (else they panic).
     pub fn new(cfg: &WorldConfig) -> World {
-        let engine = match cfg.physics.engine {
-            PhysicsEngine::Rapier => Engine::Rapier(Box::new(RapierWorld::new(cfg))),
-            PhysicsEngine::Fast => Engine::Fast(Box::new(FastWorld::new(cfg))),
+        let engine: Box<dyn Engine> = match cfg.physics.engine {
+            PhysicsEngine::Rapier => Box::new(RapierWorld::new(cfg)),
+            PhysicsEngine::Fast => Box::new(FastWorld::new(cfg)),
         };
         World {
             cfg: cfg.clone(),
@@ -215,17 +166,14 @@ impl World {
 
     /// The engine this world runs on.
     pub fn engine(&self) -> PhysicsEngine {
-        match self.engine {
-            Engine::Rapier(_) => PhysicsEngine::Rapier,
-            Engine::Fast(_) => PhysicsEngine::Fast,
-        }
+        self.engine.kind()
     }
 
     /// Add a robot at `pose`, at rest with zero wheel command. Its wheel bias is drawn
     /// from the current random stream (`reseed` redraws all biases).
     pub fn add_robot(&mut self, pose: Pose) -> RobotId {
         let (r, m) = (self.cfg.robot.radius, self.cfg.robot.mass);
-        on_engine!(mut self, e => e.add_robot(pose, r, m));
+        self.engine.add_robot(pose, r, m);
         let an = &self.cfg.noise.actuator;
         let bias = with_stream!(self.streams, motion, g => noise::wheel_bias(an, g));
         self.robots.push(Robot {
@@ -243,7 +191,7 @@ impl World {
         let ok = |v: f64| v.is_finite() && v > 0.0;
         let size = if ok(size) { size } else { self.cfg.boxes.size };
         let mass = if ok(mass) { mass } else { self.cfg.boxes.mass };
-        on_engine!(mut self, e => e.add_box(pose, size, mass));
+        self.engine.add_box(pose, size, mass);
         self.boxes.push(BoxBody {
             size,
             mass,
@@ -256,12 +204,12 @@ impl World {
     /// Teleport a robot, with zero velocity.
     pub fn set_robot_pose(&mut self, id: RobotId, pose: Pose) {
         self.robots[id.0].integral = drive::DriveIntegral::default();
-        on_engine!(mut self, e => e.set_robot_pose(id.0, pose));
+        self.engine.set_robot_pose(id.0, pose);
     }
 
     /// Teleport a box, with zero velocity.
     pub fn set_box_pose(&mut self, id: BoxId, pose: Pose) {
-        on_engine!(mut self, e => e.set_box_pose(id.0, pose));
+        self.engine.set_box_pose(id.0, pose);
         self.boxes[id.0].last_pose = pose;
     }
 
@@ -299,36 +247,30 @@ impl World {
 
     /// Advance one physics step of `dt` seconds.
     pub fn step(&mut self) {
-        if let Engine::Rapier(e) = &mut self.engine {
-            // Same collision state whether or not a scan came first after a teleport.
-            e.refresh_queries();
-        }
+        self.engine.begin_step();
         let dt = self.cfg.physics.dt;
         let rc = &self.cfg.robot;
         let an = &self.cfg.noise.actuator;
-        let sin_cos = match self.engine {
-            Engine::Rapier(_) => f64::sin_cos,
-            Engine::Fast(_) => crate::fast::sin_cos,
-        };
+        let sin_cos = self.engine.sin_cos();
         for (i, r) in self.robots.iter_mut().enumerate() {
             let wheels = with_stream!(self.streams, motion, g => noise::noisy_wheels(an, r.wheels, r.bias, g));
-            let Some(state) = on_engine!(self, e => e.robot_state(i)) else {
+            let Some(state) = self.engine.robot_state(i) else {
                 continue;
             };
             let (fx, fy, t) = drive::body_forces(rc, dt, wheels, state, &mut r.integral, sin_cos);
-            on_engine!(mut self, e => e.set_robot_force(i, fx, fy, t));
+            self.engine.set_robot_force(i, fx, fy, t);
         }
         for (k, bx) in self.boxes.iter().enumerate() {
             if bx.removed {
                 continue;
             }
-            let Some((vx, vy, omega, _)) = on_engine!(self, e => e.box_state(k)) else {
+            let Some((vx, vy, omega, _)) = self.engine.box_state(k) else {
                 continue;
             };
             let (fx, fy, t) = box_floor_friction(&self.cfg, bx.mass, bx.size, (vx, vy, omega));
-            on_engine!(mut self, e => e.set_box_force(k, fx, fy, t));
+            self.engine.set_box_force(k, fx, fy, t);
         }
-        on_engine!(mut self, e => e.step());
+        self.engine.step();
         self.steps += 1;
         self.time = self.steps as f64 * dt;
     }
@@ -354,7 +296,7 @@ impl World {
     /// (extra entries untouched).
     pub fn scan_exact(&mut self, id: RobotId, out: &mut [f64]) {
         let range = self.cfg.lidar.range_max;
-        on_engine!(mut self, e => e.scan_exact(id.0, &self.beams, range, out));
+        self.engine.scan_exact(id.0, &self.beams, range, out);
     }
 
     /// One LiDAR scan of robot `id`: [`World::scan_exact`] plus the beam-mixture noise
@@ -385,12 +327,12 @@ impl World {
 
     /// A robot's pose.
     pub fn robot_pose(&self, id: RobotId) -> Pose {
-        on_engine!(self, e => e.robot_pose(id.0))
+        self.engine.robot_pose(id.0)
     }
 
     /// A robot's world-frame velocity: (vx, vy) (m/s) and spin ω (rad/s).
     pub fn robot_velocity(&self, id: RobotId) -> (f64, f64, f64) {
-        on_engine!(self, e => e.robot_velocity(id.0))
+        self.engine.robot_velocity(id.0)
     }
 
     /// A box's pose (its last pose if it was removed).
@@ -399,7 +341,7 @@ impl World {
         if bx.removed {
             bx.last_pose
         } else {
-            on_engine!(self, e => e.box_pose(id.0))
+            self.engine.box_pose(id.0)
         }
     }
 
@@ -408,7 +350,7 @@ impl World {
         if self.boxes[id.0].removed {
             (0.0, 0.0, 0.0)
         } else {
-            on_engine!(self, e => e.box_velocity(id.0))
+            self.engine.box_velocity(id.0)
         }
     }
 
@@ -439,7 +381,7 @@ impl World {
         let bx = &mut self.boxes[id.0];
         bx.removed = true;
         bx.last_pose = pose;
-        on_engine!(mut self, e => e.remove_box(id.0));
+        self.engine.remove_box(id.0);
     }
 
     /// Whether a box was removed.

@@ -1,11 +1,11 @@
-//! Contact generation: manifolds for disc–disc, disc–square, square–square and
+//! Contact generation (the narrow phase): manifolds for disc–disc, disc–square, square–square and
 //! disc/square–wall, at the bodies' poses at the start of a step.
 //!
 //! Each point carries the normal (from body `a` to body `b`), the world contact
 //! point (midway between the two surfaces), the separation (negative when the
 //! bodies overlap) and a feature id that names the same geometric contact from one
 //! step to the next, so its impulses can warm-start the solver.
-use super::{Body, Shape};
+use super::body::{Body, Shape, Walls};
 
 /// One contact point before the solver prepares it.
 #[derive(Clone, Copy, Debug, Default)]
@@ -39,15 +39,6 @@ impl Manifold {
         self.pts[i] = p;
         self.n += 1;
     }
-}
-
-/// The four walls as half-planes: inward faces at x = ±hw, y = ±hh. Bodies never
-/// get near the walls' outer sides, so the half-planes are the same surfaces as
-/// rapier's wall boxes.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Walls {
-    pub hw: f64,
-    pub hh: f64,
 }
 
 /// Outward normal (from the body towards the wall) and face offset of wall `k`.

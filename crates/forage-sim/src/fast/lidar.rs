@@ -1,14 +1,111 @@
 //! Analytic ray casts: a beam from a robot's centre against the other robots
 //! (circles), the boxes not yet delivered (oriented squares) and the walls.
 //!
-//! Shapes are solid, as in rapier's casts with `solid = true`: a ray starting
-//! inside a shape hits it at distance 0.
-use super::{Body, Shape};
+//! [`Scanner`] holds a world's beam directions and casts a whole scan; the
+//! functions below are its per-shape tests. Shapes are solid, as in rapier's
+//! casts with `solid = true`: a ray starting inside a shape hits it at distance 0.
+use crate::config::LidarConfig;
+
+use super::body::{Body, Shape, Walls};
+use super::trig::sin_cos;
+
+/// Beams a scan handles: the 13 that `WorldConfig::validate` requires, so the
+/// scan's loops have a fixed length the compiler unrolls (measured: fewer
+/// instructions than 16 padded lanes); a longer `out` keeps its tail.
+const MAX_BEAMS: usize = crate::config::N_BEAMS;
+
+/// One world's LiDAR beams, ready for scans.
+#[derive(Clone, Debug)]
+pub(super) struct Scanner {
+    /// Beam directions (cos, sin) relative to the heading.
+    beams: Vec<(f64, f64)>,
+    /// The same in [`MAX_BEAMS`] lanes (the last beam repeated past the end of a
+    /// shorter, unvalidated list).
+    beam_lanes: [(f64, f64); MAX_BEAMS],
+}
+
+impl Scanner {
+    /// The beams of `cfg` (see [`crate::lidar::beam_offsets`]).
+    pub(super) fn new(cfg: &LidarConfig) -> Scanner {
+        let beams: Vec<(f64, f64)> = crate::lidar::beam_offsets(cfg)
+            .iter()
+            .map(|a| (a.cos(), a.sin()))
+            .collect();
+        let mut beam_lanes = [(1.0, 0.0); MAX_BEAMS];
+        for (k, lane) in beam_lanes.iter_mut().enumerate() {
+            if let Some(&d) = beams.get(k).or(beams.last()) {
+                *lane = d;
+            }
+        }
+        Scanner { beams, beam_lanes }
+    }
+
+    /// Exact beam distances from the centre of body `own` (a robot; see
+    /// [`crate::World::scan_exact`]): the nearest other enabled body or wall along
+    /// each beam, capped at `range`.
+    /// Every test runs over all [`MAX_BEAMS`] lanes (fixed-length loops the
+    /// compiler unrolls, no per-beam branches for the walls); only the first `n`
+    /// are written out. Each lane does the same operations as the per-beam loop it
+    /// replaced, so the readings are bit for bit the same.
+    pub(super) fn scan(
+        &self,
+        bodies: &[Body],
+        own: usize,
+        walls: Walls,
+        range: f64,
+        out: &mut [f64],
+    ) {
+        let me = &bodies[own];
+        let (ox, oy) = (me.x, me.y);
+        let (s, c) = sin_cos(me.th);
+        let Walls { hw, hh } = walls;
+        let n = out.len().min(self.beams.len()).min(MAX_BEAMS);
+        let (mut dx, mut dy) = ([0.0; MAX_BEAMS], [0.0; MAX_BEAMS]);
+        for k in 0..MAX_BEAMS {
+            let (bc, bs) = self.beam_lanes[k];
+            dx[k] = c * bc - s * bs;
+            dy[k] = s * bc + c * bs;
+        }
+        let mut t = [0.0; MAX_BEAMS];
+        if ox.abs() < hw && oy.abs() < hh {
+            walls_all(hw, hh, ox, oy, &dx, &dy, &mut t);
+        } else {
+            for k in 0..n {
+                t[k] = wall_boxes_ray(walls, ox, oy, dx[k], dy[k]);
+            }
+        }
+        // Body by body over all beams: each shape's per-scan terms once.
+        for (j, b) in bodies.iter().enumerate() {
+            if j != own && b.enabled {
+                body_all(b, ox, oy, &dx, &dy, &mut t);
+            }
+        }
+        for (o, t) in out[..n].iter_mut().zip(t) {
+            *o = t.min(range);
+        }
+    }
+}
+
+/// The general wall test for an origin outside the arena's interior.
+fn wall_boxes_ray(walls: Walls, ox: f64, oy: f64, dx: f64, dy: f64) -> f64 {
+    let Walls { hw, hh } = walls;
+    // Any thickness ≥ the largest range is the same for the rays: 1e3 m.
+    let t = 1e3;
+    [
+        (0.0, hh + t / 2.0, hw + t, t / 2.0),
+        (0.0, -hh - t / 2.0, hw + t, t / 2.0),
+        (hw + t / 2.0, 0.0, t / 2.0, hh + t),
+        (-hw - t / 2.0, 0.0, t / 2.0, hh + t),
+    ]
+    .into_iter()
+    .map(|(cx, cy, ex, ey)| aabb((cx, cy), (ex, ey), (ox, oy), (dx, dy)))
+    .fold(f64::INFINITY, f64::min)
+}
 
 /// Ray against an axis-aligned box centred (cx, cy) with half extents (ex, ey):
 /// entry distance (0 from inside), or ∞.
 #[inline]
-pub(super) fn aabb(
+fn aabb(
     (cx, cy): (f64, f64),
     (ex, ey): (f64, f64),
     (ox, oy): (f64, f64),
@@ -41,7 +138,7 @@ pub(super) fn aabb(
 /// (their corners overlap, so no ray escapes between them). No branches: a zero
 /// component gives (±h − o)/±0 = +∞, which the `min` ignores.
 #[inline]
-pub(super) fn walls_all<const N: usize>(
+fn walls_all<const N: usize>(
     hw: f64,
     hh: f64,
     ox: f64,
@@ -60,7 +157,7 @@ pub(super) fn walls_all<const N: usize>(
 /// Lower each `t[k]` to the entry distance of ray (ox, oy) + t·(dx[k], dy[k])
 /// into the body's shape (0 from inside), where it hits.
 #[inline]
-pub(super) fn body_all<const N: usize>(
+fn body_all<const N: usize>(
     b: &Body,
     ox: f64,
     oy: f64,

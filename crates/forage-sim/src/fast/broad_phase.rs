@@ -1,0 +1,406 @@
+//! The broad phase and the contact cache: each step, which pairs (body–body by
+//! bounding circles, body–wall by reach) may touch, their manifolds made afresh
+//! ([`super::contact`]) or recycled from the pair's last full update as rapier
+//! does, prepared for the solver and warm-started from last step's impulses.
+use crate::config::WorldConfig;
+use crate::geometry::wall_boxes;
+
+use super::body::{wrap, Body, Shape, Walls};
+use super::contact::{self, Manifold};
+use super::solver::{approach, Contact};
+
+/// rapier's `normalized_prediction_distance` × `length_unit` (m): contacts are
+/// made this far apart (speculative), so approach within a step is limited.
+const MARGIN: f64 = 0.002;
+/// Contact recycling (rapier's default `contact_recycling = true`): a pair whose
+/// relative pose moved less than this since its last full contact update
+/// (`normalized_contact_recycle_distance` 0.05 × `length_unit` 0.1, in m) keeps
+/// its contact points, normals and lever arms (frozen in world space), and only
+/// its separations follow the bodies; a pair without contacts is kept empty while
+/// it moved less than `MARGIN`.
+const RECYCLE_DISTANCE: f64 = 0.005;
+/// ... and while neither body turned more than acos(0.98) since (rapier's bound on
+/// the world-frozen arms), in rad.
+const RECYCLE_TURN: f64 = 0.200_334_842_323_119_7;
+/// Wall ids follow the body ids in contact keys.
+const WALL: u32 = 1 << 15;
+/// Feature bit of a disc–square manifold generated square first (the solver's
+/// `a` is then the pair's second body).
+const FLIPPED: u32 = 1 << 16;
+
+/// A contact point as its pair's last full update froze it (world frame unless
+/// said otherwise).
+#[derive(Clone, Copy, Debug, Default)]
+struct Frozen {
+    nx: f64,
+    ny: f64,
+    /// Lever arms from each body's centre at the freeze.
+    rax: f64,
+    ray: f64,
+    rbx: f64,
+    rby: f64,
+    /// Each body's surface point at the freeze, from its centre (a wall's: world).
+    sax: f64,
+    say: f64,
+    sbx: f64,
+    sby: f64,
+    feature: u32,
+}
+
+/// A pair's state at its last full contact update, for recycling.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairState {
+    valid: bool,
+    n: usize,
+    /// b's centre minus a's at the freeze, and both headings.
+    dx: f64,
+    dy: f64,
+    tha: f64,
+    thb: f64,
+    /// Largest distance of a point of either shape's bounding box from its centre.
+    extent: f64,
+    pts: [Frozen; 4],
+}
+
+/// cos and sin of a small angle (|d| ≤ 0.2 rad) to ~1e-7: only for recycling.
+#[inline]
+fn small_rot(d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    (
+        1.0 - 0.5 * d2 * (1.0 - d2 / 12.0),
+        d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
+    )
+}
+
+/// This step's contacts, last step's (for warm starting) and each pair's frozen
+/// state, with the walls they are found against.
+#[derive(Debug)]
+pub(super) struct BroadPhase {
+    walls: Walls,
+    /// This step's contacts, in ascending key order.
+    pub(super) contacts: Vec<Contact>,
+    /// Last step's contacts, for warm starting.
+    old: Vec<Contact>,
+    /// Per pair (`i·N + j` for bodies, `N² + 4i + k` for walls, N = the body
+    /// count): the state its contacts are recycled from.
+    pairs: Vec<PairState>,
+    /// The wall boxes' centres and the distance of their corners from them.
+    wall_centre: [(f64, f64); 4],
+    wall_extent: [f64; 4],
+    /// Restitution of new contacts (`physics.restitution`), which seeds them.
+    restitution: f64,
+}
+
+impl Clone for BroadPhase {
+    fn clone(&self) -> BroadPhase {
+        // Keep the contact lists' capacity, so a reset episode does not allocate
+        // while its contacts appear.
+        let mut contacts = Vec::with_capacity(self.contacts.capacity());
+        contacts.extend_from_slice(&self.contacts);
+        let mut old = Vec::with_capacity(self.old.capacity());
+        old.extend_from_slice(&self.old);
+        BroadPhase {
+            walls: self.walls,
+            contacts,
+            old,
+            pairs: self.pairs.clone(),
+            wall_centre: self.wall_centre,
+            wall_extent: self.wall_extent,
+            restitution: self.restitution,
+        }
+    }
+}
+
+impl BroadPhase {
+    /// No bodies yet, the walls of `cfg.arena`.
+    pub(super) fn new(cfg: &WorldConfig, walls: Walls) -> BroadPhase {
+        BroadPhase {
+            walls,
+            contacts: Vec::new(),
+            old: Vec::new(),
+            pairs: Vec::new(),
+            wall_centre: {
+                let w = wall_boxes(&cfg.arena);
+                [0, 1, 2, 3].map(|k| (w[k].0, w[k].1))
+            },
+            wall_extent: wall_boxes(&cfg.arena).map(|w| w.2.hypot(w.3)),
+            restitution: cfg.physics.restitution,
+        }
+    }
+
+    /// Make room for `n` bodies: every pair's contacts fit (the step never
+    /// allocates), and the pair slots, laid out for this body count, start afresh.
+    pub(super) fn resize(&mut self, n: usize) {
+        let cap = 4 * (n * (n - 1) / 2 + 2 * n) + 8;
+        self.contacts
+            .reserve(cap.saturating_sub(self.contacts.len()));
+        self.old.reserve(cap.saturating_sub(self.old.len()));
+        self.pairs.clear();
+        self.pairs.resize(n * n + 4 * n, PairState::default());
+    }
+
+    /// Forget every pair's history: a teleported body's old contacts do not
+    /// describe its new place.
+    pub(super) fn forget(&mut self) {
+        self.old.clear();
+        self.pairs.iter_mut().for_each(|p| p.valid = false);
+    }
+
+    /// Find this step's contacts at the current poses; warm-start them from last
+    /// step's by key. Keys ascend in generation order, so one merge pass matches.
+    /// A pair that barely moved since its last full update reuses its frozen
+    /// points ([`RECYCLE_DISTANCE`]), as the rapier engine does.
+    pub(super) fn collide(&mut self, bodies: &[Body]) {
+        std::mem::swap(&mut self.contacts, &mut self.old);
+        self.contacts.clear();
+        let n = bodies.len();
+        let mut cursor = 0;
+        let mut manifold = Manifold::default();
+        let Walls { hw, hh } = self.walls;
+        for i in 0..n {
+            let (xi, yi, reach_i, enabled) = {
+                let b = &bodies[i];
+                (b.x, b.y, b.bound + MARGIN, b.enabled)
+            };
+            if !enabled {
+                continue;
+            }
+            // The broad phase: bodies whose bounding circles (plus the margin)
+            // overlap, walls the body's circle reaches (in the walls' order: +y, −y,
+            // +x, −x). A pair outside it starts afresh.
+            for j in i + 1..n {
+                let bj = &bodies[j];
+                let (dx, dy) = (bj.x - xi, bj.y - yi);
+                let reach = reach_i + bj.bound;
+                let slot = i * n + j;
+                if bj.enabled && dx * dx + dy * dy <= reach * reach {
+                    self.pair_contacts(bodies, i, j, slot, &mut cursor, &mut manifold);
+                } else {
+                    self.pairs[slot].valid = false;
+                }
+            }
+            let near = [
+                yi + reach_i > hh,
+                reach_i - yi > hh,
+                xi + reach_i > hw,
+                reach_i - xi > hw,
+            ];
+            for (k, near) in near.into_iter().enumerate() {
+                let slot = n * n + 4 * i + k;
+                if near {
+                    self.pair_contacts(bodies, i, n + k, slot, &mut cursor, &mut manifold);
+                } else {
+                    self.pairs[slot].valid = false;
+                }
+            }
+        }
+    }
+
+    /// Pair (i, j)'s contacts (j ≥ body count: wall j − n) this step, recycled or
+    /// made afresh, warm-started from `self.old` (merged from `cursor` on: keys
+    /// ascend) and appended to `self.contacts`.
+    fn pair_contacts(
+        &mut self,
+        bodies: &[Body],
+        i: usize,
+        j: usize,
+        slot: usize,
+        cursor: &mut usize,
+        manifold: &mut Manifold,
+    ) {
+        let n = bodies.len();
+        let (a, b, _) = self.pair_ids(i, j, n, slot);
+        if !self.recyclable(bodies, a, b, slot) {
+            self.full_update(bodies, i, j, n, slot, manifold);
+        }
+        let (a, b, pair) = self.pair_ids(i, j, n, slot);
+        for k in 0..self.pairs[slot].n {
+            let st = &self.pairs[slot];
+            let f = &st.pts[k];
+            let key = pair | f.feature as u64;
+            let mut c = prepare_frozen(bodies, a, b, f, st);
+            c.key = key;
+            let old = &self.old;
+            while *cursor < old.len() && old[*cursor].key < key {
+                *cursor += 1;
+            }
+            if *cursor < old.len() && old[*cursor].key == key {
+                c.normal_impulse = old[*cursor].normal_impulse;
+                c.tangent_impulse = old[*cursor].tangent_impulse;
+            } else if self.restitution > 0.0 {
+                c.restitution_seed = self.restitution * approach(bodies, &c).min(0.0);
+            }
+            self.contacts.push(c);
+        }
+    }
+
+    /// The solver's body order of pair (i, j) (the manifold's, kept while
+    /// recycled) and the pair's key prefix.
+    fn pair_ids(&self, i: usize, j: usize, n: usize, slot: usize) -> (u32, u32, u64) {
+        let hi = if j < n {
+            j as u64
+        } else {
+            (WALL as usize + j - n) as u64
+        };
+        let pair = ((i as u64) << 48) | (hi << 32);
+        let b = if j < n {
+            j as u32
+        } else {
+            WALL + (j - n) as u32
+        };
+        // A flipped disc–square manifold has the square first.
+        let st = &self.pairs[slot];
+        if st.valid && st.n > 0 && st.pts[0].feature & FLIPPED != 0 {
+            (b, i as u32, pair)
+        } else {
+            (i as u32, b, pair)
+        }
+    }
+
+    /// Pose of body `k` (a wall: its box's centre, heading 0).
+    fn centre(&self, bodies: &[Body], k: u32) -> (f64, f64, f64) {
+        if k >= WALL {
+            let (x, y) = self.wall_centre[(k - WALL) as usize];
+            (x, y, 0.0)
+        } else {
+            let b = &bodies[k as usize];
+            (b.x, b.y, b.th)
+        }
+    }
+
+    /// Whether the pair moved little enough since its freeze to reuse it
+    /// (rapier's `relative_pose_drift` and rotation bound).
+    fn recyclable(&self, bodies: &[Body], a: u32, b: u32, slot: usize) -> bool {
+        let st = &self.pairs[slot];
+        if !st.valid {
+            return false;
+        }
+        let (xa, ya, tha) = self.centre(bodies, a);
+        let (xb, yb, thb) = self.centre(bodies, b);
+        let (da, db) = (wrap(tha - st.tha), wrap(thb - st.thb));
+        if da.abs() >= RECYCLE_TURN || db.abs() >= RECYCLE_TURN {
+            return false;
+        }
+        // b's centre in a's frame now against at the freeze: |R(−Δa)·d − d₀|.
+        let (c, s) = small_rot(da);
+        let (dx, dy) = (xb - xa, yb - ya);
+        let (ex, ey) = (c * dx + s * dy - st.dx, -s * dx + c * dy - st.dy);
+        let turn = db - da;
+        let chord = (turn - turn * turn * turn / 24.0).abs() * st.extent;
+        let limit = if st.n > 0 { RECYCLE_DISTANCE } else { MARGIN };
+        (ex * ex + ey * ey).sqrt() + chord <= limit
+    }
+
+    /// Compute pair (i, j)'s manifold afresh and freeze it into its slot.
+    fn full_update(
+        &mut self,
+        bodies: &[Body],
+        i: usize,
+        j: usize,
+        n: usize,
+        slot: usize,
+        m: &mut Manifold,
+    ) {
+        m.n = 0;
+        m.flipped = false;
+        let (a, b) = if j < n {
+            contact::body_body(&bodies[i], &bodies[j], MARGIN, m);
+            if m.flipped {
+                (j as u32, i as u32)
+            } else {
+                (i as u32, j as u32)
+            }
+        } else {
+            contact::body_wall(&bodies[i], &self.walls, j - n, MARGIN, m);
+            (i as u32, WALL + (j - n) as u32)
+        };
+        let extent = |k: u32| match k {
+            k if k >= WALL => self.wall_extent[(k - WALL) as usize],
+            k => match bodies[k as usize].shape {
+                Shape::Disc(r) | Shape::Square(r) => r * std::f64::consts::SQRT_2,
+            },
+        };
+        let (xa, ya, tha) = self.centre(bodies, a);
+        let (xb, yb, thb) = self.centre(bodies, b);
+        let mut st = PairState {
+            valid: true,
+            n: m.n,
+            dx: xb - xa,
+            dy: yb - ya,
+            tha,
+            thb,
+            extent: extent(a).max(extent(b)),
+            pts: [Frozen::default(); 4],
+        };
+        let static_b = b >= WALL;
+        for (f, p) in st.pts.iter_mut().zip(&m.pts[..m.n]) {
+            let h = 0.5 * p.sep;
+            *f = Frozen {
+                nx: p.nx,
+                ny: p.ny,
+                rax: p.px - xa,
+                ray: p.py - ya,
+                rbx: if static_b { 0.0 } else { p.px - xb },
+                rby: if static_b { 0.0 } else { p.py - yb },
+                sax: p.px - h * p.nx - xa,
+                say: p.py - h * p.ny - ya,
+                sbx: p.px + h * p.nx - if static_b { 0.0 } else { xb },
+                sby: p.py + h * p.ny - if static_b { 0.0 } else { yb },
+                feature: p.feature | if m.flipped { FLIPPED } else { 0 },
+            };
+        }
+        self.pairs[slot] = st;
+    }
+}
+
+/// A frozen point prepared for the solver at the current poses: the frozen
+/// normal and arms, the separation of the two frozen surface points now.
+fn prepare_frozen(bodies: &[Body], a: u32, b: u32, f: &Frozen, st: &PairState) -> Contact {
+    let ba = &bodies[a as usize];
+    // The surface points ride their bodies (turned by the heading change since
+    // the freeze); the normal and the arms stay as frozen.
+    let (c, s) = small_rot(wrap(ba.th - st.tha));
+    let pa = (ba.x + c * f.sax - s * f.say, ba.y + s * f.sax + c * f.say);
+    let pb = if b >= WALL {
+        (f.sbx, f.sby)
+    } else {
+        let bb = &bodies[b as usize];
+        let (c, s) = small_rot(wrap(bb.th - st.thb));
+        (bb.x + c * f.sbx - s * f.sby, bb.y + s * f.sbx + c * f.sby)
+    };
+    let sep = (pb.0 - pa.0) * f.nx + (pb.1 - pa.1) * f.ny;
+    let (nx, ny) = (f.nx, f.ny);
+    let (mut mb, mut ib) = (0.0, 0.0);
+    let is_static = b >= WALL;
+    if !is_static {
+        let bb = &bodies[b as usize];
+        (mb, ib) = (bb.inv_m, bb.inv_i);
+    }
+    let (rax, ray, rbx, rby) = (f.rax, f.ray, f.rbx, f.rby);
+    let rna = rax * ny - ray * nx;
+    let rnb = rbx * ny - rby * nx;
+    let kn = ba.inv_m + mb + ba.inv_i * rna * rna + ib * rnb * rnb;
+    let (tx, ty) = (ny, -nx);
+    let rta = rax * ty - ray * tx;
+    let rtb = rbx * ty - rby * tx;
+    let kt = ba.inv_m + mb + ba.inv_i * rta * rta + ib * rtb * rtb;
+    Contact {
+        key: 0,
+        a,
+        b,
+        nx,
+        ny,
+        rax,
+        ray,
+        rbx,
+        rby,
+        base: sep - ((rbx - rax) * nx + (rby - ray) * ny),
+        normal_mass: if kn > 0.0 { 1.0 / kn } else { 0.0 },
+        tangent_mass: if kt > 0.0 { 1.0 / kt } else { 0.0 },
+        normal_impulse: 0.0,
+        tangent_impulse: 0.0,
+        max_normal_impulse: 0.0,
+        restitution_seed: 0.0,
+        is_static,
+    }
+}

@@ -5,8 +5,12 @@ use forage::config::Config;
 fn paper_toml_equals_the_defaults() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/paper.toml");
     let c = Config::load(std::path::Path::new(path)).unwrap();
+    // Its robot, LiDAR and noise come from configs/platforms/paper.toml.
+    assert!(std::fs::read_to_string(path)
+        .unwrap()
+        .contains("platform = \"platforms/paper.toml\""));
     assert_eq!(c, Config::default());
-    // And the written form round-trips.
+    // And the written form (the platform's tables inline) round-trips.
     let again = Config::from_toml_str(&c.to_toml(), "roundtrip").unwrap();
     assert_eq!(again, c);
 }
@@ -23,6 +27,11 @@ fn errors_name_the_file_and_field() {
         ("[world.boxes]\nmass = -1.0\n", "mass"),
         ("[task]\nrotation_obs = \"sideways\"\n", "rotation_obs"),
         ("[task]\nwall_margin = 3.0\n", "task.wall_margin"),
+        ("[world]\nplatform = \"none.toml\"\n", "world.platform"),
+        (
+            "[world]\nplatform = \"none.toml\"\n[world.robot]\nmass = 1.0\n",
+            "world.robot",
+        ),
     ];
     for (text, field) in cases {
         let e = Config::from_toml_str(text, "bad.toml")

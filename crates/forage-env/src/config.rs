@@ -24,12 +24,16 @@ pub struct Config {
 }
 
 impl Config {
-    /// Parse TOML text; `origin` (a file name) prefixes every error.
+    /// Parse TOML text; `origin` (the file's path) prefixes every error, and a
+    /// platform file named in `[world]` is read relative to its directory.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Config> {
-        let cfg: Config = toml::from_str(text).map_err(|error| EnvError::Toml {
+        let mut cfg: Config = toml::from_str(text).map_err(|error| EnvError::Toml {
             origin: origin.to_string(),
             error,
         })?;
+        // `[world] platform = "..."`: read by the sim crate's one platform loader,
+        // relative to `origin`'s directory; its errors name both files.
+        cfg.world.resolve_platform(text, origin)?;
         cfg.validate().map_err(|e| e.context(origin))?;
         Ok(cfg)
     }

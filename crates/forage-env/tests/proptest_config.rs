@@ -5,7 +5,10 @@ use forage_env::config::Config;
 use proptest::prelude::*;
 
 const PAPER: &str = include_str!("../../../configs/paper.toml");
-const ORIGIN: &str = "mutated.toml";
+/// Beside `configs/paper.toml`, so its `platform = "platforms/paper.toml"` loads.
+const ORIGIN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/mutated.toml");
+/// The platform file it names, mutated on its own below.
+const PLATFORM: &str = include_str!("../../../configs/platforms/paper.toml");
 
 /// Values a mutation puts where a value was.
 const VALUES: &[&str] = &[
@@ -41,7 +44,11 @@ fn edits() -> impl Strategy<Value = Vec<(usize, u8, usize)>> {
 }
 
 fn mutate(edits: &[(usize, u8, usize)]) -> String {
-    let mut lines: Vec<String> = PAPER.lines().map(str::to_string).collect();
+    mutate_text(PAPER, edits)
+}
+
+fn mutate_text(text: &str, edits: &[(usize, u8, usize)]) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     for &(k, kind, v) in edits {
         let k = k % lines.len();
         match kind {
@@ -107,5 +114,21 @@ proptest! {
     #[test]
     fn mutated_paper_config_never_panics(e in edits()) {
         check(&mutate(&e))?;
+    }
+
+    #[test]
+    fn mutated_platform_file_never_panics(e in edits()) {
+        // A platform file's text on its own: parsed, then checked in the paper's world.
+        let text = mutate_text(PLATFORM, &e);
+        match forage_env::sim::PlatformConfig::from_toml_str(&text, "platform.toml") {
+            Err(err) => prop_assert!(err.to_string().starts_with("platform.toml"), "{err}"),
+            Ok(p) => {
+                let mut w = forage_env::sim::WorldConfig::default();
+                w.set_platform(p);
+                if w.validate().is_ok() {
+                    prop_assert!(forage_env::sim::World::try_new(&w).is_ok());
+                }
+            }
+        }
     }
 }

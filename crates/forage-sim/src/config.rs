@@ -10,6 +10,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct WorldConfig {
+    /// A platform file (`[robot]`, `[lidar]`, `[noise]`) to take the robot, LiDAR
+    /// and noise from, relative to the scenario file's directory (see
+    /// [`crate::platform`]); loading replaces it by the tables it holds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub platform: Option<std::path::PathBuf>,
     /// The walled arena.
     pub arena: ArenaConfig,
     /// Robot bodies and their wheels.
@@ -435,14 +440,17 @@ struct WorldDoc {
 
 impl WorldConfig {
     /// Parse a TOML document holding a `[world]` table (and nothing else, e.g.
-    /// the `[world]` part of `configs/paper.toml`), then validate it. Errors name `file_name`, the field
-    /// and what was expected. A full scenario file embeds `WorldConfig` in its own
-    /// top-level struct and calls [`WorldConfig::validate`].
+    /// the `[world]` part of `configs/paper.toml`), load the platform file it
+    /// names (relative to `file_name`'s directory), then validate it. Errors name
+    /// the file, the field and what was expected. A full scenario file embeds
+    /// `WorldConfig` in its own top-level struct and calls
+    /// [`WorldConfig::resolve_platform`] and [`WorldConfig::validate`].
     pub fn from_toml_str(text: &str, file_name: &str) -> Result<WorldConfig, ConfigError> {
-        let doc: WorldDoc = toml::from_str(text).map_err(|e| ConfigError::Toml {
+        let mut doc: WorldDoc = toml::from_str(text).map_err(|e| ConfigError::Toml {
             file: file_name.to_string(),
             message: e.to_string().trim_end().to_string(),
         })?;
+        doc.world.resolve_platform(text, file_name)?;
         doc.world.validate().map_err(|e| e.in_file(file_name))?;
         Ok(doc.world)
     }
@@ -460,6 +468,15 @@ impl WorldConfig {
     /// Reject impossible values; the error names the field path (`world.boxes.mass`)
     /// and what is allowed.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(p) = &self.platform {
+            // Only a loader can read the file (it knows the scenario's directory).
+            return Err(invalid(
+                "platform",
+                format!("\"{}\"", p.display()),
+                "was not loaded: name a platform in a TOML scenario file, or load it \
+                 with WorldConfig::resolve_platform first",
+            ));
+        }
         let a = &self.arena;
         positive("arena.width", a.width, "m")?;
         positive("arena.height", a.height, "m")?;

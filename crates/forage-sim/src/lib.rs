@@ -19,6 +19,8 @@
 //! - [`drive`]: commands → wheel speeds → bounded wheel forces.
 //! - [`lidar`]: beam directions.
 //! - [`noise`]: the LiDAR beam mixture and wheel-speed noise.
+//! - [`platform`]: [`PlatformConfig`], the robot, LiDAR and noise as one part a
+//!   platform file (`configs/platforms/`) replaces whole.
 //! - [`snapshot`]: a plain copy of the world for pictures.
 //!
 //! Determinism: all randomness comes from one ChaCha8 stream set by
@@ -58,6 +60,7 @@ pub mod fast;
 pub mod geometry;
 pub mod lidar;
 pub mod noise;
+pub mod platform;
 mod rapier;
 pub mod snapshot;
 pub mod world;
@@ -68,5 +71,6 @@ pub use config::{
     PAPER_LIDAR_ANGLES_DEG,
 };
 pub use geometry::Pose;
+pub use platform::PlatformConfig;
 pub use snapshot::{BoxShot, RobotShot, Snapshot};
 pub use world::{BoxId, RobotId, World};

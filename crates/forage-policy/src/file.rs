@@ -6,8 +6,15 @@
 //!   "arch": { "sizes": [6, 64, 64, 3], "activations": ["tanh", "tanh", "linear"] },
 //!   "params": [ ... 4803 numbers, layout as in `Mlp` ... ],
 //!   "obs_norm": { "mean": [...6], "std": [...6] },     // optional
-//!   "metadata": { "algorithm": "cma-es", "seed": 1, ... } }
+//!   "metadata": { "algorithm": "cma-es", "seed": 1,
+//!                 "observation": ["box_dist", ...],                // optional
+//!                 ... } }
 //! ```
+//!
+//! `metadata.observation` names the observation terms the policy was trained
+//! on, one per input (the scenario's term table, `forage_env::observation`);
+//! files written before it existed have none and read as the foraging task's
+//! six terms.
 
 use crate::mlp::{Activation, Mlp};
 use serde::{Deserialize, Serialize};
@@ -18,6 +25,8 @@ use std::path::{Path, PathBuf};
 pub const POLICY_FORMAT: &str = "forage-policy";
 /// The current file version.
 pub const POLICY_VERSION: u32 = 1;
+/// The metadata key of the observation terms a policy was trained on.
+pub const OBSERVATION_KEY: &str = "observation";
 
 /// Why a policy file could not be read or written.
 ///
@@ -177,6 +186,43 @@ impl PolicyFile {
         }
     }
 
+    /// The observation terms the policy was trained on (`metadata.observation`,
+    /// one name per input); `None` for a file written before the record existed.
+    pub fn observation_terms(&self) -> Result<Option<Vec<String>>, PolicyError> {
+        let field = format!("metadata.{OBSERVATION_KEY}");
+        match self.metadata.get(OBSERVATION_KEY) {
+            None | Some(serde_json::Value::Null) => Ok(None),
+            Some(serde_json::Value::Array(v)) => v
+                .iter()
+                .enumerate()
+                .map(|(i, n)| {
+                    n.as_str().map(str::to_string).ok_or_else(|| {
+                        invalid(
+                            Path::new(""),
+                            format!("{field}[{i}]"),
+                            format!("expected a term name (a string), found {n}"),
+                        )
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()
+                .map(Some),
+            Some(other) => Err(invalid(
+                Path::new(""),
+                field,
+                format!("expected a list of observation term names, found {other}"),
+            )),
+        }
+    }
+
+    /// This file with `names` recorded as the observation it was trained on.
+    pub fn with_observation_terms(mut self, names: &[&str]) -> PolicyFile {
+        if !self.metadata.is_object() {
+            self.metadata = serde_json::json!({});
+        }
+        self.metadata[OBSERVATION_KEY] = serde_json::json!(names);
+        self
+    }
+
     /// Checks every invariant; `path` only labels the errors.
     pub fn validate(&self, path: &Path) -> Result<(), PolicyError> {
         if self.format != POLICY_FORMAT {
@@ -283,6 +329,23 @@ impl PolicyFile {
                     path,
                     format!("obs_norm.std[{i}]"),
                     format!("must be positive, found {}", n.std[i]),
+                ));
+            }
+        }
+        let terms = self.observation_terms().map_err(|e| match e {
+            PolicyError::Invalid { field, message, .. } => invalid(path, field, message),
+            other => other,
+        })?;
+        if let Some(t) = terms {
+            if t.len() != sizes[0] {
+                return Err(invalid(
+                    path,
+                    format!("metadata.{OBSERVATION_KEY}"),
+                    format!(
+                        "names {} observation terms but the network has {} inputs",
+                        t.len(),
+                        sizes[0]
+                    ),
                 ));
             }
         }
@@ -557,6 +620,29 @@ mod tests {
             &modified(|v| v["obs_norm"]["clip"] = serde_json::json!(-1.0)),
         );
         assert_invalid(e, "obs_norm.clip", "positive");
+    }
+
+    #[test]
+    fn the_observation_record_round_trips_and_must_fit_the_inputs() {
+        let names = ["a", "b", "c", "d", "e", "f"];
+        assert_eq!(sample().observation_terms().unwrap(), None);
+        let p = sample().with_observation_terms(&names);
+        let q = PolicyFile::from_json(&p.to_json().unwrap(), Path::new("p.json")).unwrap();
+        assert_eq!(q.observation_terms().unwrap().unwrap(), names);
+        assert_eq!(
+            q.metadata["algorithm"], "cma-es",
+            "the rest of the metadata stays"
+        );
+        let e = load_text(
+            "obslen",
+            &modified(|v| v["metadata"][OBSERVATION_KEY] = serde_json::json!(["a", "b"])),
+        );
+        assert_invalid(e, "metadata.observation", "2 observation terms");
+        let e = load_text(
+            "obstype",
+            &modified(|v| v["metadata"][OBSERVATION_KEY] = serde_json::json!([1, 2, 3, 4, 5, 6])),
+        );
+        assert_invalid(e, "metadata.observation[0]", "term name");
     }
 
     #[test]

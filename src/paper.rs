@@ -292,7 +292,7 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
     let p5 = out.join("fig5_potential.png");
     let fig5 = PotentialFigure {
         box_size: cfg.world.boxes.size,
-        goal: (cfg.world.nest.x, cfg.world.nest.y),
+        goal: cfg.task.nest.centre(),
         robot_radius: cfg.world.robot.radius,
         beta: cfg.task.beta,
         epsilon: cfg.task.epsilon,

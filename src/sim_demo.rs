@@ -6,29 +6,48 @@
 use crate::render::anim::{save_gif, GifOptions};
 use crate::render::scene::{Beams, Scene};
 use crate::swarm::wrap_angle;
+use crate::task::NestConfig;
 use anyhow::{bail, Context, Result};
 use forage_sim::{lidar::beam_offsets, BoxId, Pose, RobotId, World, WorldConfig};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Read the `[world]` table of a TOML file. A file holding only `[world]` goes straight to the
-/// sim crate's loader (errors keep their line numbers); from a full scenario file the `[world]`
-/// table is taken out first and the other tables are left to their own commands.
-pub fn load_world_config(path: &Path) -> Result<WorldConfig> {
+/// Read the `[world]` table and the nest (`[task.nest]`, or an old file's `[world.nest]`) of a
+/// TOML file. A file holding only `[world]` without a nest goes straight to the sim crate's
+/// loader (errors keep their line numbers); otherwise the `[world]` table is taken out first and
+/// the other tables are left to their own commands.
+pub fn load_world_config(path: &Path) -> Result<(WorldConfig, NestConfig)> {
     let name = path.display().to_string();
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read config {name}"))?;
-    let table: toml::Table =
+    let mut table: toml::Table =
         toml::from_str(&text).with_context(|| format!("{name}: not valid TOML"))?;
-    if table.keys().all(|k| k == "world") {
-        return Ok(WorldConfig::from_toml_str(&text, &name)?);
-    }
-    let mut only = toml::Table::new();
-    if let Some(w) = table.get("world") {
-        only.insert("world".into(), w.clone());
-    }
-    let world_text = toml::to_string(&only).context("re-encoding the [world] table")?;
-    Ok(WorldConfig::from_toml_str(&world_text, &name)?)
+    let old = table
+        .get_mut("world")
+        .and_then(toml::Value::as_table_mut)
+        .and_then(|w| w.remove("nest"));
+    let new = table.get("task").and_then(|t| t.get("nest")).cloned();
+    let nest = match (old, new) {
+        (Some(_), Some(_)) => {
+            bail!("{name}: the nest is given as [world.nest] and as [task.nest]: keep [task.nest]")
+        }
+        (Some(n), None) | (None, Some(n)) => n
+            .try_into::<NestConfig>()
+            .with_context(|| format!("{name}: invalid task.nest"))?,
+        (None, None) => NestConfig::default(),
+    };
+    let world = if table.keys().all(|k| k == "world") && nest == NestConfig::default() {
+        WorldConfig::from_toml_str(&text, &name)?
+    } else {
+        let mut only = toml::Table::new();
+        if let Some(w) = table.get("world") {
+            only.insert("world".into(), w.clone());
+        }
+        let world_text = toml::to_string(&only).context("re-encoding the [world] table")?;
+        WorldConfig::from_toml_str(&world_text, &name)?
+    };
+    nest.validate(&world.arena).with_context(|| name.clone())?;
+    Ok((world, nest))
 }
 
 /// One polyline (m) per robot, sampled every 0.1 s of sim time.
@@ -64,8 +83,8 @@ fn goto(p: Pose, t: (f64, f64), vmax: f64) -> (f64, f64) {
 }
 
 /// Where the script puts the box: 1.4 m from the nest, away from the walls.
-fn box_start(cfg: &WorldConfig) -> (f64, f64) {
-    let (nx, ny) = (cfg.nest.x, cfg.nest.y);
+fn box_start(cfg: &WorldConfig, nest: &NestConfig) -> (f64, f64) {
+    let (nx, ny) = nest.centre();
     // Point towards the arena centre's larger free side so the box never starts in a wall.
     let dir = if nx.abs() < 1e-9 && ny.abs() < 1e-9 {
         (0.8f64, 0.6f64)
@@ -76,13 +95,14 @@ fn box_start(cfg: &WorldConfig) -> (f64, f64) {
     let reach = 1.4f64
         .min(0.5 * cfg.arena.width - 0.5)
         .min(0.5 * cfg.arena.height - 0.5)
-        .max(cfg.nest.radius + 0.4);
+        .max(nest.radius + 0.4);
     (nx + reach * dir.0, ny + reach * dir.1)
 }
 
 /// Run the scripted scene; `frame` is called every `frame_every` seconds of sim time.
 pub fn run_script(
     cfg: &WorldConfig,
+    nest: &NestConfig,
     seconds: f64,
     seed: u64,
     frame_every: f64,
@@ -92,9 +112,10 @@ pub fn run_script(
         bail!("--seconds {seconds}: must be in (0, 3600]");
     }
     cfg.validate()?;
+    nest.validate(&cfg.arena)?;
     let mut w = World::new(cfg);
-    let (nx, ny) = (cfg.nest.x, cfg.nest.y);
-    let b0 = box_start(cfg);
+    let (nx, ny) = nest.centre();
+    let b0 = box_start(cfg, nest);
     let bid: BoxId = w.add_box(Pose::new(b0.0, b0.1, 0.3), cfg.boxes.size, cfg.boxes.mass);
     // u: from the nest to the box (pushing goes along −u); n: its left normal.
     let ul = (b0.0 - nx).hypot(b0.1 - ny);
@@ -195,7 +216,8 @@ pub fn run_script(
                 trails[i].push((p.x, p.y));
             }
         }
-        if delivered_at.is_none() && w.box_in_nest(bid) {
+        let bp = w.box_pose(bid);
+        if delivered_at.is_none() && nest.contains(bp.x, bp.y) {
             delivered_at = Some(w.time());
         }
         if step % frame_steps == 0 || step == n_steps {
@@ -220,8 +242,9 @@ pub fn run_script(
     Ok((w, trails, report))
 }
 
-fn scene_of(w: &World, trails: &[Vec<(f64, f64)>], label: String) -> Scene {
+fn scene_of(w: &World, nest: &NestConfig, trails: &[Vec<(f64, f64)>], label: String) -> Scene {
     let mut s = Scene::new(w.snapshot());
+    s.nest = Some((nest.x, nest.y, nest.radius));
     s.trails = trails.to_vec();
     s.starts = trails.iter().filter_map(|t| t.first().copied()).collect();
     s.label = Some(label);
@@ -246,6 +269,7 @@ pub struct Demo {
 /// (`width` px; the GIF at most 400) into `out`.
 pub fn run_demo(
     cfg: &WorldConfig,
+    nest: &NestConfig,
     seconds: f64,
     seed: u64,
     out: &Path,
@@ -254,15 +278,15 @@ pub fn run_demo(
     let mut frames: Vec<Scene> = Vec::new();
     let mut sim_only = 0.0;
     let mut last = Instant::now();
-    let (mut w, trails, mut rep) = run_script(cfg, seconds, seed, 0.5, |w, t| {
+    let (mut w, trails, mut rep) = run_script(cfg, nest, seconds, seed, 0.5, |w, t| {
         sim_only += last.elapsed().as_secs_f64();
-        frames.push(scene_of(w, t, format!("t = {:.1} s", w.time())));
+        frames.push(scene_of(w, nest, t, format!("t = {:.1} s", w.time())));
         last = Instant::now();
     })?;
     rep.sim_wall = sim_only;
 
     // Final picture: paths plus robot 0's LiDAR beams (exact ranges, for a clean picture).
-    let mut fin = scene_of(&w, &trails, format!("t = {:.1} s (final)", w.time()));
+    let mut fin = scene_of(&w, nest, &trails, format!("t = {:.1} s (final)", w.time()));
     let id = RobotId(0);
     let p = w.robot_pose(id);
     let mut ranges = vec![0.0; w.n_beams()];

@@ -23,6 +23,10 @@ fn errors_name_the_file_and_field() {
         ("[world.boxes]\nmass = -1.0\n", "mass"),
         ("[task]\nrotation_obs = \"sideways\"\n", "rotation_obs"),
         ("[task]\nwall_margin = 3.0\n", "task.wall_margin"),
+        ("[task.nest]\nx = 2.4\n", "task.nest.x"),
+        ("[task.nest]\nradius = -0.1\n", "task.nest.radius"),
+        ("[world.nest]\ny = -2.4\n", "task.nest.y"),
+        ("[world.nest]\nr = 1\n", "unknown field `r`"),
     ];
     for (text, field) in cases {
         let e = Config::from_toml_str(text, "bad.toml")
@@ -30,5 +34,37 @@ fn errors_name_the_file_and_field() {
             .to_string();
         assert!(e.contains("bad.toml"), "{e}");
         assert!(e.contains(field), "expected `{field}` in: {e}");
+    }
+}
+
+#[test]
+fn the_nest_is_read_from_task_nest_or_an_old_files_world_nest() {
+    let new = Config::from_toml_str("[task.nest]\nx = 1.0\nradius = 0.5\n", "new.toml").unwrap();
+    assert_eq!((new.task.nest.x, new.task.nest.radius), (1.0, 0.5));
+    let old_text = "[world.nest]\nx = 1.0\nradius = 0.5\n\n[world.boxes]\nmass = 2.0\n";
+    let old = Config::from_toml_str(old_text, "old.toml").unwrap();
+    assert_eq!(old.task.nest, new.task.nest);
+    assert_eq!(old.world.boxes.mass, 2.0);
+    // The same from JSON (Python's dicts).
+    let json = r#"{"world": {"nest": {"x": 1.0, "radius": 0.5}}}"#;
+    assert_eq!(
+        Config::from_json_str(json, "d").unwrap().task.nest,
+        new.task.nest
+    );
+    // Written back, it is [task.nest].
+    assert!(old.to_toml().contains("[task.nest]"), "{}", old.to_toml());
+    assert!(!old.to_toml().contains("[world.nest]"));
+    // Both at once: an error naming both places.
+    for text in [
+        "[world.nest]\nx = 1.0\n[task.nest]\nx = 1.0\n",
+        "[task]\nnest = { x = 1.0 }\n[world]\nnest = { x = 1.0 }\n",
+    ] {
+        let e = Config::from_toml_str(text, "both.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("both.toml") && e.contains("[world.nest]") && e.contains("[task.nest]"),
+            "{e}"
+        );
     }
 }

@@ -2,6 +2,7 @@
 use crate::cli::common::EngineArg;
 use crate::sim_demo::{load_world_config, run_demo};
 use crate::stress::{run_stress, StressOptions};
+use crate::task::NestConfig;
 use anyhow::Result;
 use clap::Args;
 use forage_sim::WorldConfig;
@@ -53,9 +54,9 @@ pub struct SimArgs {
 
 /// Run `forage sim`.
 pub fn run(a: SimArgs) -> Result<()> {
-    let mut cfg = match &a.config {
+    let (mut cfg, nest) = match &a.config {
         Some(p) => load_world_config(p)?,
-        None => WorldConfig::default(),
+        None => (WorldConfig::default(), NestConfig::default()),
     };
     if let Some(e) = a.engine {
         cfg.physics.engine = e.into();
@@ -67,7 +68,7 @@ pub fn run(a: SimArgs) -> Result<()> {
         anyhow::bail!("--out is required (or --stress)");
     };
     let wall = Instant::now();
-    let d = run_demo(&cfg, a.seconds, a.seed, out_dir, a.width)?;
+    let d = run_demo(&cfg, &nest, a.seconds, a.seed, out_dir, a.width)?;
     let rep = &d.report;
     let (b0, b1) = (rep.box_start, rep.box_end);
     // writeln! rather than println!: a closed pipe (`| head`) is an error, not a panic.

@@ -11,6 +11,7 @@ use crate::render::scene::{FormationMark, Scene};
 pub fn scene_at(trace: &Trace, k: usize, label: Option<String>) -> Scene {
     let k = k.min(trace.worlds.len().saturating_sub(1));
     let mut scene = Scene::new(trace.worlds[k].clone());
+    scene.nest = Some(trace.nest);
     let trails = trace.trails();
     scene.trails = trails.iter().map(|t| t[..=k].to_vec()).collect();
     scene.starts = trails.iter().filter_map(|t| t.first().copied()).collect();

@@ -121,7 +121,7 @@ pub fn viewer_html(trace: &Trace, title: &str) -> anyhow::Result<String> {
     let v = ViewerTrace {
         title,
         arena: [w0.arena_width, w0.arena_height],
-        nest: [w0.nest.0, w0.nest.1, w0.nest.2],
+        nest: [trace.nest.0, trace.nest.1, trace.nest.2],
         robot_radius: w0.robots.first().map_or(0.0, |r| r.radius),
         macro_step,
         beams: trace.beam_angles.clone(),

@@ -46,6 +46,9 @@ pub struct FormationMark {
 pub struct Scene {
     /// The world at this instant.
     pub snapshot: Snapshot,
+    /// The nest (centre x, y and radius, m), drawn under everything; the
+    /// scenario's, so not part of the world's snapshot.
+    pub nest: Option<(f64, f64, f64)>,
     /// Per-robot trajectories (polylines, m); trail i takes colour i of [`TRAIL_COLOURS`].
     pub trails: Vec<Vec<Point>>,
     /// LiDAR beams to draw (any number of robots).
@@ -67,6 +70,7 @@ impl Scene {
     pub fn new(snapshot: Snapshot) -> Scene {
         Scene {
             snapshot,
+            nest: None,
             trails: Vec::new(),
             beams: Vec::new(),
             slots: Vec::new(),
@@ -274,15 +278,16 @@ pub fn render_pixmap(scene: &Scene, width_px: u32, opts: &SceneOptions) -> Resul
     }
 
     // Nest.
-    let (nx, ny, nr) = s.nest;
-    circle(
-        &mut pm,
-        &v,
-        (nx, ny),
-        nr,
-        Some(&paint(NEST, 80)),
-        Some((&paint(NEST, 200), 1.5)),
-    );
+    if let Some((nx, ny, nr)) = scene.nest {
+        circle(
+            &mut pm,
+            &v,
+            (nx, ny),
+            nr,
+            Some(&paint(NEST, 80)),
+            Some((&paint(NEST, 200), 1.5)),
+        );
+    }
 
     // Formation circle (faint, dashed), its opening and heading.
     if let Some(f) = scene.formation {

@@ -1,7 +1,11 @@
 //! The scenario config: one TOML file with the tables `[world]` (physics),
-//! `[swarm]` (robots, rules, formation) and `[task]` (episode and reward).
+//! `[swarm]` (robots, rules, formation) and `[task]` (episode, reward, nest).
 //! Every key has the paper's value as its default; unknown keys, wrong types and
 //! impossible values are errors that name the file and the field.
+//!
+//! The nest belongs to the task (`[task.nest]`); files written before it moved
+//! hold it as `[world.nest]`, which is read as `[task.nest]` (both at once is an
+//! error naming the two).
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -15,21 +19,27 @@ use crate::task::TaskConfig;
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
-    /// Physical world: arena, robots, LiDAR, boxes, nest, physics, noise.
+    /// Physical world: arena, robots, LiDAR, boxes, physics, noise.
     pub world: WorldConfig,
     /// The swarm: number of robots, rule base, control rate, formation.
     pub swarm: SwarmConfig,
-    /// The foraging task: episode length, reward, placement.
+    /// The foraging task: episode length, reward, placement, nest.
     pub task: TaskConfig,
 }
 
 impl Config {
     /// Parse TOML text; `origin` (a file name) prefixes every error.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Config> {
-        let cfg: Config = toml::from_str(text).map_err(|error| EnvError::Toml {
+        let toml_err = |error| EnvError::Toml {
             origin: origin.to_string(),
             error,
-        })?;
+        };
+        // Only a file with the old `[world.nest]` is re-encoded (its errors then
+        // lose their line numbers); every other file parses as written.
+        let cfg: Config = match legacy_nest_toml(text).map_err(|e| e.context(origin))? {
+            Some(moved) => toml::from_str(&moved).map_err(toml_err)?,
+            None => toml::from_str(text).map_err(toml_err)?,
+        };
         cfg.validate().map_err(|e| e.context(origin))?;
         Ok(cfg)
     }
@@ -37,10 +47,14 @@ impl Config {
     /// Parse the same tables written as JSON (e.g. a Python dict); `origin`
     /// prefixes every error.
     pub fn from_json_str(text: &str, origin: &str) -> Result<Config> {
-        let cfg: Config = serde_json::from_str(text).map_err(|error| EnvError::Json {
+        let json_err = |error| EnvError::Json {
             origin: origin.to_string(),
             error,
-        })?;
+        };
+        let cfg: Config = match legacy_nest_json(text).map_err(|e| e.context(origin))? {
+            Some(moved) => serde_json::from_value(moved).map_err(json_err)?,
+            None => serde_json::from_str(text).map_err(json_err)?,
+        };
         cfg.validate().map_err(|e| e.context(origin))?;
         Ok(cfg)
     }
@@ -69,6 +83,7 @@ impl Config {
         self.swarm.validate()?;
         self.task.validate()?;
         let w = &self.world;
+        self.task.nest.validate(&w.arena)?;
         let need = 2.0 * self.task.wall_margin;
         if need >= w.arena.width || need >= w.arena.height {
             return Err(EnvError::Invalid(format!(
@@ -83,4 +98,64 @@ impl Config {
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("a Config always serialises")
     }
+}
+
+/// Why a file cannot hold the nest in both places.
+const BOTH_NESTS: &str = "the nest is given twice, as [world.nest] and as [task.nest]: \
+     it belongs to the task now; keep [task.nest] and remove [world.nest]";
+
+/// The text with an old file's `[world.nest]` moved to `[task.nest]`, or
+/// `None` when there is nothing to move (or the text is not TOML: then the
+/// normal parse reports it).
+fn legacy_nest_toml(text: &str) -> Result<Option<String>> {
+    let Ok(mut table) = toml::from_str::<toml::Table>(text) else {
+        return Ok(None);
+    };
+    let Some(world) = table.get_mut("world").and_then(toml::Value::as_table_mut) else {
+        return Ok(None);
+    };
+    let Some(nest) = world.remove("nest") else {
+        return Ok(None);
+    };
+    let task = table
+        .entry("task")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    let Some(task) = task.as_table_mut() else {
+        return Ok(None);
+    };
+    if task.contains_key("nest") {
+        return Err(EnvError::Invalid(BOTH_NESTS.into()));
+    }
+    task.insert("nest".into(), nest);
+    Ok(Some(
+        toml::to_string(&table).expect("a parsed table re-encodes"),
+    ))
+}
+
+/// [`legacy_nest_toml`] for the same tables written as JSON.
+fn legacy_nest_json(text: &str) -> Result<Option<serde_json::Value>> {
+    let Ok(mut v) = serde_json::from_str::<serde_json::Value>(text) else {
+        return Ok(None);
+    };
+    let Some(nest) = v
+        .get_mut("world")
+        .and_then(serde_json::Value::as_object_mut)
+        .and_then(|w| w.remove("nest"))
+    else {
+        return Ok(None);
+    };
+    let Some(root) = v.as_object_mut() else {
+        return Ok(None);
+    };
+    let task = root
+        .entry("task")
+        .or_insert_with(|| serde_json::Value::Object(Default::default()));
+    let Some(task) = task.as_object_mut() else {
+        return Ok(None);
+    };
+    if task.contains_key("nest") {
+        return Err(EnvError::Invalid(BOTH_NESTS.into()));
+    }
+    task.insert("nest".into(), nest);
+    Ok(Some(v))
 }

@@ -1,10 +1,10 @@
-//! Experiments: run episodes of a driver (in parallel, deterministically) and
-//! summarise them the way the paper's tables do.
+//! Experiments: run episodes of a driver on a scenario (in parallel,
+//! deterministically) and summarise them the way the paper's tables do.
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::driver::Driver;
-use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM};
+use crate::scenario::{Recorder, Scenario};
 use crate::task::Behaviour;
 use crate::task::EpisodeStats;
 
@@ -55,16 +55,17 @@ pub fn eval_seeds(seed: u64, n: usize) -> Vec<u64> {
         .collect()
 }
 
-/// Run one episode from `seed` to its end; optionally record every macro step.
-pub fn run_episode(
-    env: &mut Foraging,
-    driver: &mut dyn Driver,
+/// Run one episode of scenario `env` from `seed` to its end; optionally record
+/// every decision step.
+pub fn run_episode<S: Scenario>(
+    env: &mut S,
+    driver: &mut dyn Driver<S>,
     seed: u64,
-    mut trace: Option<&mut Trace>,
-) -> EpisodeStats {
-    let mut obs = [0.0; OBS_DIM];
-    let mut act = [0.0; ACT_DIM];
-    env.reset_episode(seed);
+    mut trace: Option<&mut S::Trace>,
+) -> S::Info {
+    let mut obs = vec![0.0; env.obs_dim()];
+    let mut act = vec![0.0; env.act_dim()];
+    env.reset(seed);
     env.observe(&mut obs);
     driver.reset();
     if let Some(t) = trace.as_deref_mut() {
@@ -73,24 +74,26 @@ pub fn run_episode(
     }
     loop {
         driver.act(env, &obs, &mut act);
-        let (r, done, truncated) = env.step_action(&act);
+        let step = env.step(&act);
         env.observe(&mut obs);
         if let Some(t) = trace.as_deref_mut() {
-            t.acted(&act, r, env.last_case());
+            t.acted(env, &act, step.reward);
             t.record(env, &obs);
         }
-        if done || truncated {
+        if step.done || step.truncated {
             break;
         }
     }
-    env.stats()
+    env.info()
 }
 
 /// Run one episode per seed, in parallel; the result is in seed order and
 /// identical for any number of threads (each episode depends only on its seed).
-pub fn run_many<D>(template: &Foraging, driver: &D, seeds: &[u64]) -> Vec<EpisodeStats>
+pub fn run_many<S, D>(template: &S, driver: &D, seeds: &[u64]) -> Vec<S::Info>
 where
-    D: Driver + Clone + Send + Sync,
+    S: Scenario + Clone + Send + Sync,
+    S::Info: Send,
+    D: Driver<S> + Clone + Send + Sync,
 {
     seeds
         .par_iter()
@@ -103,20 +106,19 @@ where
 }
 
 /// [`run_many`], recording every episode: the same statistics, each with its trace.
-pub fn run_many_traced<D>(
-    template: &Foraging,
-    driver: &D,
-    seeds: &[u64],
-) -> Vec<(EpisodeStats, Trace)>
+pub fn run_many_traced<S, D>(template: &S, driver: &D, seeds: &[u64]) -> Vec<(S::Info, S::Trace)>
 where
-    D: Driver + Clone + Send + Sync,
+    S: Scenario + Clone + Send + Sync,
+    S::Info: Send,
+    S::Trace: Send,
+    D: Driver<S> + Clone + Send + Sync,
 {
     seeds
         .par_iter()
         .map(|&s| {
             let mut env = template.clone();
             let mut d = driver.clone();
-            let mut t = Trace::default();
+            let mut t = S::Trace::default();
             let st = run_episode(&mut env, &mut d, s, Some(&mut t));
             (st, t)
         })
@@ -459,7 +461,7 @@ pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
 }
 
 mod trace;
-pub use trace::{FormationShot, StepShot, Trace, FIXED_COLUMNS as TRACE_FIXED_COLUMNS};
+pub use trace::{fixed_columns as trace_fixed_columns, FormationShot, StepShot, Trace};
 
 #[cfg(test)]
 mod tests;

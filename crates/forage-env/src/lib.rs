@@ -4,7 +4,11 @@
 //!
 //! - [`swarm`]: microscopic fuzzy controllers bound to robots, and the U
 //!   formation whose slots they chase (the seam for a new sensor).
-//! - [`task`]: the foraging MDP (the only place the reward lives).
+//! - [`scenario`]: the [`Scenario`] trait (make / reset / observe / reward /
+//!   done / info) any task implements.
+//! - [`observation`]: the observation as a table of named terms.
+//! - [`task`]: the foraging scenario (the only place the reward and the nest
+//!   live), with its term table and scripted driver.
 //! - [`config`]: the scenario TOML (`[world]`, `[swarm]`, `[task]`).
 //! - [`driver`]: what moves the formation each macro step (learned, scripted).
 //! - [`episode`]: the one episode runner, its seeds, traces and summaries.
@@ -20,9 +24,12 @@ pub mod csv_fields;
 pub mod driver;
 pub mod episode;
 pub mod error;
+pub mod observation;
+pub mod scenario;
 pub mod setting;
 pub mod swarm;
 pub mod task;
 
 pub use error::EnvError;
+pub use scenario::{Done, Recorder, Scenario};
 pub use setting::{Overrides, Setting};

@@ -18,8 +18,6 @@ pub struct WorldConfig {
     pub lidar: LidarConfig,
     /// Default box size and mass, and the box–floor friction.
     pub boxes: BoxConfig,
-    /// The nest (goal zone).
-    pub nest: NestConfig,
     /// Integrator and contact parameters.
     pub physics: PhysicsConfig,
     /// Sensor and actuator noise models.
@@ -161,29 +159,6 @@ impl Default for BoxConfig {
             mass: 1.0,
             floor_friction: 0.25,
             spin_friction_arm: 0.3826,
-        }
-    }
-}
-
-/// The nest (goal zone): a circle on the floor, no collider.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct NestConfig {
-    /// Centre x (m). The paper does not place it; default: the arena centre.
-    pub x: f64,
-    /// Centre y (m). Default: the arena centre.
-    pub y: f64,
-    /// Radius (m). Default 0.4 m: room for 3 robots to start in it; a box is
-    /// delivered when its centre is inside.
-    pub radius: f64,
-}
-
-impl Default for NestConfig {
-    fn default() -> Self {
-        NestConfig {
-            x: 0.0,
-            y: 0.0,
-            radius: 0.4,
         }
     }
 }
@@ -539,24 +514,6 @@ impl WorldConfig {
             1.0,
             "fraction of the box side",
         )?;
-
-        let n = &self.nest;
-        positive("nest.radius", n.radius, "m")?;
-        let (hx, hy) = (a.width / 2.0, a.height / 2.0);
-        if !(n.x.is_finite() && n.x.abs() + n.radius <= hx) {
-            return Err(invalid(
-                "nest.x",
-                n.x,
-                &format!("the nest circle must lie inside the arena: |x| + radius ≤ {hx} m"),
-            ));
-        }
-        if !(n.y.is_finite() && n.y.abs() + n.radius <= hy) {
-            return Err(invalid(
-                "nest.y",
-                n.y,
-                &format!("the nest circle must lie inside the arena: |y| + radius ≤ {hy} m"),
-            ));
-        }
 
         let p = &self.physics;
         within("physics.dt", p.dt, 1e-5, 0.1, "s")?;

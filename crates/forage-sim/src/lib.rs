@@ -1,5 +1,5 @@
 //! forage's physical world: a walled arena, differential-drive robots, pushable
-//! square boxes, a nest zone and a 13-beam LiDAR with noise, on one of two engines
+//! square boxes and a 13-beam LiDAR with noise, on one of two engines
 //! with the same model: rapier2d (the reference) or [`fast`], this crate's own
 //! engine for exactly this scene (`[world.physics] engine = "rapier" | "fast"`).
 //!
@@ -60,7 +60,7 @@ pub mod world;
 
 pub use config::{
     ActuatorNoiseConfig, ArenaConfig, BoxConfig, ConfigError, LidarConfig, LidarNoiseConfig,
-    NestConfig, NoiseConfig, PhysicsConfig, PhysicsEngine, RobotConfig, WorldConfig, N_BEAMS,
+    NoiseConfig, PhysicsConfig, PhysicsEngine, RobotConfig, WorldConfig, N_BEAMS,
     PAPER_LIDAR_ANGLES_DEG,
 };
 pub use snapshot::{BoxShot, RobotShot, Snapshot};

@@ -27,8 +27,6 @@ pub struct Snapshot {
     pub time: f64,
     pub arena_width: f64,
     pub arena_height: f64,
-    /// Nest (goal zone): centre and radius.
-    pub nest: (f64, f64, f64),
     pub robots: Vec<RobotShot>,
     pub boxes: Vec<BoxShot>,
 }

@@ -192,7 +192,7 @@ impl World {
         Ok(World::new(cfg))
     }
 
-    /// A world with walls and the nest, no robots or boxes, on the engine
+    /// A world with walls, no robots or boxes, on the engine
     /// `cfg.physics.engine`. `cfg` should have passed [`WorldConfig::validate`] (see
     /// [`World::try_new`]); values are used as given. Ids passed to the other
     /// methods must come from this world (else they panic).
@@ -422,13 +422,6 @@ impl World {
         self.boxes[id.0].mass
     }
 
-    /// Whether the box's centre is inside the nest circle.
-    pub fn box_in_nest(&self, id: BoxId) -> bool {
-        let p = self.box_pose(id);
-        let n = &self.cfg.nest;
-        (p.x - n.x).hypot(p.y - n.y) <= n.radius
-    }
-
     /// Take a (delivered) box out of the world: no longer simulated, collided with or
     /// seen; it keeps its id and its last pose, and is drawn as delivered.
     pub fn remove_box(&mut self, id: BoxId) {
@@ -469,7 +462,6 @@ impl World {
             time: self.time,
             arena_width: self.cfg.arena.width,
             arena_height: self.cfg.arena.height,
-            nest: (self.cfg.nest.x, self.cfg.nest.y, self.cfg.nest.radius),
             robots: (0..self.robots.len())
                 .map(|i| {
                     let p = self.robot_pose(RobotId(i));

@@ -73,8 +73,6 @@ fn impossible_values_name_the_field() {
         "world.robot.wheel_base",
     );
     invalid_field("[world.arena]\nwidth = 0.0\n", "world.arena.width");
-    invalid_field("[world.nest]\nx = 2.4\n", "world.nest.x");
-    invalid_field("[world.nest]\nradius = -0.1\n", "world.nest.radius");
     invalid_field("[world.physics]\ndt = 0.0\n", "world.physics.dt");
     invalid_field("[world.physics]\ndt = -0.01\n", "world.physics.dt");
     invalid_field(

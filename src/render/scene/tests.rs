@@ -15,7 +15,6 @@ pub(crate) fn sample_scene(t: f64) -> Scene {
         time: t,
         arena_width: 5.0,
         arena_height: 5.0,
-        nest: (-1.8, -1.8, 0.5),
         robots: robots.clone(),
         boxes: vec![
             BoxShot {
@@ -35,6 +34,7 @@ pub(crate) fn sample_scene(t: f64) -> Scene {
         ],
     };
     let mut s = Scene::new(snap);
+    s.nest = Some((-1.8, -1.8, 0.5));
     s.trails = (0..3)
         .map(|i| {
             (0..=20)

@@ -1,4 +1,5 @@
 use super::*;
+use crate::task::Foraging;
 
 fn ep(success: bool, d: f64, steps: usize) -> EpisodeStats {
     EpisodeStats {

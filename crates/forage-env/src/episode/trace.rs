@@ -6,8 +6,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::csv_fields::{table_to_csv, Cell};
 use crate::error::EnvError;
+use crate::scenario::Recorder;
 use crate::sim::{BoxShot, Pose, RobotShot, Snapshot};
-use crate::task::foraging::{Foraging, RewardCase, ACT_DIM, OBS_DIM};
+use crate::task::foraging::{Foraging, RewardCase, ACT_DIM, OBS_DIM, TERMS};
 
 /// The formation at one macro step, for pictures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,14 +60,19 @@ pub struct Trace {
     /// LiDAR beam directions relative to the heading (rad, CCW).
     #[serde(default)]
     pub beam_angles: Vec<f64>,
+    /// The nest: centre x, y and radius (m); the scenario's, not the world's.
+    #[serde(default)]
+    pub nest: (f64, f64, f64),
 }
 
 impl Trace {
     /// Start recording an episode of `env` (already reset) with this seed.
     pub fn begin(&mut self, env: &Foraging, seed: u64) {
+        let n = &env.task.nest;
         *self = Trace {
             seed,
             beam_angles: env.world.beam_angles().to_vec(),
+            nest: (n.x, n.y, n.radius),
             ..Trace::default()
         };
     }
@@ -130,7 +136,7 @@ impl Trace {
     /// The column names of [`Trace::to_csv`] for this trace's robots, boxes and beams.
     pub fn csv_header(&self) -> Vec<String> {
         let (n, m, b) = self.dims();
-        let mut h: Vec<String> = FIXED_COLUMNS.iter().map(|s| s.to_string()).collect();
+        let mut h = fixed_columns();
         for i in 0..n {
             for c in ROBOT_COLUMNS {
                 h.push(format!("robot{i}_{c}"));
@@ -183,9 +189,9 @@ impl Trace {
                     Cell::Num(w.time),
                     Cell::Num(w.arena_width),
                     Cell::Num(w.arena_height),
-                    Cell::Num(w.nest.0),
-                    Cell::Num(w.nest.1),
-                    Cell::Num(w.nest.2),
+                    Cell::Num(self.nest.0),
+                    Cell::Num(self.nest.1),
+                    Cell::Num(self.nest.2),
                     Cell::Num(w.robots.first().map_or(0.0, |r| r.radius)),
                     Cell::Num(f.pose.x),
                     Cell::Num(f.pose.y),
@@ -264,8 +270,9 @@ impl Trace {
             .enumerate()
             .map(|(i, h)| (h.as_str(), i))
             .collect();
-        for c in FIXED_COLUMNS {
-            if !index.contains_key(c) {
+        let fixed = fixed_columns();
+        for c in &fixed {
+            if !index.contains_key(c.as_str()) {
                 return Err(bad(1, c, "missing column (see docs/TRACE.md)".into()));
             }
         }
@@ -306,6 +313,7 @@ impl Trace {
             };
             if row == 0 {
                 t.seed = int("seed")?;
+                t.nest = (num("nest_x")?, num("nest_y")?, num("nest_radius")?);
                 t.beam_angles = (0..b)
                     .map(|k| num(&format!("beam{k}_angle")))
                     .collect::<Result<_, _>>()?;
@@ -340,7 +348,6 @@ impl Trace {
                 time: num("time")?,
                 arena_width: num("arena_width")?,
                 arena_height: num("arena_height")?,
-                nest: (num("nest_x")?, num("nest_y")?, num("nest_radius")?),
                 robots,
                 boxes,
             });
@@ -359,13 +366,10 @@ impl Trace {
                 slot_of,
             });
             let mut obs = [0.0; OBS_DIM];
-            for (o, c) in obs
-                .iter_mut()
-                .zip(&FIXED_COLUMNS[OBS_COL..OBS_COL + OBS_DIM])
-            {
+            for (o, c) in obs.iter_mut().zip(&fixed[OBS_COL..OBS_COL + OBS_DIM]) {
                 *o = num(c)?;
             }
-            let act: Vec<Option<f64>> = FIXED_COLUMNS[ACT_COL..ACT_COL + ACT_DIM]
+            let act: Vec<Option<f64>> = fixed[ACT_COL..ACT_COL + ACT_DIM]
                 .iter()
                 .map(|c| opt(c))
                 .collect::<Result<_, _>>()?;
@@ -424,13 +428,40 @@ impl Trace {
     }
 }
 
-/// Index of the first observation column in [`FIXED_COLUMNS`].
-const OBS_COL: usize = 15;
-/// Index of the first action column in [`FIXED_COLUMNS`].
+impl Recorder<Foraging> for Trace {
+    fn begin(&mut self, env: &Foraging, seed: u64) {
+        Trace::begin(self, env, seed);
+    }
+
+    fn record(&mut self, env: &Foraging, obs: &[f64]) {
+        Trace::record(self, env, obs);
+    }
+
+    fn acted(&mut self, env: &Foraging, action: &[f64], reward: f64) {
+        Trace::acted(self, action, reward, env.last_case());
+    }
+}
+
+/// Index of the first observation column in [`fixed_columns`].
+const OBS_COL: usize = BEFORE_OBS.len();
+/// Index of the first action column in [`fixed_columns`].
 const ACT_COL: usize = OBS_COL + OBS_DIM;
 
-/// The columns every trace file starts with, in order (docs/TRACE.md).
-pub const FIXED_COLUMNS: [&str; 26] = [
+/// The columns every trace file starts with, in order (docs/TRACE.md): those
+/// of [`BEFORE_OBS`], `obs_<name>` for every observation term (the scenario's
+/// table, `task/foraging/observation.rs`), then [`AFTER_OBS`].
+pub fn fixed_columns() -> Vec<String> {
+    let obs = TERMS.iter().map(|t| format!("obs_{}", t.name));
+    BEFORE_OBS
+        .iter()
+        .map(|c| c.to_string())
+        .chain(obs)
+        .chain(AFTER_OBS.iter().map(|c| c.to_string()))
+        .collect()
+}
+
+/// The fixed columns before the observation's.
+const BEFORE_OBS: [&str; 15] = [
     "episode",
     "seed",
     "step",
@@ -446,18 +477,10 @@ pub const FIXED_COLUMNS: [&str; 26] = [
     "formation_theta",
     "formation_radius",
     "formation_alpha",
-    "obs_box_dist",
-    "obs_box_angle",
-    "obs_goal_dist",
-    "obs_goal_angle",
-    "obs_rotation",
-    "obs_scale",
-    "act_trans",
-    "act_rot",
-    "act_scale",
-    "reward",
-    "case",
 ];
+
+/// The fixed columns after the observation's: the action, reward and case.
+const AFTER_OBS: [&str; 5] = ["act_trans", "act_rot", "act_scale", "reward", "case"];
 
 /// Per-robot columns `robot{i}_…`.
 const ROBOT_COLUMNS: [&str; 6] = ["x", "y", "theta", "vl", "vr", "slot"];

@@ -1,159 +1,30 @@
-//! One foraging episode: robots start in the nest, boxes lie at random reachable
-//! places, a policy moves the formation, the fuzzy controllers move the robots.
+//! The foraging scenario (paper §2.3), one episode: robots start in the nest,
+//! boxes lie at random reachable places, a policy moves the formation, the
+//! fuzzy controllers move the robots; the reward is equation (7). Its config
+//! is in `foraging/config.rs`, its observation terms in
+//! `foraging/observation.rs`, its scripted driver in `foraging/scripted.rs`.
+//! Several boxes (Figure 8) are `task.boxes`, delivered one after another.
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::potential::{self, Attractor};
+use super::potential;
+use crate::config::Config;
+use crate::episode::Trace;
 use crate::error::EnvError;
 use crate::learn::{Env, Step};
+use crate::observation::ObsTerm;
+use crate::scenario::{Done, Scenario};
 use crate::sim::{BoxId, Pose, World, WorldConfig};
 use crate::swarm::{range_bearing, wrap_angle, Controller, Formation, Swarm, SwarmConfig};
 
-/// The `[task]` config table: episode, placement and reward parameters. SI units.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TaskConfig {
-    /// Length of one macro (decision) step (s); the paper's 2/3 s.
-    pub macro_step: f64,
-    /// Truncation: macro steps per episode (the paper's 700).
-    pub max_steps: usize,
-    /// Boxes per episode, delivered one after another (Figure 8 uses 3).
-    pub boxes: usize,
-    /// Exponent β applied to the normalised potential |U|/2 (the paper: 1–100, Figure 5 uses 60).
-    pub beta: f64,
-    /// Threshold ε on (|U|/2)^β above which approaching earns nothing (the paper's 0.2).
-    pub epsilon: f64,
-    /// "Swarm at the box": the robots' centroid is within box_size/2 + robot radius
-    /// + this margin (m) of the box centre.
-    pub at_box_margin: f64,
-    /// A distance "improves" when it shrinks by more than this over a macro step (m),
-    /// so that sensor-free jitter of a resting box earns nothing.
-    pub improve_eps: f64,
-    /// Boxes are placed at least this far (m) from the walls, so the swarm can get behind them.
-    pub wall_margin: f64,
-    /// Boxes are placed at least this far (m) outside the nest's edge.
-    pub nest_margin: f64,
-    /// What "improves dist(·,·)" of equation (7) compares against: `best` = the
-    /// best (smallest) distance so far in the episode (for the current box), so
-    /// moving back and forth earns nothing; `step` = the distance one macro step
-    /// earlier (the literal reading, which oscillation can farm).
-    pub progress: Progress,
-    /// What the observation's "formation rotation" is: `rate` = the rotation rate
-    /// applied in the last macro step (normalised to [−1, 1]; keeps the
-    /// observation invariant under rotating the whole scene), or `heading` = the
-    /// formation heading in the world frame divided by π.
-    pub rotation_obs: RotationObs,
-    /// Where equation (8)'s attractive charge sits: `behind` the box (the paper,
-    /// literally) or at the `goal` (the paper's stated purpose; see DESIGN-DECISIONS.md).
-    pub attractor: Attractor,
-    /// Reward when a box reaches the nest.
-    pub reward_goal: f64,
-    /// Reward for approaching the box (not yet at it, potential below ε).
-    pub reward_approach: f64,
-    /// Reward for pushing the box closer to the goal while at it.
-    pub reward_push: f64,
-    /// Reward in every other case.
-    pub reward_other: f64,
-}
+mod config;
+mod observation;
+mod scripted;
 
-impl Default for TaskConfig {
-    fn default() -> Self {
-        TaskConfig {
-            macro_step: 2.0 / 3.0,
-            max_steps: 700,
-            boxes: 1,
-            beta: 60.0,
-            epsilon: 0.2,
-            at_box_margin: 0.25,
-            improve_eps: 0.002,
-            wall_margin: 0.6,
-            nest_margin: 0.6,
-            progress: Progress::Best,
-            rotation_obs: RotationObs::Rate,
-            attractor: Attractor::Behind,
-            reward_goal: 100.0,
-            reward_approach: 1.0,
-            reward_push: 5.0,
-            reward_other: -1.0,
-        }
-    }
-}
-
-impl TaskConfig {
-    /// Check ranges; errors name the field.
-    pub fn validate(&self) -> Result<(), EnvError> {
-        let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EnvError::Invalid(format!(
-                    "task.{name} = {v}: expected a finite value > 0"
-                )))
-            }
-        };
-        let nonneg = |name: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(EnvError::Invalid(format!(
-                    "task.{name} = {v}: expected a finite value ≥ 0"
-                )))
-            }
-        };
-        pos("macro_step", self.macro_step)?;
-        pos("beta", self.beta)?;
-        nonneg("epsilon", self.epsilon)?;
-        nonneg("at_box_margin", self.at_box_margin)?;
-        nonneg("improve_eps", self.improve_eps)?;
-        nonneg("wall_margin", self.wall_margin)?;
-        nonneg("nest_margin", self.nest_margin)?;
-        for (n, v) in [
-            ("reward_goal", self.reward_goal),
-            ("reward_approach", self.reward_approach),
-            ("reward_push", self.reward_push),
-            ("reward_other", self.reward_other),
-        ] {
-            if !v.is_finite() {
-                return Err(EnvError::Invalid(format!(
-                    "task.{n} = {v}: expected a finite number"
-                )));
-            }
-        }
-        if self.max_steps == 0 {
-            return Err(EnvError::Invalid(
-                "task.max_steps = 0: expected at least 1 macro step".to_string(),
-            ));
-        }
-        if self.boxes == 0 || self.boxes > 32 {
-            return Err(EnvError::Invalid(format!(
-                "task.boxes = {}: expected 1 to 32",
-                self.boxes
-            )));
-        }
-        Ok(())
-    }
-}
-
-/// The reference distance of "improves" (see `TaskConfig::progress`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Progress {
-    /// Best distance so far in the episode.
-    Best,
-    /// Distance one macro step earlier.
-    Step,
-}
-
-/// The observation's formation-rotation entry (see `TaskConfig::rotation_obs`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RotationObs {
-    /// Last applied rotation rate / max rate.
-    Rate,
-    /// World-frame heading / π.
-    Heading,
-}
+pub use config::{NestConfig, Progress, RotationObs, TaskConfig};
+pub use observation::{observation_markdown, observation_record, OBS_DIM, TERMS};
+pub use scripted::ScriptedDriver;
 
 /// What one episode did.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -309,10 +180,23 @@ pub struct Foraging {
     last_rates: [f64; 3],
     /// Best (swarm–box, box–goal) distances so far for the current box.
     best: (f64, f64),
+    /// What `act` measured before its step, for `reward` to compare against.
+    pending: Option<Before>,
 }
 
-/// Observation size: (dist, angle) swarm→box, (dist, angle) box→goal, rotation, scale.
-pub const OBS_DIM: usize = 6;
+/// The box a step worked on and its distances before the step.
+#[derive(Clone, Copy, Debug)]
+struct Before {
+    /// The box.
+    b: BoxId,
+    /// dist(swarm, box) the step is scored against (per `TaskConfig::progress`).
+    sb0: f64,
+    /// dist(box, goal) the step is scored against.
+    bg0: f64,
+    /// dist(box, goal) right before the step.
+    bg_raw0: f64,
+}
+
 /// Action size: (v_tras, v_rot, v_sca).
 pub const ACT_DIM: usize = 3;
 /// Every action entry lies in [−ACT_BOUND, ACT_BOUND]; `step_action` clips to it.
@@ -384,13 +268,36 @@ impl Foraging {
             behaviour: Behaviour::default(),
             last_rates: [0.0; 3],
             best: (f64::INFINITY, f64::INFINITY),
+            pending: None,
         }
     }
 
     /// Nest centre (the goal point).
     pub fn goal(&self) -> (f64, f64) {
-        let n = &self.world.config().nest;
-        (n.x, n.y)
+        self.task.nest.centre()
+    }
+
+    /// Where the current box is; the nest centre once every box is home.
+    pub fn target_xy(&self) -> (f64, f64) {
+        match self.current_box() {
+            Some(b) => {
+                let p = self.world.box_pose(b);
+                (p.x, p.y)
+            }
+            None => self.goal(),
+        }
+    }
+
+    /// The length distances are divided by in the observation: the arena's larger side.
+    pub fn arena_scale(&self) -> f64 {
+        let a = &self.world.config().arena;
+        a.width.max(a.height)
+    }
+
+    /// Whether box `b`'s centre is inside the nest.
+    pub fn box_in_nest(&self, b: BoxId) -> bool {
+        let p = self.world.box_pose(b);
+        self.task.nest.contains(p.x, p.y)
     }
 
     /// The box the swarm is working on now.
@@ -426,7 +333,7 @@ impl Foraging {
         self.world = self.prepared.clone();
         self.world.reseed(rng.random::<u64>());
         let cfg = self.world.config().clone();
-        let goal = (cfg.nest.x, cfg.nest.y);
+        let goal = self.goal();
         let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
         let f = &self.swarm_cfg.formation;
         self.swarm.formation = Formation::new(
@@ -458,7 +365,7 @@ impl Foraging {
         }
         let hx = cfg.arena.width / 2.0 - self.task.wall_margin;
         let hy = cfg.arena.height / 2.0 - self.task.wall_margin;
-        let min_goal = cfg.nest.radius + self.task.nest_margin;
+        let min_goal = self.task.nest.radius + self.task.nest_margin;
         let mut placed: Vec<(f64, f64)> = Vec::new();
         for &b in &self.boxes {
             let size = self.world.box_size(b);
@@ -499,52 +406,22 @@ impl Foraging {
         self.behaviour = Behaviour::default();
         self.last_rates = [0.0; 3];
         self.best = (f64::INFINITY, f64::INFINITY);
+        self.pending = None;
     }
 
-    /// The observation: (dist, angle) formation→box, (dist, angle) box→goal,
-    /// formation heading, formation scale. Angles are relative to the formation
-    /// heading and divided by π; distances are divided by the arena's larger side;
-    /// the scale maps [radius_min, radius_max] to [−1, 1]; the rotation entry is
-    /// per `TaskConfig::rotation_obs`.
+    /// The observation: every term of [`TERMS`] (`foraging/observation.rs`)
+    /// in table order.
     pub fn observe(&self, obs: &mut [f64]) {
-        let pi = std::f64::consts::PI;
-        let cfg = self.world.config();
-        let l = cfg.arena.width.max(cfg.arena.height);
-        let fp = self.swarm.formation.pose;
-        let goal = self.goal();
-        let bxy = match self.current_box() {
-            Some(b) => {
-                let p = self.world.box_pose(b);
-                (p.x, p.y)
-            }
-            None => goal,
-        };
-        let (d_sb, a_sb) = range_bearing(fp, bxy);
-        let dir_bg = wrap_angle((goal.1 - bxy.1).atan2(goal.0 - bxy.0) - fp.theta);
-        let d_bg = (goal.0 - bxy.0).hypot(goal.1 - bxy.1);
-        let f = &self.swarm_cfg.formation;
-        let span = (f.radius_max - f.radius_min).max(1e-9);
-        obs[0] = d_sb / l;
-        obs[1] = a_sb / pi;
-        obs[2] = d_bg / l;
-        obs[3] = dir_bg / pi;
-        obs[4] = match self.task.rotation_obs {
-            RotationObs::Rate => self.last_rates[1],
-            RotationObs::Heading => fp.theta / pi,
-        };
-        obs[5] = 2.0 * (self.swarm.formation.radius - f.radius_min) / span - 1.0;
+        crate::observation::observe(TERMS, self, obs);
     }
 
-    /// Lower and upper bounds of every observation entry (see [`Foraging::observe`]):
-    /// distances lie in [0, arena diagonal / larger side] (the formation centre and
-    /// the boxes stay inside the arena), angles, rotation and scale in [−1, 1].
+    /// Lower and upper bounds of every observation entry (see [`TERMS`]).
     pub fn observation_bounds(&self) -> ([f64; OBS_DIM], [f64; OBS_DIM]) {
-        let a = &self.world.config().arena;
-        let d = a.width.hypot(a.height) / a.width.max(a.height);
-        (
-            [0.0, -1.0, 0.0, -1.0, -1.0, -1.0],
-            [d, 1.0, d, 1.0, 1.0, 1.0],
-        )
+        let (mut lo, mut hi) = ([0.0; OBS_DIM], [0.0; OBS_DIM]);
+        for ((l, h), t) in lo.iter_mut().zip(hi.iter_mut()).zip(TERMS) {
+            (*l, *h) = (t.bounds)(self);
+        }
+        (lo, hi)
     }
 
     /// Robot `i`'s own view (the robot-level env): its LiDAR scan (m, beam 0 on
@@ -601,9 +478,21 @@ impl Foraging {
         if self.done {
             return (0.0, true, false);
         }
-        let Some(b) = self.current_box() else {
+        if self.current_box().is_none() {
             self.done = true;
             return (0.0, true, false);
+        }
+        self.advance(a, commands);
+        let r = self.score();
+        let d = Scenario::done(self);
+        (r, d.terminated, d.truncated)
+    }
+
+    /// The physics of one macro step on the current box (see
+    /// [`Foraging::step_commanded`]); what `score` needs is kept in `pending`.
+    fn advance(&mut self, a: &[f64], commands: &[Option<(f64, f64)>]) {
+        let Some(b) = self.current_box() else {
+            return;
         };
         let f = &self.swarm_cfg.formation;
         let clip = |v: f64| {
@@ -645,7 +534,27 @@ impl Foraging {
             commands,
         );
         self.steps += 1;
-        let in_goal = self.world.box_in_nest(b);
+        self.pending = Some(Before {
+            b,
+            sb0,
+            bg0,
+            bg_raw0,
+        });
+    }
+
+    /// Equation (7) for the step `advance` simulated, with the episode's
+    /// bookkeeping (cases, behaviour, delivery); 0 if nothing was simulated.
+    fn score(&mut self) -> f64 {
+        let Some(Before {
+            b,
+            sb0,
+            bg0,
+            bg_raw0,
+        }) = self.pending.take()
+        else {
+            return 0.0;
+        };
+        let in_goal = self.box_in_nest(b);
         let (sb1, bg1) = self.distances(b);
         let p = self.world.box_pose(b);
         let offset = self.world.box_size(b) / 2.0 + self.world.config().robot.radius;
@@ -697,10 +606,8 @@ impl Foraging {
             self.current += 1;
             self.best = (f64::INFINITY, f64::INFINITY);
         }
-        let all_home = self.current >= self.boxes.len();
-        let truncated = !all_home && self.steps >= self.task.max_steps;
-        self.done = all_home || truncated;
-        (r, all_home, truncated)
+        self.done = Scenario::done(self).any();
+        r
     }
 
     /// The statistics of the episode so far.
@@ -723,6 +630,65 @@ impl Foraging {
     }
 }
 
+impl Scenario for Foraging {
+    type Config = Config;
+    type Info = EpisodeStats;
+    type Trace = Trace;
+
+    fn make(cfg: &Config) -> Result<Foraging, EnvError> {
+        Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)
+    }
+
+    fn terms(&self) -> &'static [ObsTerm<Foraging>] {
+        TERMS
+    }
+
+    fn act_dim(&self) -> usize {
+        ACT_DIM
+    }
+
+    fn reset(&mut self, seed: u64) {
+        self.reset_episode(seed);
+    }
+
+    fn act(&mut self, action: &[f64]) {
+        if !self.done {
+            self.advance(action, &[]);
+        }
+    }
+
+    fn reward(&mut self) -> f64 {
+        self.score()
+    }
+
+    /// Every box home (terminated), or the step budget spent first (truncated).
+    fn done(&self) -> Done {
+        let all_home = self.current >= self.boxes.len();
+        Done {
+            terminated: all_home,
+            truncated: !all_home && self.steps >= self.task.max_steps,
+        }
+    }
+
+    fn info(&self) -> EpisodeStats {
+        self.stats()
+    }
+
+    fn observe(&self, obs: &mut [f64]) {
+        Foraging::observe(self, obs);
+    }
+
+    /// [`Foraging::step_action`]: an ended episode steps to (0, done).
+    fn step(&mut self, action: &[f64]) -> Step {
+        let (reward, done, truncated) = self.step_action(action);
+        Step {
+            reward,
+            done,
+            truncated,
+        }
+    }
+}
+
 impl Env for Foraging {
     fn obs_dim(&self) -> usize {
         OBS_DIM
@@ -738,7 +704,11 @@ impl Env for Foraging {
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
-        let (reward, done, truncated) = self.step_action(action);
+        let Step {
+            reward,
+            done,
+            truncated,
+        } = Scenario::step(self, action);
         self.observe(obs);
         Step {
             reward,

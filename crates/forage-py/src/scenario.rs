@@ -135,16 +135,23 @@ impl Scenario {
         self.cfg.to_toml()
     }
 
-    /// Lower bounds of the 6 observation entries.
+    /// Lower bounds of the observation entries (the scenario's term table).
     #[getter]
     fn observation_low(&self) -> Vec<f64> {
         self.template.observation_bounds().0.to_vec()
     }
 
-    /// Upper bounds of the 6 observation entries.
+    /// Upper bounds of the observation entries (the scenario's term table).
     #[getter]
     fn observation_high(&self) -> Vec<f64> {
         self.template.observation_bounds().1.to_vec()
+    }
+
+    /// The observation entries' names, in order (the trace's `obs_<name>`
+    /// columns; a policy file's `metadata.observation`).
+    #[getter]
+    fn observation_names(&self) -> Vec<&'static str> {
+        forage_env::observation::names(forage_env::task::foraging::TERMS)
     }
 
     /// Bound of every action entry: actions lie in [-bound, bound] (values outside are clipped).

@@ -36,6 +36,10 @@ def test_spaces_have_the_rust_bounds():
     assert env.observation_space.shape == (6,)
     np.testing.assert_allclose(env.observation_space.high[[0, 2]], math.sqrt(2))
     np.testing.assert_array_equal(env.observation_space.low, [0, -1, 0, -1, -1, -1])
+    # One name per entry, from the same term table as the trace's obs_* columns.
+    assert env.scenario.observation_names == [
+        "box_dist", "box_angle", "goal_dist", "goal_angle", "rotation", "scale"
+    ]
 
 
 def test_episode_truncates_with_stats_in_info():

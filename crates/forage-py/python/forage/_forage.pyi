@@ -35,6 +35,9 @@ class Scenario:
     @property
     def observation_high(self) -> list[float]: ...
     @property
+    def observation_names(self) -> list[str]:
+        """The observation entries' names, in order (trace columns obs_<name>)."""
+    @property
     def action_bound(self) -> float: ...
     @property
     def robots(self) -> int: ...

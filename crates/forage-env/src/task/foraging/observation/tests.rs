@@ -123,9 +123,10 @@ fn every_term_stays_within_its_bounds() {
 
 #[test]
 fn the_table_is_what_the_shipped_policies_and_the_trace_expect() {
-    // The shipped policies carry no record: they were trained on these.
-    assert_eq!(crate::observation::names(TERMS), LEGACY_TERMS);
-    assert_eq!(OBS_DIM, 6);
+    // The shipped policies carry no record: they were trained on the first six
+    // (a term appended after them makes a new observation, which those
+    // policies are then refused for, by name).
+    assert_eq!(crate::observation::names(TERMS)[..6], LEGACY_TERMS);
     // The scripted driver finds its terms by name.
     assert_eq!(index_of(TERMS, "goal_angle"), 3);
     // Trace columns come out as they always were (docs/TRACE.md, tests/golden).
@@ -141,8 +142,11 @@ fn the_table_is_what_the_shipped_policies_and_the_trace_expect() {
             "obs_scale"
         ]
     );
-    assert_eq!(cols.len(), 26);
-    assert_eq!(observation_record(), serde_json::json!(LEGACY_TERMS));
+    assert_eq!(cols.len(), 20 + OBS_DIM);
+    assert_eq!(
+        observation_record(),
+        serde_json::json!(crate::observation::names(TERMS))
+    );
     let md = observation_markdown();
     for t in TERMS {
         assert!(md.contains(&format!("`obs_{}`", t.name)), "{md}");

@@ -206,6 +206,19 @@ fn train(algo: &str, extra: &[&str]) {
     forage(&args);
     let best: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
+    // A trained policy records the observation terms it reads (#32), the
+    // six of the paper in order; the shipped files, older, have no record.
+    let terms: Vec<&str> = best["metadata"]["observation"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{algo}: best.json has no metadata.observation"))
+        .iter()
+        .map(|t| t.as_str().unwrap())
+        .collect();
+    let want: Vec<String> = forage::task::foraging::TERMS
+        .iter()
+        .map(|t| t.name.to_string())
+        .collect();
+    assert_eq!(terms, want, "{algo}");
     let mut got = serde_json::to_string(&best["params"]).unwrap();
     got.push('\n');
     check(&format!("train-{algo}.params.json"), &got);

@@ -336,6 +336,8 @@ pub fn policy_file(
         "git_commit": GIT_COMMIT,
         "train_options": opts,
         "config": cfg,
+        // The terms the network reads, checked when it is loaded into a scenario.
+        "observation": crate::task::foraging::observation_record(),
     });
     PolicyFile::new(&mlp, None, meta)
 }

@@ -1,17 +1,28 @@
 //! `Engine::process` and `Compiled::process` must not touch the heap: a counting global allocator checks it.
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use forage_fuzzy::Engine;
 
-/// Counts allocations made by the current test binary.
+/// Counts the allocations made on a thread while it is watched.
 struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations count. Per thread, because the test
+    /// harness's own threads allocate at any time (a finished test's report):
+    /// counted globally, those made this test fail now and then on a busy
+    /// machine. Const-initialised, with no destructor: reading it never allocates.
+    static WATCHED: Cell<bool> = const { Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        if WATCHED.try_with(Cell::get).unwrap_or(false) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
         // SAFETY: forwarding the caller's layout to the system allocator.
         unsafe { System.alloc(layout) }
     }
@@ -44,12 +55,13 @@ fn inputs() -> Vec<[f64; 5]> {
         .collect()
 }
 
-/// Allocations made while `f` runs; returns the count after `f` too.
-fn allocations_during(f: impl FnOnce()) -> (usize, usize) {
+/// Allocations this thread makes while `f` runs.
+fn allocations_during(f: impl FnOnce()) -> usize {
     let before = ALLOCATIONS.load(Ordering::SeqCst);
+    WATCHED.with(|w| w.set(true));
     f();
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
-    (after - before, after)
+    WATCHED.with(|w| w.set(false));
+    ALLOCATIONS.load(Ordering::SeqCst) - before
 }
 
 #[test]
@@ -59,7 +71,7 @@ fn process_allocates_nothing() {
     let mut s = e.scratch();
     let mut y = [0.0; 2];
     let inputs = inputs();
-    let (n, after) = allocations_during(|| {
+    let n = allocations_during(|| {
         let mut acc = 0.0;
         for x in &inputs {
             e.process(&mut s, x, &mut y);
@@ -69,9 +81,8 @@ fn process_allocates_nothing() {
     });
     assert_eq!(n, 0, "process allocated {n} times");
     // The counter works: a Vec allocates.
-    let v = std::hint::black_box(vec![1u8; 16]);
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > after);
-    drop(v);
+    let v = allocations_during(|| drop(std::hint::black_box(vec![1u8; 16])));
+    assert_eq!(v, 1);
 }
 
 #[test]
@@ -81,7 +92,7 @@ fn compiled_process_allocates_nothing() {
     let mut s = c.scratch();
     let mut y = [0.0; 2];
     let inputs = inputs();
-    let (n, _) = allocations_during(|| {
+    let n = allocations_during(|| {
         let mut acc = 0.0;
         for x in &inputs {
             c.process(&mut s, x, &mut y);

@@ -30,6 +30,7 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod bits;
 pub mod cmaes;
 /// The environment interface, from forage-core (so forage-env can implement it
 /// without linking the optimisers); `forage_learn::env` keeps its old path.

@@ -164,9 +164,9 @@ pub(crate) fn check_fitness(fitness: &[f64], popsize: usize) -> Result<(), EsErr
 /// OpenAI-ES's state-file fields (it is flattened into that file).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Adam {
-    #[serde(rename = "adam_m", with = "crate::state::bits::vec")]
+    #[serde(rename = "adam_m", with = "crate::bits::vec")]
     pub(crate) m: Vec<f64>,
-    #[serde(rename = "adam_v", with = "crate::state::bits::vec")]
+    #[serde(rename = "adam_v", with = "crate::bits::vec")]
     pub(crate) v: Vec<f64>,
     #[serde(rename = "adam_t")]
     pub(crate) t: u64,

@@ -193,36 +193,39 @@ fn parse_defuzzifier(src: Src, v: &str) -> Result<Defuzzifier, FllError> {
 
 /// A T-norm name, or `none` / nothing for no operator.
 fn parse_tnorm(src: Src, v: &str) -> Result<Option<TNorm>, FllError> {
-    if v == "none" || v.is_empty() {
-        return Ok(None);
-    }
-    TNorm::from_name(v).map(Some).ok_or_else(|| {
-        let all: Vec<&str> = TNorm::ALL.iter().map(|k| k.name()).collect();
-        src.err(
-            v,
-            format!(
-                "unknown T-norm '{v}' (expected none or one of: {})",
-                all.join(", ")
-            ),
-        )
-    })
+    parse_operator(src, v, "T-norm", &TNorm::ALL, TNorm::name)
 }
 
 /// An S-norm name, or `none` / nothing for no operator.
 fn parse_snorm(src: Src, v: &str) -> Result<Option<SNorm>, FllError> {
+    parse_operator(src, v, "S-norm", &SNorm::ALL, SNorm::name)
+}
+
+/// An operator of `kind` looked up by FLL class name among `all`, or `none` / nothing for none.
+fn parse_operator<T: Copy>(
+    src: Src,
+    v: &str,
+    kind: &str,
+    all: &[T],
+    name: fn(T) -> &'static str,
+) -> Result<Option<T>, FllError> {
     if v == "none" || v.is_empty() {
         return Ok(None);
     }
-    SNorm::from_name(v).map(Some).ok_or_else(|| {
-        let all: Vec<&str> = SNorm::ALL.iter().map(|k| k.name()).collect();
-        src.err(
-            v,
-            format!(
-                "unknown S-norm '{v}' (expected none or one of: {})",
-                all.join(", ")
-            ),
-        )
-    })
+    all.iter()
+        .copied()
+        .find(|&k| name(k) == v)
+        .map(Some)
+        .ok_or_else(|| {
+            let names: Vec<&str> = all.iter().map(|&k| name(k)).collect();
+            src.err(
+                v,
+                format!(
+                    "unknown {kind} '{v}' (expected none or one of: {})",
+                    names.join(", ")
+                ),
+            )
+        })
 }
 
 /// An output as FLL declares it; `defuzzifier:` must still follow (checked at the end).

@@ -270,18 +270,11 @@ impl Compiled {
                 input,
                 term,
                 hedges,
-            } => {
-                if !e.inputs[*input].var.enabled {
-                    self.derive(Derived::Zero)
-                } else {
-                    let mu = (e.term_offset[*input] + term) as u32;
-                    if hedges.is_empty() {
-                        mu
-                    } else {
-                        self.hedged(mu, hedges)
-                    }
-                }
-            }
+            } => match e.mu_slot(*input, *term) {
+                None => self.derive(Derived::Zero),
+                Some(k) if hedges.is_empty() => k as u32,
+                Some(k) => self.hedged(k as u32, hedges),
+            },
             Node::And(l, rt) => {
                 let (l, rt) = (self.atom(e, b, r, *l), self.atom(e, b, r, *rt));
                 self.derive(Derived::And(b.conjunction, l, rt))

@@ -611,6 +611,14 @@ impl Engine {
         Ok(())
     }
 
+    /// Where `Scratch::mu` holds input `input`'s term `term` degree; `None` if the input is disabled.
+    pub(crate) fn mu_slot(&self, input: usize, term: usize) -> Option<usize> {
+        self.inputs[input]
+            .var
+            .enabled
+            .then(|| self.term_offset[input] + term)
+    }
+
     /// Activation degree of an antecedent subtree (fuzzylite's Antecedent semantics).
     fn eval(&self, b: &RuleBlock, r: &Rule, n: usize, s: &Scratch) -> f64 {
         match &r.nodes[n] {
@@ -618,12 +626,10 @@ impl Engine {
                 input,
                 term,
                 hedges,
-            } => {
-                if !self.inputs[*input].var.enabled {
-                    return 0.0;
-                }
-                apply_hedges(hedges, s.mu[self.term_offset[*input] + term])
-            }
+            } => match self.mu_slot(*input, *term) {
+                Some(k) => apply_hedges(hedges, s.mu[k]),
+                None => 0.0,
+            },
             // The parser guarantees the operator exists when the rule uses it.
             Node::And(l, rt) => match b.conjunction {
                 Some(t) => t.compute(self.eval(b, r, *l, s), self.eval(b, r, *rt, s)),

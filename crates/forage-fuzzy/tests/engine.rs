@@ -32,6 +32,17 @@ RuleBlock: r
     Engine::from_fll(&text).unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
+/// The common case: AlgebraicProduct / AlgebraicSum, WeightedAverage, nothing extra on the output.
+fn product_engine(rules: &str) -> Engine {
+    engine(
+        "AlgebraicProduct",
+        "AlgebraicSum",
+        "WeightedAverage",
+        "",
+        rules,
+    )
+}
+
 fn eval(e: &Engine, x: &[f64]) -> f64 {
     let mut s = e.scratch();
     let mut y = [0.0];
@@ -80,13 +91,7 @@ fn minimum_and_maximum() {
 
 #[test]
 fn weighted_average_vs_weighted_sum() {
-    let wa = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        PROD_SUM_RULES,
-    );
+    let wa = product_engine(PROD_SUM_RULES);
     let ws = engine(
         "AlgebraicProduct",
         "AlgebraicSum",
@@ -103,13 +108,7 @@ fn weighted_average_vs_weighted_sum() {
 #[test]
 fn default_when_nothing_fires() {
     let rules = "  rule: if a is hi and b is hi then y is z2";
-    let nan = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let nan = product_engine(rules);
     assert!(eval(&nan, &[0.0, 0.5]).is_nan());
     let text = nan.to_fll().replace("default: nan", "default: 7.5");
     let seven = Engine::from_fll(&text).unwrap();
@@ -123,13 +122,7 @@ fn default_when_nothing_fires() {
 fn rule_weights_scale_activation() {
     let rules = "  rule: if a is hi then y is z2 with 0.5
   rule: if a is lo then y is z0";
-    let e = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let e = product_engine(rules);
     // w1 = 0.5 * 0.6 = 0.3, w2 = 0.4.
     close(eval(&e, &[0.6, 0.0]), 0.3 * 2.0 / 0.7);
 }
@@ -138,47 +131,23 @@ fn rule_weights_scale_activation() {
 fn hedges_not_very_somewhat() {
     let rules = "  rule: if a is not hi then y is z2
   rule: if a is hi then y is z0";
-    let e = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let e = product_engine(rules);
     close(eval(&e, &[0.25, 0.0]), 2.0 * 0.75 / (0.75 + 0.25));
     let rules = "  rule: if a is very hi then y is z2
   rule: if a is somewhat lo then y is z0";
-    let e = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let e = product_engine(rules);
     let (w1, w2) = (0.36f64, 0.4f64.sqrt());
     close(eval(&e, &[0.6, 0.0]), 2.0 * w1 / (w1 + w2));
     // very not hi = (1 - 0.6)^2.
     let rules = "  rule: if a is very not hi then y is z2\n  rule: if a is hi then y is z0";
-    let e = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let e = product_engine(rules);
     close(eval(&e, &[0.6, 0.0]), 2.0 * 0.16 / (0.16 + 0.6));
 }
 
 #[test]
 fn linear_terms_use_inputs_in_declaration_order() {
     let rules = "  rule: if a is hi then y is lin\n  rule: if a is lo then y is z0";
-    let e = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let e = product_engine(rules);
     // lin = 2*0.6 - 1*0.3 + 0.5 = 1.4; y = 0.6 * 1.4 / (0.6 + 0.4).
     close(eval(&e, &[0.6, 0.3]), 0.6 * 1.4);
 }
@@ -188,13 +157,7 @@ fn two_rules_with_the_same_consequent_both_count() {
     let rules = "  rule: if a is hi then y is z2
   rule: if b is hi then y is z2
   rule: if a is lo then y is z0";
-    let e = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let e = product_engine(rules);
     // Separately: (0.6*2 + 0.3*2) / (0.6 + 0.3 + 0.4); aggregated by max it would be 1.2/1.0.
     let y = eval(&e, &[0.6, 0.3]);
     close(y, 1.8 / 1.3);
@@ -204,13 +167,7 @@ fn two_rules_with_the_same_consequent_both_count() {
 #[test]
 fn nan_inputs_follow_fuzzylite() {
     let rules = "  rule: if a is hi and b is hi then y is z2\n  rule: if b is lo then y is z0";
-    let prod = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let prod = product_engine(rules);
     // Product with NaN is NaN: rule 1 does not fire, rule 2 does.
     close(eval(&prod, &[f64::NAN, 0.3]), 0.0);
     // Minimum skips the NaN operand: rule 1 fires with 0.3.
@@ -269,13 +226,7 @@ RuleBlock:
 #[test]
 fn disabled_inputs_and_blocks() {
     let rules = "  rule: if a is not hi then y is z2\n  rule: if b is hi then y is z0";
-    let e = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        rules,
-    );
+    let e = product_engine(rules);
     let text = e.to_fll().replacen("enabled: true", "enabled: false", 1);
     let e = Engine::from_fll(&text).unwrap();
     // "a is not hi" with a disabled is 0 (not 1 - mu): only rule 2 fires.
@@ -290,13 +241,7 @@ fn disabled_inputs_and_blocks() {
 
 #[test]
 fn strict_rejects_nan_and_out_of_range() {
-    let e = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        PROD_SUM_RULES,
-    );
+    let e = product_engine(PROD_SUM_RULES);
     let mut s = e.scratch();
     let mut y = [0.0];
     assert!(matches!(
@@ -322,20 +267,8 @@ fn precedence_and_parentheses() {
         "  rule: if a is hi or a is lo and b is hi then y is z2\n  rule: if b is lo then y is z0";
     let r2 =
         "  rule: if (a is hi or a is lo) and b is hi then y is z2\n  rule: if b is lo then y is z0";
-    let e1 = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        r1,
-    );
-    let e2 = engine(
-        "AlgebraicProduct",
-        "AlgebraicSum",
-        "WeightedAverage",
-        "",
-        r2,
-    );
+    let e1 = product_engine(r1);
+    let e2 = product_engine(r2);
     let (a, b) = (0.6, 0.3);
     let w1 = a + (1.0 - a) * b - a * ((1.0 - a) * b);
     let w2 = (a + (1.0 - a) - a * (1.0 - a)) * b;

@@ -163,83 +163,89 @@ fn expect(from: &str, to: &str, line: usize, words: &str) {
 
 #[test]
 fn malformed_files_give_line_numbered_errors() {
-    expect(
-        "term: lo Ramp 1 0",
-        "term: lo Ramp 1 O",
-        4,
-        "expected a number, found 'O'",
-    );
-    expect(
-        "term: lo Ramp 1 0",
-        "term: lo Ramps 1 0",
-        4,
-        "unknown term type 'Ramps'",
-    );
-    expect(
-        "term: lo Ramp 1 0",
-        "term: lo Ramp 1",
-        4,
-        "takes 2 parameter",
-    );
-    expect(
-        "term: a Constant 1",
-        "term: a Triangle 0 1 2",
-        9,
-        "Constant or Linear",
-    );
-    expect(
-        "term: a Constant 1",
-        "term: a Linear 1 2 3",
-        9,
-        "expected 2",
-    );
-    expect("range: 0 1", "range: 0", 3, "two numbers");
-    expect("range: 0 1", "range 0 1", 3, "expected 'key: value'");
-    expect("default: 0", "default: zero", 8, "expected a number");
-    expect(
-        "  default: 0",
-        "  defualt: 0",
-        8,
-        "unknown property 'defualt'",
-    );
-    expect(
-        "defuzzifier: WeightedAverage",
-        "defuzzifier: Centroid 100",
-        7,
-        "unsupported defuzzifier",
-    );
-    expect(
-        "if x is lo then",
-        "if z is lo then",
-        14,
-        "unknown variable 'z'",
-    );
-    expect(
-        "if x is lo then",
-        "if x is low then",
-        14,
-        "unknown term 'low'",
-    );
-    expect("if x is lo then", "if x lo then", 14, "expected 'is'");
-    expect("then y is a", "then x is a", 14, "input variable");
-    expect("then y is a", "then y is b", 14, "unknown term 'b'");
-    expect("if x is lo then", "if (x is lo then", 14, "expected ')'");
-    expect(
-        "if x is lo then",
-        "if x is lo) then",
-        14,
-        "expected 'and', 'or' or 'then'",
-    );
-    expect("y is a\n", "y is a with w\n", 14, "expected a number");
-    expect("y is a\n", "y is a extra\n", 14, "end of the rule");
-    expect(
-        "conjunction: AlgebraicProduct",
-        "conjunction: Product",
-        11,
-        "unknown T-norm",
-    );
-    expect("InputVariable: x", "InputVariable: y", 6, "defined twice");
-    expect("InputVariable: x", "InputVariable: if", 2, "reserved");
+    // (replace, by, line, the message contains)
+    let cases: &[(&str, &str, usize, &str)] = &[
+        (
+            "term: lo Ramp 1 0",
+            "term: lo Ramp 1 O",
+            4,
+            "expected a number, found 'O'",
+        ),
+        (
+            "term: lo Ramp 1 0",
+            "term: lo Ramps 1 0",
+            4,
+            "unknown term type 'Ramps'",
+        ),
+        (
+            "term: lo Ramp 1 0",
+            "term: lo Ramp 1",
+            4,
+            "takes 2 parameter",
+        ),
+        (
+            "term: a Constant 1",
+            "term: a Triangle 0 1 2",
+            9,
+            "Constant or Linear",
+        ),
+        (
+            "term: a Constant 1",
+            "term: a Linear 1 2 3",
+            9,
+            "expected 2",
+        ),
+        ("range: 0 1", "range: 0", 3, "two numbers"),
+        ("range: 0 1", "range 0 1", 3, "expected 'key: value'"),
+        ("default: 0", "default: zero", 8, "expected a number"),
+        (
+            "  default: 0",
+            "  defualt: 0",
+            8,
+            "unknown property 'defualt'",
+        ),
+        (
+            "defuzzifier: WeightedAverage",
+            "defuzzifier: Centroid 100",
+            7,
+            "unsupported defuzzifier",
+        ),
+        (
+            "if x is lo then",
+            "if z is lo then",
+            14,
+            "unknown variable 'z'",
+        ),
+        (
+            "if x is lo then",
+            "if x is low then",
+            14,
+            "unknown term 'low'",
+        ),
+        ("if x is lo then", "if x lo then", 14, "expected 'is'"),
+        ("then y is a", "then x is a", 14, "input variable"),
+        ("then y is a", "then y is b", 14, "unknown term 'b'"),
+        ("if x is lo then", "if (x is lo then", 14, "expected ')'"),
+        (
+            "if x is lo then",
+            "if x is lo) then",
+            14,
+            "expected 'and', 'or' or 'then'",
+        ),
+        ("y is a\n", "y is a with w\n", 14, "expected a number"),
+        ("y is a\n", "y is a extra\n", 14, "end of the rule"),
+        (
+            "conjunction: AlgebraicProduct",
+            "conjunction: Product",
+            11,
+            "unknown T-norm",
+        ),
+        ("InputVariable: x", "InputVariable: y", 6, "defined twice"),
+        ("InputVariable: x", "InputVariable: if", 2, "reserved"),
+    ];
+    for &(from, to, line, words) in cases {
+        expect(from, to, line, words);
+    }
     let text = BASE
         .replace("conjunction: AlgebraicProduct", "conjunction: none")
         .replace("if x is lo then", "if x is lo and x is hi then");

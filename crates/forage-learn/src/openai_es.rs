@@ -15,13 +15,12 @@
 //! σ is fixed, as in the paper. Everything is a function of the seed and the
 //! fitness values told: the result does not depend on the thread count.
 
-use crate::state::{bits, check_len, load_json, save_json, JsonState};
+use crate::state::{bits, check_len, json_state_io, JsonState};
 use crate::strategy::{
     argmin, centred_ranks, check_fitness, check_popsize, check_positive, check_start, noises,
-    perturbation_seed, Adam, AskTell, EsError,
+    perturbation_seeds, Adam, AskTell, EsError,
 };
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// OpenAI-ES's hyper-parameters beyond population, σ and seed (the paper's
 /// values; `forage train` takes each as a flag, its default read from here).
@@ -128,27 +127,16 @@ impl OpenAiEs {
     /// The seeds of the pending generation's λ/2 perturbations: ε_k =
     /// [`crate::strategy::noise`]`(seeds[k], n)`.
     pub fn perturbation_seeds(&self) -> Vec<u64> {
-        (0..self.opts.popsize / 2)
-            .map(|k| perturbation_seed(self.opts.seed, self.generation, k))
-            .collect()
+        perturbation_seeds(self.opts.seed, self.generation, self.opts.popsize / 2)
     }
 
     /// Best candidate ever told and its fitness (`f = ∞` before the first `tell`).
     pub fn best(&self) -> (&[f64], f64) {
         (&self.best_x, self.best_f)
     }
-
-    /// Write the whole state to `path` (JSON, atomically); [`OpenAiEs::load`]
-    /// continues bit-identically.
-    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), EsError> {
-        save_json(path.as_ref(), self)
-    }
-
-    /// Read a state written by [`OpenAiEs::save`].
-    pub fn load(path: impl AsRef<Path>) -> Result<OpenAiEs, EsError> {
-        load_json(path.as_ref())
-    }
 }
+
+json_state_io!(OpenAiEs);
 
 fn check_options(o: &OpenAiEsOptions) -> Result<(), EsError> {
     check_popsize(o.popsize)?;

@@ -16,13 +16,12 @@
 //!
 //! Deterministic for a seed, whatever the thread count.
 
-use crate::state::{bits, check_len, load_json, save_json, JsonState};
+use crate::state::{bits, check_len, json_state_io, JsonState};
 use crate::strategy::{
     argmin, centred_ranks, check_fitness, check_popsize, check_positive, check_start, noises,
-    perturbation_seed, AskTell, EsError,
+    perturbation_seeds, AskTell, EsError,
 };
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// PGPE's hyper-parameters beyond population, initial σ and seed (the
 /// authors' values; `forage train` takes each as a flag, its default read
@@ -174,9 +173,7 @@ impl Pgpe {
     /// The seeds of the pending generation's λ/2 perturbations: δ_k = σ ∘
     /// [`crate::strategy::noise`]`(seeds[k], n)`.
     pub fn perturbation_seeds(&self) -> Vec<u64> {
-        (0..self.opts.popsize / 2)
-            .map(|k| perturbation_seed(self.opts.seed, self.generation, k))
-            .collect()
+        perturbation_seeds(self.opts.seed, self.generation, self.opts.popsize / 2)
     }
 
     /// Best candidate ever told and its fitness (`f = ∞` before the first `tell`).
@@ -194,18 +191,9 @@ impl Pgpe {
         }
         d
     }
-
-    /// Write the whole state to `path` (JSON, atomically); [`Pgpe::load`]
-    /// continues bit-identically.
-    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), EsError> {
-        save_json(path.as_ref(), self)
-    }
-
-    /// Read a state written by [`Pgpe::save`].
-    pub fn load(path: impl AsRef<Path>) -> Result<Pgpe, EsError> {
-        load_json(path.as_ref())
-    }
 }
+
+json_state_io!(Pgpe);
 
 impl AskTell for Pgpe {
     type Error = EsError;

@@ -15,13 +15,12 @@
 //! Linear time and memory in n, like sep-CMA-ES, with no evolution paths.
 //! Deterministic for a seed, whatever the thread count.
 
-use crate::state::{bits, check_len, load_json, save_json, JsonState};
+use crate::state::{bits, check_len, json_state_io, JsonState};
 use crate::strategy::{
-    argmin, check_fitness, check_positive, check_start, noise, noises, perturbation_seed, AskTell,
+    argmin, check_fitness, check_positive, check_start, noise, noises, perturbation_seeds, AskTell,
     EsError,
 };
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// SNES's learning rates (Wierstra et al. 2014, Table 1; `forage train`
 /// takes each as a flag, its default read from here).
@@ -180,22 +179,11 @@ impl Snes {
     /// The seeds of the pending generation's λ candidates: z_k =
     /// [`crate::strategy::noise`]`(seeds[k], n)`.
     pub fn perturbation_seeds(&self) -> Vec<u64> {
-        (0..self.lambda)
-            .map(|k| perturbation_seed(self.opts.seed, self.generation, k))
-            .collect()
-    }
-
-    /// Write the whole state to `path` (JSON, atomically); [`Snes::load`]
-    /// continues bit-identically.
-    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), EsError> {
-        save_json(path.as_ref(), self)
-    }
-
-    /// Read a state written by [`Snes::save`].
-    pub fn load(path: impl AsRef<Path>) -> Result<Snes, EsError> {
-        load_json(path.as_ref())
+        perturbation_seeds(self.opts.seed, self.generation, self.lambda)
     }
 }
+
+json_state_io!(Snes);
 
 impl AskTell for Snes {
     type Error = EsError;

@@ -108,3 +108,26 @@ pub(crate) fn check_len(v: &[f64], n: usize, what: &str) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// Gives a [`JsonState`] strategy its inherent `save` and `load` methods
+/// (through [`save_json`] and [`load_json`]).
+macro_rules! json_state_io {
+    ($t:ident) => {
+        impl $t {
+            #[doc = concat!("Write the whole state to `path` (JSON, atomically); [`", stringify!($t), "::load`]")]
+            /// continues bit-identically.
+            pub fn save(
+                &self,
+                path: impl AsRef<std::path::Path>,
+            ) -> Result<(), $crate::strategy::EsError> {
+                $crate::state::save_json(path.as_ref(), self)
+            }
+
+            #[doc = concat!("Read a state written by [`", stringify!($t), "::save`].")]
+            pub fn load(path: impl AsRef<std::path::Path>) -> Result<$t, $crate::strategy::EsError> {
+                $crate::state::load_json(path.as_ref())
+            }
+        }
+    };
+}
+pub(crate) use json_state_io;

@@ -76,6 +76,14 @@ pub fn perturbation_seed(seed: u64, generation: u64, k: usize) -> u64 {
     mix(mix(mix(seed) ^ generation) ^ (k as u64 + 1))
 }
 
+/// The seeds of `count` perturbations of one generation: [`perturbation_seed`]
+/// for k = 0..count.
+pub fn perturbation_seeds(seed: u64, generation: u64, count: usize) -> Vec<u64> {
+    (0..count)
+        .map(|k| perturbation_seed(seed, generation, k))
+        .collect()
+}
+
 /// n standard normal draws from `seed`.
 pub fn noise(seed: u64, n: usize) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

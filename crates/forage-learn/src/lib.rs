@@ -46,6 +46,8 @@ pub mod state;
 pub mod strategy;
 #[cfg(test)]
 mod strategy_tests;
+#[cfg(test)]
+mod test_util;
 pub mod toy;
 
 pub use bench::{

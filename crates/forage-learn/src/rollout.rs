@@ -138,6 +138,7 @@ pub(crate) fn mean_returns(results: &[Vec<EpisodeResult>]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_util::in_pool;
     use crate::toy::PointTarget;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -160,11 +161,7 @@ mod tests {
             clip: None,
         };
         let run = |threads| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
+            in_pool(threads, || {
                 evaluate(
                     || PointTarget::new(40),
                     &mlp,

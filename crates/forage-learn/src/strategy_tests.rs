@@ -6,20 +6,10 @@ use crate::openai_es::{OpenAiEs, OpenAiEsOptions, OpenAiEsParams};
 use crate::pgpe::{Pgpe, PgpeOptions, PgpeParams};
 use crate::snes::{Snes, SnesOptions, SnesParams};
 use crate::strategy::AskTell;
+use crate::test_util::{in_pool, rosenbrock, sphere};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-
-fn sphere(x: &[f64]) -> f64 {
-    x.iter().map(|v| v * v).sum()
-}
-
-/// Rosenbrock's valley, minimum 0 at (1, …, 1).
-fn rosenbrock(x: &[f64]) -> f64 {
-    x.windows(2)
-        .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
-        .sum()
-}
 
 /// Runs `gens` generations on `f` plus Gaussian noise of standard deviation
 /// `noise` (0 = none); returns the noiseless f at the final mean.
@@ -223,25 +213,21 @@ fn state_files_resume_bit_identically() {
 fn results_do_not_depend_on_thread_count() {
     let x0 = vec![0.5; 500];
     let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let mut a = OpenAiEs::new(x0.clone(), es(16, 0.1, 0.05, 0.005, 2)).unwrap();
-                let mut p = Pgpe::new(x0.clone(), pgpe(16, 0.1, 0.3, 2)).unwrap();
-                let mut n = Snes::new(x0.clone(), snes(Some(9), 0.1, 2)).unwrap();
-                drive(&mut a, 5);
-                drive(&mut p, 5);
-                drive(&mut n, 5);
-                (
-                    bits(a.mean()),
-                    bits(p.mean()),
-                    bits(p.stdev()),
-                    bits(n.mean()),
-                    bits(n.stdev()),
-                )
-            })
+        in_pool(threads, || {
+            let mut a = OpenAiEs::new(x0.clone(), es(16, 0.1, 0.05, 0.005, 2)).unwrap();
+            let mut p = Pgpe::new(x0.clone(), pgpe(16, 0.1, 0.3, 2)).unwrap();
+            let mut n = Snes::new(x0.clone(), snes(Some(9), 0.1, 2)).unwrap();
+            drive(&mut a, 5);
+            drive(&mut p, 5);
+            drive(&mut n, 5);
+            (
+                bits(a.mean()),
+                bits(p.mean()),
+                bits(p.stdev()),
+                bits(n.mean()),
+                bits(n.stdev()),
+            )
+        })
     };
     assert_eq!(run(1), run(4));
 }

@@ -1,16 +1,7 @@
 use super::checkpoint::{write_arrays_atomic, BasisHeader, Header, Reader, Stored};
 use super::*;
+use crate::test_util::{in_pool, rosenbrock, sphere};
 use std::path::Path;
-
-fn sphere(x: &[f64]) -> f64 {
-    x.iter().map(|v| v * v).sum()
-}
-
-fn rosenbrock(x: &[f64]) -> f64 {
-    x.windows(2)
-        .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
-        .sum()
-}
 
 /// Evaluations until f < 1e-8 (or `None` after `max_evals`).
 fn evals_to_target(
@@ -372,11 +363,7 @@ fn bad_checkpoints_are_clear_errors() {
 #[test]
 fn results_do_not_depend_on_thread_count() {
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        in_pool(threads, || {
             // n > ROW_BLOCK so the parallel loops really split.
             let mut es = CmaEs::new(
                 vec![0.5; 600],

@@ -1,6 +1,7 @@
 use super::loss::{gaussian_logp, loss_and_grad, par_loss_and_grad, Minibatch, GRAD_CHUNK};
 use super::*;
 use crate::rollout::run_episode;
+use crate::test_util::in_pool;
 use crate::toy::PointTarget;
 use forage_policy::BatchWorkspace;
 
@@ -79,6 +80,21 @@ fn gaussian_logp_gradients() {
     }
 }
 
+/// A minibatch over `obs` (3 observations, 2 actions a row) of uniform
+/// draws from `rng`; old log-probs are −2 ± `logp_spread`.
+fn random_batch<'a>(obs: &'a [f64], rng: &mut ChaCha8Rng, logp_spread: f64) -> Minibatch<'a> {
+    let mb = obs.len() / 3;
+    let mut r = || rng.random_range(-1.0..1.0);
+    Minibatch {
+        obs,
+        actions: (0..mb * 2).map(|_| r()).collect(),
+        old_logp: (0..mb).map(|_| -2.0 + logp_spread * r()).collect(),
+        old_value: (0..mb).map(|_| r()).collect(),
+        adv: (0..mb).map(|_| r()).collect(),
+        ret: (0..mb).map(|_| 2.0 * r()).collect(),
+    }
+}
+
 #[test]
 fn whole_loss_gradient_matches_finite_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(8);
@@ -93,17 +109,9 @@ fn whole_loss_gradient_matches_finite_differences() {
     let log_std = vec![-0.2, 0.3];
     let mb = 6;
     let obs: Vec<f64> = (0..mb * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
-    let mut r = || rng.random_range(-1.0..1.0);
-    let batch = Minibatch {
-        obs: &obs,
-        actions: (0..mb * 2).map(|_| r()).collect(),
-        // Old log-probs near the current ones so most ratios are inside
-        // the clip band and the gradient is non-trivial.
-        old_logp: (0..mb).map(|_| -2.0 + 0.1 * r()).collect(),
-        old_value: (0..mb).map(|_| r()).collect(),
-        adv: (0..mb).map(|_| r()).collect(),
-        ret: (0..mb).map(|_| 2.0 * r()).collect(),
-    };
+    // Old log-probs near the current ones so most ratios are inside the clip
+    // band and the gradient is non-trivial.
+    let batch = random_batch(&obs, &mut rng, 0.1);
     let cfg = PpoConfig {
         ent_coef: 0.01,
         clip_coef: 10.0, // wide band: the loss is smooth around this point
@@ -163,16 +171,8 @@ fn chunked_parallel_gradient_equals_the_whole_minibatch_gradient() {
     let log_std = vec![-0.4, 0.2];
     // 300 rows: two full chunks and a partial one.
     let mb = 2 * GRAD_CHUNK + 44;
-    let mut r = || rng.random_range(-1.0..1.0);
-    let obs: Vec<f64> = (0..mb * 3).map(|_| r()).collect();
-    let batch = Minibatch {
-        obs: &obs,
-        actions: (0..mb * 2).map(|_| r()).collect(),
-        old_logp: (0..mb).map(|_| -2.0 + 0.3 * r()).collect(),
-        old_value: (0..mb).map(|_| r()).collect(),
-        adv: (0..mb).map(|_| r()).collect(),
-        ret: (0..mb).map(|_| 2.0 * r()).collect(),
-    };
+    let obs: Vec<f64> = (0..mb * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let batch = random_batch(&obs, &mut rng, 0.3);
     let cfg = PpoConfig {
         ent_coef: 0.05,
         ..Default::default()
@@ -248,11 +248,7 @@ fn ppo_improves_point_to_target() {
 #[test]
 fn ppo_is_deterministic_for_any_thread_count() {
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        in_pool(threads, || {
             // Minibatches of 256 rows: two parallel gradient chunks.
             let cfg = PpoConfig {
                 num_minibatches: 2,

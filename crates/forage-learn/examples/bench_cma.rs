@@ -1,7 +1,8 @@
 //! Times CMA-ES generations at the policy's dimension:
 //! `cargo run --release -p forage-learn --example bench_cma [n] [lambda]`.
 
-use forage_learn::{bench_generation, CmaEs, CmaMode, CmaOptions};
+use forage_learn::bench::{bench_cma, bench_generation};
+use forage_learn::{CmaEs, CmaMode};
 use std::time::Instant;
 
 fn main() {
@@ -18,16 +19,7 @@ fn main() {
             b.n, b.lambda, b.generation_s, b.eigen_s, b.eigen_gap, b.amortised_s
         );
         // Checkpoint size and save/load time.
-        let es = CmaEs::new(
-            vec![0.0; n],
-            0.1,
-            CmaOptions {
-                popsize: Some(lambda),
-                mode,
-                seed: 1,
-            },
-        )
-        .unwrap();
+        let es = bench_cma(n, lambda, mode);
         let path = std::env::temp_dir().join(format!("bench_cma_{}.ckpt", std::process::id()));
         let t = Instant::now();
         es.save(&path).unwrap();

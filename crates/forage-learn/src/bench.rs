@@ -26,6 +26,21 @@ pub struct GenerationBench {
     pub amortised_s: f64,
 }
 
+/// The benchmarks' CMA-ES: dimension `n`, population `lambda`, x₀ = 0,
+/// σ = 0.1, seed 1.
+pub fn bench_cma(n: usize, lambda: usize, mode: CmaMode) -> CmaEs {
+    CmaEs::new(
+        vec![0.0; n],
+        0.1,
+        CmaOptions {
+            popsize: Some(lambda),
+            mode,
+            seed: 1,
+        },
+    )
+    .expect("valid benchmark parameters")
+}
+
 /// Measures CMA-ES generation times at dimension `n` with population
 /// `lambda` on a cheap fitness (sphere), for `generations` ordinary
 /// generations; with `with_eigen` also one eigendecomposition.
@@ -36,16 +51,7 @@ pub fn bench_generation(
     generations: usize,
     with_eigen: bool,
 ) -> GenerationBench {
-    let mut es = CmaEs::new(
-        vec![0.0; n],
-        0.1,
-        CmaOptions {
-            popsize: Some(lambda),
-            mode,
-            seed: 1,
-        },
-    )
-    .expect("valid benchmark parameters");
+    let mut es = bench_cma(n, lambda, mode);
     let gens = generations.max(1);
     let t = Instant::now();
     for _ in 0..gens {

@@ -19,7 +19,7 @@
 use crate::state::{bits, check_len, json_state_io, JsonState};
 use crate::strategy::{
     argmin, centred_ranks, check_fitness, check_popsize, check_positive, check_start, noises,
-    perturbation_seeds, AskTell, EsError,
+    perturbation_seeds, rms, AskTell, EsError,
 };
 use serde::{Deserialize, Serialize};
 
@@ -281,7 +281,7 @@ impl AskTell for Pgpe {
     }
 
     fn step_size(&self) -> f64 {
-        (self.stdev.iter().map(|s| s * s).sum::<f64>() / self.stdev.len() as f64).sqrt()
+        rms(&self.stdev)
     }
 
     fn mirrored(&self) -> bool {

@@ -17,8 +17,8 @@
 
 use crate::state::{bits, check_len, json_state_io, JsonState};
 use crate::strategy::{
-    argmin, check_fitness, check_positive, check_start, noise, noises, perturbation_seeds, AskTell,
-    EsError,
+    argmin, check_fitness, check_positive, check_start, noise, noises, perturbation_seeds, rms,
+    AskTell, EsError,
 };
 use serde::{Deserialize, Serialize};
 
@@ -264,7 +264,7 @@ impl AskTell for Snes {
     }
 
     fn step_size(&self) -> f64 {
-        (self.sigma.iter().map(|s| s * s).sum::<f64>() / self.sigma.len() as f64).sqrt()
+        rms(&self.sigma)
     }
 
     fn mirrored(&self) -> bool {

@@ -84,6 +84,12 @@ pub fn perturbation_seeds(seed: u64, generation: u64, count: usize) -> Vec<u64> 
         .collect()
 }
 
+/// Root mean square of `v`: the [`AskTell::step_size`] of a strategy with
+/// per-coordinate standard deviations.
+pub fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|s| s * s).sum::<f64>() / v.len() as f64).sqrt()
+}
+
 /// n standard normal draws from `seed`.
 pub fn noise(seed: u64, n: usize) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

@@ -229,6 +229,16 @@ fn eval_return(ppo: &Ppo<PointTarget>) -> f64 {
         / 20.0
 }
 
+/// Reports `what`'s mean return on PointTarget before → after training and
+/// checks it learnt: doing nothing scores ≈ −30, arriving > 0 (the +10 bonus).
+fn assert_learnt(what: &str, before: f64, after: f64) {
+    eprintln!("{what} on PointTarget: mean return {before:.2} → {after:.2}");
+    assert!(
+        after > before + 20.0 && after > 0.0,
+        "return {before:.2} → {after:.2}"
+    );
+}
+
 #[test]
 fn ppo_improves_point_to_target() {
     let mut ppo = Ppo::new(small_cfg(3), |_| PointTarget::new(50)).unwrap();
@@ -236,13 +246,7 @@ fn ppo_improves_point_to_target() {
     for _ in 0..40 {
         ppo.update();
     }
-    let after = eval_return(&ppo);
-    eprintln!("PPO on PointTarget: mean return {before:.2} → {after:.2}");
-    // Doing nothing scores ≈ −30; arriving scores > 0 (the +10 bonus).
-    assert!(
-        after > before + 20.0 && after > 0.0,
-        "return {before:.2} → {after:.2}"
-    );
+    assert_learnt("PPO", before, eval_return(&ppo));
 }
 
 #[test]
@@ -285,12 +289,7 @@ fn episodic_ppo_improves_point_to_target() {
         assert_eq!(s.episode_lengths.iter().sum::<usize>() as u64, s.env_steps);
         steps += s.env_steps;
     }
-    let after = eval_return(&ppo);
-    eprintln!("episodic PPO on PointTarget: mean return {before:.2} → {after:.2}");
-    assert!(
-        after > before + 20.0 && after > 0.0,
-        "return {before:.2} → {after:.2}"
-    );
+    assert_learnt("episodic PPO", before, eval_return(&ppo));
 }
 
 #[test]

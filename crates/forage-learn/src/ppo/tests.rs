@@ -80,6 +80,17 @@ fn gaussian_logp_gradients() {
     }
 }
 
+/// An actor 3 → `ha` → 2 initialised from `seed` and a tanh critic
+/// 3 → `hc` → 1 (linear output) initialised from `seed + 1`.
+fn actor_critic(ha: usize, hc: usize, seed: u64) -> (Mlp, Mlp) {
+    let mut actor = Mlp::new(&[3, ha, 2]);
+    actor.init(seed);
+    let mut critic =
+        Mlp::with_activations(&[3, hc, 1], &[Activation::Tanh, Activation::Linear]).unwrap();
+    critic.init(seed + 1);
+    (actor, critic)
+}
+
 /// A minibatch over `obs` (3 observations, 2 actions a row) of uniform
 /// draws from `rng`; old log-probs are −2 ± `logp_spread`.
 fn random_batch<'a>(obs: &'a [f64], rng: &mut ChaCha8Rng, logp_spread: f64) -> Minibatch<'a> {
@@ -98,11 +109,7 @@ fn random_batch<'a>(obs: &'a [f64], rng: &mut ChaCha8Rng, logp_spread: f64) -> M
 #[test]
 fn whole_loss_gradient_matches_finite_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(8);
-    let mut actor = Mlp::new(&[3, 5, 2]);
-    actor.init(1);
-    let mut critic =
-        Mlp::with_activations(&[3, 4, 1], &[Activation::Tanh, Activation::Linear]).unwrap();
-    critic.init(2);
+    let (actor, mut critic) = actor_critic(5, 4, 1);
     for p in critic.flat_mut() {
         *p *= 3.0;
     }
@@ -163,11 +170,7 @@ fn whole_loss_gradient_matches_finite_differences() {
 #[test]
 fn chunked_parallel_gradient_equals_the_whole_minibatch_gradient() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
-    let mut actor = Mlp::new(&[3, 8, 2]);
-    actor.init(4);
-    let mut critic =
-        Mlp::with_activations(&[3, 8, 1], &[Activation::Tanh, Activation::Linear]).unwrap();
-    critic.init(5);
+    let (actor, critic) = actor_critic(8, 8, 4);
     let log_std = vec![-0.4, 0.2];
     // 300 rows: two full chunks and a partial one.
     let mb = 2 * GRAD_CHUNK + 44;

@@ -1,6 +1,7 @@
 use super::loss::{gaussian_logp, loss_and_grad, par_loss_and_grad, Minibatch, GRAD_CHUNK};
 use super::*;
 use crate::rollout::run_episode;
+use crate::test_util::in_pool;
 use crate::toy::PointTarget;
 use forage_policy::BatchWorkspace;
 
@@ -79,31 +80,45 @@ fn gaussian_logp_gradients() {
     }
 }
 
+/// An actor 3 → `ha` → 2 initialised from `seed` and a tanh critic
+/// 3 → `hc` → 1 (linear output) initialised from `seed + 1`.
+fn actor_critic(ha: usize, hc: usize, seed: u64) -> (Mlp, Mlp) {
+    let mut actor = Mlp::new(&[3, ha, 2]);
+    actor.init(seed);
+    let mut critic =
+        Mlp::with_activations(&[3, hc, 1], &[Activation::Tanh, Activation::Linear]).unwrap();
+    critic.init(seed + 1);
+    (actor, critic)
+}
+
+/// A minibatch over `obs` (3 observations, 2 actions a row) of uniform
+/// draws from `rng`; old log-probs are −2 ± `logp_spread`.
+fn random_batch<'a>(obs: &'a [f64], rng: &mut ChaCha8Rng, logp_spread: f64) -> Minibatch<'a> {
+    let mb = obs.len() / 3;
+    let mut r = || rng.random_range(-1.0..1.0);
+    Minibatch {
+        obs,
+        actions: (0..mb * 2).map(|_| r()).collect(),
+        old_logp: (0..mb).map(|_| -2.0 + logp_spread * r()).collect(),
+        old_value: (0..mb).map(|_| r()).collect(),
+        adv: (0..mb).map(|_| r()).collect(),
+        ret: (0..mb).map(|_| 2.0 * r()).collect(),
+    }
+}
+
 #[test]
 fn whole_loss_gradient_matches_finite_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(8);
-    let mut actor = Mlp::new(&[3, 5, 2]);
-    actor.init(1);
-    let mut critic =
-        Mlp::with_activations(&[3, 4, 1], &[Activation::Tanh, Activation::Linear]).unwrap();
-    critic.init(2);
+    let (actor, mut critic) = actor_critic(5, 4, 1);
     for p in critic.flat_mut() {
         *p *= 3.0;
     }
     let log_std = vec![-0.2, 0.3];
     let mb = 6;
     let obs: Vec<f64> = (0..mb * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
-    let mut r = || rng.random_range(-1.0..1.0);
-    let batch = Minibatch {
-        obs: &obs,
-        actions: (0..mb * 2).map(|_| r()).collect(),
-        // Old log-probs near the current ones so most ratios are inside
-        // the clip band and the gradient is non-trivial.
-        old_logp: (0..mb).map(|_| -2.0 + 0.1 * r()).collect(),
-        old_value: (0..mb).map(|_| r()).collect(),
-        adv: (0..mb).map(|_| r()).collect(),
-        ret: (0..mb).map(|_| 2.0 * r()).collect(),
-    };
+    // Old log-probs near the current ones so most ratios are inside the clip
+    // band and the gradient is non-trivial.
+    let batch = random_batch(&obs, &mut rng, 0.1);
     let cfg = PpoConfig {
         ent_coef: 0.01,
         clip_coef: 10.0, // wide band: the loss is smooth around this point
@@ -155,24 +170,12 @@ fn whole_loss_gradient_matches_finite_differences() {
 #[test]
 fn chunked_parallel_gradient_equals_the_whole_minibatch_gradient() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
-    let mut actor = Mlp::new(&[3, 8, 2]);
-    actor.init(4);
-    let mut critic =
-        Mlp::with_activations(&[3, 8, 1], &[Activation::Tanh, Activation::Linear]).unwrap();
-    critic.init(5);
+    let (actor, critic) = actor_critic(8, 8, 4);
     let log_std = vec![-0.4, 0.2];
     // 300 rows: two full chunks and a partial one.
     let mb = 2 * GRAD_CHUNK + 44;
-    let mut r = || rng.random_range(-1.0..1.0);
-    let obs: Vec<f64> = (0..mb * 3).map(|_| r()).collect();
-    let batch = Minibatch {
-        obs: &obs,
-        actions: (0..mb * 2).map(|_| r()).collect(),
-        old_logp: (0..mb).map(|_| -2.0 + 0.3 * r()).collect(),
-        old_value: (0..mb).map(|_| r()).collect(),
-        adv: (0..mb).map(|_| r()).collect(),
-        ret: (0..mb).map(|_| 2.0 * r()).collect(),
-    };
+    let obs: Vec<f64> = (0..mb * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let batch = random_batch(&obs, &mut rng, 0.3);
     let cfg = PpoConfig {
         ent_coef: 0.05,
         ..Default::default()
@@ -229,16 +232,10 @@ fn eval_return(ppo: &Ppo<PointTarget>) -> f64 {
         / 20.0
 }
 
-#[test]
-fn ppo_improves_point_to_target() {
-    let mut ppo = Ppo::new(small_cfg(3), |_| PointTarget::new(50)).unwrap();
-    let before = eval_return(&ppo);
-    for _ in 0..40 {
-        ppo.update();
-    }
-    let after = eval_return(&ppo);
-    eprintln!("PPO on PointTarget: mean return {before:.2} → {after:.2}");
-    // Doing nothing scores ≈ −30; arriving scores > 0 (the +10 bonus).
+/// Reports `what`'s mean return on PointTarget before → after training and
+/// checks it learnt: doing nothing scores ≈ −30, arriving > 0 (the +10 bonus).
+fn assert_learnt(what: &str, before: f64, after: f64) {
+    eprintln!("{what} on PointTarget: mean return {before:.2} → {after:.2}");
     assert!(
         after > before + 20.0 && after > 0.0,
         "return {before:.2} → {after:.2}"
@@ -246,13 +243,19 @@ fn ppo_improves_point_to_target() {
 }
 
 #[test]
+fn ppo_improves_point_to_target() {
+    let mut ppo = Ppo::new(small_cfg(3), |_| PointTarget::new(50)).unwrap();
+    let before = eval_return(&ppo);
+    for _ in 0..40 {
+        ppo.update();
+    }
+    assert_learnt("PPO", before, eval_return(&ppo));
+}
+
+#[test]
 fn ppo_is_deterministic_for_any_thread_count() {
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        in_pool(threads, || {
             // Minibatches of 256 rows: two parallel gradient chunks.
             let cfg = PpoConfig {
                 num_minibatches: 2,
@@ -289,12 +292,7 @@ fn episodic_ppo_improves_point_to_target() {
         assert_eq!(s.episode_lengths.iter().sum::<usize>() as u64, s.env_steps);
         steps += s.env_steps;
     }
-    let after = eval_return(&ppo);
-    eprintln!("episodic PPO on PointTarget: mean return {before:.2} → {after:.2}");
-    assert!(
-        after > before + 20.0 && after > 0.0,
-        "return {before:.2} → {after:.2}"
-    );
+    assert_learnt("episodic PPO", before, eval_return(&ppo));
 }
 
 #[test]

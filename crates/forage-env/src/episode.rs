@@ -95,14 +95,9 @@ where
     S::Info: Send,
     D: Driver<S> + Clone + Send + Sync,
 {
-    seeds
-        .par_iter()
-        .map(|&s| {
-            let mut env = template.clone();
-            let mut d = driver.clone();
-            run_episode(&mut env, &mut d, s, None)
-        })
-        .collect()
+    par_seeds(template, driver, seeds, |env, d, s| {
+        run_episode(env, d, s, None)
+    })
 }
 
 /// [`run_many`], recording every episode: the same statistics, each with its trace.
@@ -113,14 +108,31 @@ where
     S::Trace: Send,
     D: Driver<S> + Clone + Send + Sync,
 {
+    par_seeds(template, driver, seeds, |env, d, s| {
+        let mut t = S::Trace::default();
+        let st = run_episode(env, d, s, Some(&mut t));
+        (st, t)
+    })
+}
+
+/// `f` on a fresh clone of `template` and `driver` per seed, in parallel, in seed order.
+fn par_seeds<S, D, R>(
+    template: &S,
+    driver: &D,
+    seeds: &[u64],
+    f: impl Fn(&mut S, &mut D, u64) -> R + Sync,
+) -> Vec<R>
+where
+    S: Clone + Sync,
+    D: Clone + Sync,
+    R: Send,
+{
     seeds
         .par_iter()
         .map(|&s| {
             let mut env = template.clone();
             let mut d = driver.clone();
-            let mut t = S::Trace::default();
-            let st = run_episode(&mut env, &mut d, s, Some(&mut t));
-            (st, t)
+            f(&mut env, &mut d, s)
         })
         .collect()
 }

@@ -116,25 +116,11 @@ fn a_bad_variant_is_refused_before_anything_trains() {
         assert!(!err.contains("panicked"), "{err}");
     }
     // The second variant's error stops the study before the first one trains.
-    let r = forage(&[
-        "study",
-        "--out",
-        &o,
-        "--variant",
-        "ok=--algo es",
-        "--variant",
-        "ok=--algo pgpe",
-    ]);
+    let es: [&str; 5] = ["study", "--out", &o, "--variant", "ok=--algo es"];
+    let r = forage(&[&es[..], &["--variant", "ok=--algo pgpe"]].concat());
     assert!(String::from_utf8_lossy(&r.stderr).contains("given twice"));
     // Nothing finished: a report says so instead of drawing an empty chart.
-    let r = forage(&[
-        "study",
-        "--out",
-        &o,
-        "--variant",
-        "ok=--algo es",
-        "--report-only",
-    ]);
+    let r = forage(&[&es[..], &["--report-only"]].concat());
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(
         !r.status.success() && err.contains("no finished run"),

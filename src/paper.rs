@@ -10,7 +10,7 @@ use anyhow::{anyhow, bail, Context};
 use crate::config::Config;
 use crate::episode::{episode_seed, run_episode, run_many, SeedDomain, Trace};
 use crate::fuzzy::Engine;
-use crate::render::charts::{training_curve, Marker};
+use crate::render::charts::{training_curve, Marker, TrainingFigure};
 use crate::render::episode::save_episode;
 use crate::render::formation::{save_formation_png, u_slots, FormationDiagram};
 use crate::render::potential::{save_potential_png, PotentialFigure};
@@ -315,7 +315,8 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
     pb.set_message("Fig. 6 training curve");
     match policy_path.as_deref().map(|p| (p, find_training_log(p))) {
         Some((pp, Some(log))) => {
-            let rows: Vec<(f64, f64, f64)> = read_log(&log)?
+            let logged = read_log(&log)?;
+            let rows: Vec<(f64, f64, f64)> = logged
                 .iter()
                 .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
                 .collect();
@@ -330,20 +331,33 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
                     x,
                     label: "this policy".into(),
                 });
-            // The trainer's name as the policy file records it.
-            let algo = file
+            // The trainer's name as the policy file records it, written as the
+            // registry writes it (sep-CMA-ES, not SEP-CMA-ES).
+            let label = file
                 .as_ref()
                 .and_then(|f| f.metadata.get("algorithm").and_then(|v| v.as_str()))
-                .unwrap_or("cma-es")
-                .to_uppercase();
+                .unwrap_or("cma-es");
+            let algo = crate::learn::registry::ALGORITHMS
+                .iter()
+                .find(|a| a.label == label)
+                .map_or_else(|| label.to_uppercase(), |a| a.title.to_string());
             let p6 = out.join("fig6_training.png");
             let title = format!("Training ({algo}): reward per iteration");
-            training_curve(&p6, &rows, marker, &title)?;
+            training_curve(
+                &p6,
+                &TrainingFigure {
+                    title,
+                    points: rows.clone(),
+                    validation: crate::train::run::validation_points(&logged),
+                    marker,
+                    ..TrainingFigure::default()
+                },
+            )?;
             figs.push((
                 "Figure 6 — training curve".into(),
                 vec![p6.clone()],
                 format!(
-                    "Mean and best candidate return per iteration, from `{}` ({} iterations).",
+                    "Mean and best candidate return per iteration (faint; solid: their rolling mean), validation success on the right axis where the run validated, from `{}` ({} iterations).",
                     log.display(),
                     rows.len()
                 ),

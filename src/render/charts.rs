@@ -5,6 +5,7 @@
 use super::io::{check_size, PngImage, RgbImage};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, KeyPointWeight, Ranged};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::ops::Range;
@@ -322,39 +323,7 @@ where
                 });
             }
         }
-        for m in c.markers.iter().filter(|m| m.x.is_finite()) {
-            let grey = RGBColor(80, 80, 80);
-            // Label on the side with room, so a marker near the right edge stays readable.
-            let right = m.x > x0 + 0.6 * (x1 - x0);
-            let h = if right {
-                plotters::style::text_anchor::HPos::Right
-            } else {
-                plotters::style::text_anchor::HPos::Left
-            };
-            // A little clear of the dashed line, so it does not cut the text.
-            let gap = 0.008 * (x1 - x0);
-            let tx = if right { m.x - gap } else { m.x + gap };
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(m.x, y0), (m.x, y1)],
-                    6,
-                    4,
-                    grey.stroke_width(1),
-                ))
-                .map_err(pe)?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    m.label.clone(),
-                    (tx, y1),
-                    ("sans-serif", fs * 0.8).into_font().color(&grey).pos(
-                        plotters::style::text_anchor::Pos::new(
-                            h,
-                            plotters::style::text_anchor::VPos::Top,
-                        ),
-                    ),
-                )))
-                .map_err(pe)?;
-        }
+        draw_markers(&mut chart, &c.markers, (x0, x1), (y0, y1), fs)?;
         if c.series.iter().any(|s| !s.name.is_empty()) {
             chart
                 .configure_series_labels()
@@ -366,6 +335,54 @@ where
                 .map_err(pe)?;
         }
         root.present().map_err(pe)?;
+    }
+    Ok(())
+}
+
+/// Vertical dashed markers with their labels, on a chart spanning
+/// `x0..x1` × `y0..y1` (the line chart's and the training figure's).
+fn draw_markers<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    markers: &[Marker],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    fs: f64,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    for m in markers.iter().filter(|m| m.x.is_finite()) {
+        let grey = RGBColor(80, 80, 80);
+        // Label on the side with room, so a marker near the right edge stays readable.
+        let right = m.x > x0 + 0.6 * (x1 - x0);
+        let h = if right {
+            plotters::style::text_anchor::HPos::Right
+        } else {
+            plotters::style::text_anchor::HPos::Left
+        };
+        // A little clear of the dashed line, so it does not cut the text.
+        let gap = 0.008 * (x1 - x0);
+        let tx = if right { m.x - gap } else { m.x + gap };
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(m.x, y0), (m.x, y1)],
+                6,
+                4,
+                grey.stroke_width(1),
+            ))
+            .map_err(pe)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                m.label.clone(),
+                (tx, y1),
+                ("sans-serif", fs * 0.8).into_font().color(&grey).pos(
+                    plotters::style::text_anchor::Pos::new(
+                        h,
+                        plotters::style::text_anchor::VPos::Top,
+                    ),
+                ),
+            )))
+            .map_err(pe)?;
     }
     Ok(())
 }
@@ -397,27 +414,6 @@ pub fn line_chart(path: &Path, c: &LineChart) -> Result<()> {
 fn save_svg(png_path: &Path, svg: &str) -> Result<()> {
     let p = png_path.with_extension("svg");
     super::io::write_atomic(&p, svg.as_bytes())
-}
-
-/// The paper's Figure 6: mean and max reward per iteration, with an optional marked iteration.
-pub fn training_curve(
-    path: &Path,
-    rows: &[(f64, f64, f64)],
-    marker: Option<Marker>,
-    title: &str,
-) -> Result<()> {
-    let c = LineChart {
-        title: title.to_string(),
-        x_label: "iteration".into(),
-        y_label: "reward".into(),
-        series: vec![
-            Series::new("mean reward", rows.iter().map(|r| (r.0, r.1)).collect()),
-            Series::new("max reward", rows.iter().map(|r| (r.0, r.2)).collect()),
-        ],
-        markers: marker.into_iter().collect(),
-        ..LineChart::default()
-    };
-    line_chart(path, &c)
 }
 
 /// One group of bars across the categories (e.g. "ours" or "paper"); `None` = no value.
@@ -527,11 +523,18 @@ pub struct BarLayout {
 
 /// The layout [`render_grouped_bar_chart`] draws `c` with.
 pub fn bar_layout(c: &BarChart) -> BarLayout {
-    let fs = (c.height as f64 / 28.0).clamp(10.0, 30.0);
-    let sub_h = if c.subtitle.is_empty() { 0.0 } else { fs * 1.1 };
+    let names: Vec<&str> = c.groups.iter().map(|g| g.name.as_str()).collect();
+    header_layout(c.width, c.height, !c.subtitle.is_empty(), &names)
+}
+
+/// A title strip (with an optional subtitle) and one legend row of `names`
+/// above a `width` × `height` picture's plot.
+pub(crate) fn header_layout(width: u32, height: u32, subtitle: bool, names: &[&str]) -> BarLayout {
+    let fs = (height as f64 / 28.0).clamp(10.0, 30.0);
+    let sub_h = if subtitle { fs * 1.1 } else { 0.0 };
     let title_h = (fs * 2.2 + sub_h).round() as i32;
     let row_h = (fs * 1.6).round() as i32;
-    let header = [0, 0, c.width as i32, title_h + row_h];
+    let header = [0, 0, width as i32, title_h + row_h];
     // Swatch, gap, name, wide gap; the row centred. Text width is estimated
     // at 0.45 em a character (the embedded sans font averages about that).
     let sw = (fs * 1.2).round() as i32;
@@ -539,17 +542,16 @@ pub fn bar_layout(c: &BarChart) -> BarLayout {
         sw + (fs * 0.4) as i32 + (name.chars().count() as f64 * fs * 0.8 * 0.45) as i32
     };
     let gap = (fs * 1.5) as i32;
-    let total: i32 = c.groups.iter().map(|g| item_w(&g.name)).sum::<i32>()
-        + gap * (c.groups.len() as i32 - 1).max(0);
-    let mut x = ((c.width as i32 - total) / 2).max(0);
+    let total: i32 =
+        names.iter().map(|n| item_w(n)).sum::<i32>() + gap * (names.len() as i32 - 1).max(0);
+    let mut x = ((width as i32 - total) / 2).max(0);
     let yc = title_h + row_h / 2;
     let half = (fs * 0.4).round() as i32;
-    let swatches = c
-        .groups
+    let swatches = names
         .iter()
-        .map(|g| {
+        .map(|n| {
             let r = [x, yc - half, x + sw, yc + half];
-            x += item_w(&g.name) + gap;
+            x += item_w(n) + gap;
             r
         })
         .collect();
@@ -558,6 +560,64 @@ pub fn bar_layout(c: &BarChart) -> BarLayout {
         header,
         swatches,
     }
+}
+
+/// Draw the title, the subtitle and the legend row of `lay` into `head`:
+/// swatch `j` in `colours[j]`, named `names[j]`.
+pub(crate) fn draw_header<DB: DrawingBackend>(
+    head: &DrawingArea<DB, Shift>,
+    lay: &BarLayout,
+    title: &str,
+    subtitle: &str,
+    names: &[&str],
+    colours: &[RGBColor],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let fs = lay.font;
+    let width = lay.header[2];
+    let centred = |size: f64| {
+        ("sans-serif", size)
+            .into_font()
+            .color(&BLACK)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ))
+    };
+    head.draw(&Text::new(
+        title.to_string(),
+        (width / 2, (fs * 1.3) as i32),
+        centred(fs * 1.2),
+    ))
+    .map_err(pe)?;
+    if !subtitle.is_empty() {
+        head.draw(&Text::new(
+            subtitle.to_string(),
+            (width / 2, (fs * 2.6) as i32),
+            centred(fs * 0.75),
+        ))
+        .map_err(pe)?;
+    }
+    let left = ("sans-serif", fs * 0.8).into_font().color(&BLACK).pos(
+        plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Left,
+            plotters::style::text_anchor::VPos::Center,
+        ),
+    );
+    for ((name, r), col) in names.iter().zip(&lay.swatches).zip(colours) {
+        head.draw(&Rectangle::new([(r[0], r[1]), (r[2], r[3])], col.filled()))
+            .map_err(pe)?;
+        let yc = (r[1] + r[3]) / 2;
+        head.draw(&Text::new(
+            name.to_string(),
+            (r[2] + (fs * 0.4) as i32, yc),
+            left.clone(),
+        ))
+        .map_err(pe)?;
+    }
+    Ok(())
 }
 
 /// Draw a grouped bar chart on any plotters backend.
@@ -622,47 +682,11 @@ where
     let lay = bar_layout(c);
     let fs = lay.font;
     let (head, body) = root.split_vertically(lay.header[3]);
-    let centred = |size: f64| {
-        ("sans-serif", size)
-            .into_font()
-            .color(&BLACK)
-            .pos(plotters::style::text_anchor::Pos::new(
-                plotters::style::text_anchor::HPos::Center,
-                plotters::style::text_anchor::VPos::Center,
-            ))
-    };
-    head.draw(&Text::new(
-        c.title.clone(),
-        (c.width as i32 / 2, (fs * 1.3) as i32),
-        centred(fs * 1.2),
-    ))
-    .map_err(pe)?;
-    if !c.subtitle.is_empty() {
-        head.draw(&Text::new(
-            c.subtitle.clone(),
-            (c.width as i32 / 2, (fs * 2.6) as i32),
-            centred(fs * 0.75),
-        ))
-        .map_err(pe)?;
-    }
-    let left = ("sans-serif", fs * 0.8).into_font().color(&BLACK).pos(
-        plotters::style::text_anchor::Pos::new(
-            plotters::style::text_anchor::HPos::Left,
-            plotters::style::text_anchor::VPos::Center,
-        ),
-    );
-    for (j, (g, r)) in c.groups.iter().zip(&lay.swatches).enumerate() {
-        let col = rgb(PALETTE[j % PALETTE.len()]);
-        head.draw(&Rectangle::new([(r[0], r[1]), (r[2], r[3])], col.filled()))
-            .map_err(pe)?;
-        let yc = (r[1] + r[3]) / 2;
-        head.draw(&Text::new(
-            g.name.clone(),
-            (r[2] + (fs * 0.4) as i32, yc),
-            left.clone(),
-        ))
-        .map_err(pe)?;
-    }
+    let names: Vec<&str> = c.groups.iter().map(|g| g.name.as_str()).collect();
+    let colours: Vec<RGBColor> = (0..names.len())
+        .map(|j| rgb(PALETTE[j % PALETTE.len()]))
+        .collect();
+    draw_header(&head, &lay, &c.title, &c.subtitle, &names, &colours)?;
     {
         let mut chart = ChartBuilder::on(&body)
             .margin(fs * 0.8)
@@ -757,6 +781,9 @@ pub fn grouped_bar_chart(path: &Path, c: &BarChart) -> Result<()> {
     render_grouped_bar_chart(c)?.save_png(path)?;
     save_svg(path, &render_grouped_bar_chart_svg(c)?)
 }
+
+pub mod training;
+pub use training::{training_curve, TrainingFigure};
 
 #[cfg(test)]
 mod tests;

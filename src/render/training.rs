@@ -1,7 +1,7 @@
 //! The charts a training run reports through its [`Observer`]: `curve.png`
 //! (the paper's Figure 6) and `sessions.png`, drawn here so that `train/`
 //! draws nothing itself.
-use super::charts::{line_chart, training_curve, LineChart, Marker, Series};
+use super::charts::{line_chart, training_curve, LineChart, Marker, Series, TrainingFigure};
 use crate::train::{Curve, LogRow, Observer, SessionsChart};
 
 /// An observer that draws every chart the run reports and passes its
@@ -15,7 +15,16 @@ impl<F: FnMut(usize, &LogRow, usize)> Observer for Charts<F> {
 
     fn curve(&mut self, c: &Curve) -> anyhow::Result<()> {
         let marker = c.marker.clone().map(|(x, label)| Marker { x, label });
-        training_curve(&c.path, &c.points, marker, &c.title)
+        training_curve(
+            &c.path,
+            &TrainingFigure {
+                title: c.title.clone(),
+                points: c.points.clone(),
+                validation: c.validation.clone(),
+                marker,
+                ..TrainingFigure::default()
+            },
+        )
     }
 
     fn sessions(&mut self, c: &SessionsChart) -> anyhow::Result<()> {

@@ -259,8 +259,9 @@ fn curve(run: &RunDir, prog: &Progress, opts: &TrainOptions) -> Curve {
             .iter()
             .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
             .collect(),
+        validation: super::run::validation_points(&prog.log),
         marker: prog.best_marker().map(|(it, label)| (it as f64, label)),
-        title: format!("{}: reward per iteration", opts.label()),
+        title: format!("{}: reward per iteration", opts.algorithm().title),
     }
 }
 

@@ -16,6 +16,8 @@ pub struct Curve {
     pub path: PathBuf,
     /// (iteration, mean reward, max reward) per logged iteration.
     pub points: Vec<(f64, f64, f64)>,
+    /// (iteration, validation success) where the run validated.
+    pub validation: Vec<(f64, f64)>,
     /// Where `best.json` comes from: (iteration, label).
     pub marker: Option<(f64, String)>,
     /// The title.

@@ -398,6 +398,7 @@ fn curve(out: &Path, log: &[LogRow]) -> Curve {
             .filter(|r| r.mean_reward.is_finite())
             .map(|r| (r.iteration as f64, r.mean_reward, r.max_reward))
             .collect(),
+        validation: super::run::validation_points(log),
         marker: None,
         title: "PPO: episode return per update".into(),
     }

@@ -67,6 +67,15 @@ pub struct LogRow {
     pub val_return: f64,
 }
 
+/// (iteration, validation success) of the rows that validated: the curve's
+/// second axis.
+pub fn validation_points(log: &[LogRow]) -> Vec<(f64, f64)> {
+    log.iter()
+        .filter(|r| r.val_success.is_finite())
+        .map(|r| (r.iteration as f64, r.val_success))
+        .collect()
+}
+
 /// A missing column's value.
 fn nan() -> f64 {
     f64::NAN

@@ -90,6 +90,8 @@ pub struct Algorithm {
     pub aliases: &'static [&'static str],
     /// The name policies, logs and curves carry.
     pub label: &'static str,
+    /// Its name as the literature writes it, for titles (e.g. "sep-CMA-ES").
+    pub title: &'static str,
     /// One line for `--help`.
     pub about: &'static str,
     /// Its name in `train.json`'s `algo` (CMA-ES's two covariances share one
@@ -166,6 +168,7 @@ pub static ALGORITHMS: &[Algorithm] = &[
         name: "sepcma",
         aliases: &[],
         label: "sep-cma-es",
+        title: "sep-CMA-ES",
         about: "sep-CMA-ES (diagonal covariance), the default: λ = 8, chosen by the 10-seed \
                 study of docs/TRAINING.md (the textbook 4 + 3 ln n is 29)",
         stored: "cmaes",
@@ -180,6 +183,7 @@ pub static ALGORITHMS: &[Algorithm] = &[
         name: "cmaes",
         aliases: &["cma-es"],
         label: "cma-es",
+        title: "CMA-ES",
         about: "CMA-ES with the full covariance, the paper's method (--preset paper for its \
                 settings; --cma sep = sepcma)",
         stored: "cmaes",
@@ -194,6 +198,7 @@ pub static ALGORITHMS: &[Algorithm] = &[
         name: "es",
         aliases: &[],
         label: "openai-es",
+        title: "OpenAI-ES",
         about: "OpenAI-ES (Salimans et al. 2017): mirrored, centred ranks, Adam, weight decay",
         stored: "es",
         cma: None,
@@ -222,6 +227,7 @@ pub static ALGORITHMS: &[Algorithm] = &[
         name: "pgpe",
         aliases: &[],
         label: "pgpe",
+        title: "PGPE",
         about: "PGPE with the ClipUp optimiser (Toklu et al. 2020)",
         stored: "pgpe",
         cma: None,
@@ -250,6 +256,7 @@ pub static ALGORITHMS: &[Algorithm] = &[
         name: "snes",
         aliases: &[],
         label: "snes",
+        title: "SNES",
         about: "SNES, separable natural evolution strategy (Schaul et al. 2011): λ = 4 + 3 ln n, \
                 η_μ = 1, η_σ = (3 + ln n)/(5 √n)",
         stored: "snes",
@@ -276,6 +283,7 @@ pub static ALGORITHMS: &[Algorithm] = &[
         name: "ppo",
         aliases: &[],
         label: "ppo",
+        title: "PPO",
         about: "PPO, the comparison (docs/PPO.md)",
         stored: "ppo",
         cma: None,

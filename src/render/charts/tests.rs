@@ -23,7 +23,17 @@ fn training_curve_png() {
         x: 80.0,
         label: " box delivered".into(),
     };
-    training_curve(&p, &training_rows(), Some(m), "CMA-ES training").unwrap();
+    let validation: Vec<(f64, f64)> = (1..15)
+        .map(|k| (10.0 * k as f64, (k as f64 / 15.0).min(0.97)))
+        .collect();
+    let fig = TrainingFigure {
+        title: "CMA-ES training".into(),
+        points: training_rows(),
+        validation,
+        marker: Some(m),
+        ..TrainingFigure::default()
+    };
+    training_curve(&p, &fig).unwrap();
     let bytes = std::fs::read(&p).unwrap();
     look("training_curve.png", &bytes);
     // The same figure as SVG beside it: a vector picture with the title and
@@ -31,7 +41,8 @@ fn training_curve_png() {
     let svg = std::fs::read_to_string(dir.join("curve.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
     assert!(svg.contains("CMA-ES training"));
-    for c in &PALETTE[..2] {
+    // Raw and rolling series of both rewards, and the validation line.
+    for c in &PALETTE[..3] {
         let stroke = format!("stroke=\"#{:02X}{:02X}{:02X}\"", c[0], c[1], c[2]);
         assert!(
             svg.lines()
@@ -226,4 +237,53 @@ fn median_band_is_the_middle_run_and_ignores_runs_that_ended() {
     let mean = mean_with_band("a", &xs, &runs, BandKind::MinMax);
     assert!((mean.points[0].1 - 1.4 / 3.0).abs() < 1e-12);
     assert_eq!(mean.band, m.band);
+}
+
+#[test]
+fn rolling_mean_is_trailing_and_skips_nan() {
+    let ys = [1.0, f64::NAN, 3.0, 5.0, 7.0];
+    let r = training::rolling_mean(&ys, 2);
+    assert_eq!(r[0], 1.0);
+    assert_eq!(r[1], 1.0, "a NaN does not count");
+    assert_eq!(&r[2..], &[3.0, 4.0, 6.0]);
+    assert!(training::rolling_mean(&[f64::NAN], 3)[0].is_nan());
+    assert_eq!(training::window_for(3), 3);
+    assert_eq!(training::window_for(100), 5);
+    assert_eq!(training::window_for(800), 40);
+}
+
+/// The training figure's legend sits in its strip: the mean reward's colour
+/// appears there only in its swatch, whatever the curve does.
+#[test]
+fn training_legend_never_covers_data() {
+    let fig = TrainingFigure {
+        title: "sep-CMA-ES: reward per iteration".into(),
+        points: training_rows(),
+        validation: vec![(10.0, 0.2), (80.0, 0.9), (140.0, 1.0)],
+        ..TrainingFigure::default()
+    };
+    let img = training::render_training(&fig).unwrap();
+    look("training_full.png", &img.encode_png().unwrap());
+    let (_, lay) = training::layout(&fig);
+    let w = fig.width as usize;
+    for (j, sw) in lay.swatches.iter().enumerate() {
+        let mut leaks = 0;
+        let mut inside = 0;
+        for (k, p) in img.data.chunks_exact(3).enumerate() {
+            if *p != PALETTE[j] {
+                continue;
+            }
+            let (x, y) = ((k % w) as i32, (k / w) as i32);
+            if x >= sw[0] && x <= sw[2] && y >= sw[1] && y <= sw[3] {
+                inside += 1;
+            } else if y < lay.header[3] {
+                leaks += 1;
+            }
+        }
+        assert!(inside > 50, "swatch {j}: {inside}");
+        assert_eq!(
+            leaks, 0,
+            "colour {j} in the legend strip outside its swatch"
+        );
+    }
 }

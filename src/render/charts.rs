@@ -277,18 +277,7 @@ where
             .y_label_area_size(fs * 4.5)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(pe)?;
-        chart
-            .configure_mesh()
-            .x_desc(&c.x_label)
-            .y_desc(&c.y_label)
-            .label_style(("sans-serif", fs * 0.8))
-            .axis_desc_style(("sans-serif", fs * 0.9))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .x_label_formatter(&|v| fmt_tick(*v))
-            .y_label_formatter(&|v| fmt_tick(*v))
-            .draw()
-            .map_err(pe)?;
+        draw_mesh(&mut chart, &c.x_label, &c.y_label, fs)?;
         for (i, s) in c.series.iter().enumerate() {
             let col = rgb(s.colour.unwrap_or(PALETTE[i % PALETTE.len()]));
             let band: Vec<_> = s
@@ -336,6 +325,31 @@ where
         }
         root.present().map_err(pe)?;
     }
+    Ok(())
+}
+
+/// The grid, ticks and axis names of a line chart (and of the training figure).
+fn draw_mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x_desc: &str,
+    y_desc: &str,
+    fs: f64,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", fs * 0.8))
+        .axis_desc_style(("sans-serif", fs * 0.9))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_label_formatter(&|v| fmt_tick(*v))
+        .y_label_formatter(&|v| fmt_tick(*v))
+        .draw()
+        .map_err(pe)?;
     Ok(())
 }
 

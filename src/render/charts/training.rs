@@ -3,7 +3,8 @@
 //! a second axis where the run validated, and the iteration the shipped policy
 //! comes from marked. Title and legend sit in a strip above the plot.
 use super::{bitmap_of, save_svg, svg_of, Marker};
-use super::{draw_header, draw_markers, fmt_tick, header_layout, pe, rgb, BarLayout, PALETTE};
+use super::{draw_header, draw_markers, draw_mesh, fmt_tick, header_layout, pe, rgb};
+use super::{BarLayout, PALETTE};
 use crate::render::io::{PngImage, RgbImage};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
@@ -118,18 +119,7 @@ where
         .map_err(pe)?
         // Up to 110 %, so that a run at 100 % leaves the marker's label clear.
         .set_secondary_coord(x0..x1, 0.0..110.0);
-    chart
-        .configure_mesh()
-        .x_desc("iteration")
-        .y_desc("reward")
-        .label_style(("sans-serif", fs * 0.8))
-        .axis_desc_style(("sans-serif", fs * 0.9))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .x_label_formatter(&|v| fmt_tick(*v))
-        .y_label_formatter(&|v| fmt_tick(*v))
-        .draw()
-        .map_err(pe)?;
+    draw_mesh(&mut chart, "iteration", "reward", fs)?;
     for (k, pick) in [(MEAN, 1usize), (MAX, 2)] {
         let col = rgb(PALETTE[k]);
         let raw: Vec<f64> = f

@@ -419,12 +419,7 @@ fn run_one_session(
             k,
             &a.out,
             a.resume,
-            &mut Charts(|_, row: &_, it| {
-                pb.set(
-                    meter.position(1, row, it),
-                    progress_text(row.mean_reward, row.max_reward, row.success_rate),
-                );
-            }),
+            &mut one_session_bar(&pb, &mut meter),
         )
     })??;
     pb.finish();
@@ -583,12 +578,7 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
             &opts,
             &a.out,
             a.resume,
-            &mut Charts(|_, row: &_, it| {
-                pb.set(
-                    meter.position(1, row, it),
-                    progress_text(row.mean_reward, row.max_reward, row.success_rate),
-                );
-            }),
+            &mut one_session_bar(&pb, &mut meter),
         )
     })??;
     pb.finish();
@@ -615,6 +605,19 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
 }
 
 /// The progress bar's (and progress line's) text for one iteration.
+/// The observer of a one-session run: the charts, and every iteration on `pb`.
+fn one_session_bar<'a>(
+    pb: &'a RunProgress,
+    meter: &'a mut TrainMeter,
+) -> Charts<impl FnMut(usize, &crate::train::LogRow, usize) + 'a> {
+    Charts(move |_, row: &crate::train::LogRow, it| {
+        pb.set(
+            meter.position(1, row, it),
+            progress_text(row.mean_reward, row.max_reward, row.success_rate),
+        );
+    })
+}
+
 fn progress_text(mean_reward: f64, max_reward: f64, success_rate: f64) -> String {
     format!(
         "reward mean {mean_reward:.0} max {max_reward:.0} success {:.0} %",

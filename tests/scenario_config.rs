@@ -36,6 +36,12 @@ fn errors_name_the_file_and_field() {
         ("[task.nest]\nradius = -0.1\n", "task.nest.radius"),
         ("[world.nest]\ny = -2.4\n", "task.nest.y"),
         ("[world.nest]\nr = 1\n", "unknown field `r`"),
+        // Swarms that cannot be: too many to count, too many for the arena,
+        // a U too wide for it, a box that would overlap a wall.
+        ("[swarm]\nrobots = 1001\n", "1 to 1000 robots"),
+        ("[swarm]\nrobots = 500\n", "more than half of the 5 × 5 m arena"),
+        ("[swarm]\nrobots = 100\n", "starts at radius"),
+        ("[world.boxes]\nsize = 1.0\n", "world.boxes.size = 1 m"),
     ];
     for (text, field) in cases {
         let e = Config::from_toml_str(text, "bad.toml")
@@ -44,6 +50,9 @@ fn errors_name_the_file_and_field() {
         assert!(e.contains("bad.toml"), "{e}");
         assert!(e.contains(field), "expected `{field}` in: {e}");
     }
+    // At the limits the other way: the largest preset and 1 robot are fine.
+    Config::from_toml_str("[swarm]\nrobots = 1\n", "one.toml").unwrap();
+    forage_env::presets::scale(100).unwrap();
 }
 
 #[test]

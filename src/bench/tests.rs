@@ -15,8 +15,8 @@ fn median_and_format() {
 #[test]
 fn quick_sim_bench_runs() {
     let opts = BenchOptions {
-        quick: true,
         repeats: 1,
+        ..BenchOptions::new(true)
     };
     let b = bench_sim(&opts);
     assert!(b.steps_per_s > 0.0 && b.scans_per_s > 0.0 && b.clone_us > 0.0);
@@ -28,20 +28,7 @@ fn quick_sim_bench_runs() {
 fn quick_report_has_every_section_with_positive_figures() {
     let report = run_all(&BenchOptions::new(true));
     let names: Vec<&str> = report.sections.iter().map(|s| s.name.as_str()).collect();
-    assert_eq!(
-        names,
-        [
-            "sim",
-            "fuzzy",
-            "policy",
-            "cmaes",
-            "strategies",
-            "episodes",
-            "split",
-            "engines",
-            "split-fast"
-        ]
-    );
+    assert_eq!(names, SECTIONS);
     for sec in &report.sections {
         assert!(!sec.figures.is_empty(), "section {} is empty", sec.name);
         for f in &sec.figures {
@@ -62,7 +49,10 @@ fn quick_report_has_every_section_with_positive_figures() {
     assert!(!cma.figures.iter().any(|f| f.metric.contains("eigen")));
     // The JSON form parses back with every section.
     let v = report.to_json(&BenchOptions::new(true), 9.5);
-    assert_eq!(v["sections"].as_array().map(|a| a.len()), Some(9));
+    assert_eq!(
+        v["sections"].as_array().map(|a| a.len()),
+        Some(SECTIONS.len())
+    );
     let i = &v["inputs"];
     assert_eq!(
         (i["command"].as_str(), i["quick"].as_bool()),
@@ -102,4 +92,18 @@ fn vmas_settings_scene_stays_physical_on_both_engines() {
         }
         assert!(moved > 0.5, "{engine:?}: robot 0 went only {moved} m");
     }
+}
+
+#[test]
+fn only_runs_the_named_sections_in_report_order() {
+    let opts = BenchOptions {
+        repeats: 1,
+        only: vec!["scaling".into(), "fuzzy".into()],
+        ..BenchOptions::new(true)
+    };
+    let report = run_all(&opts);
+    let names: Vec<&str> = report.sections.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["fuzzy", "scaling"]);
+    // Both engines at five sizes, and four ratios to 3 robots each.
+    assert_eq!(report.sections[1].figures.len(), 2 * (5 + 4));
 }

@@ -11,15 +11,24 @@ pub struct BenchArgs {
     /// ~10 s instead of ~1.5 min; noisier figures.
     #[arg(long)]
     pub quick: bool,
+    /// Only these sections, comma-separated (default: all, in this order).
+    #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(crate::bench::SECTIONS))]
+    pub only: Vec<String>,
 }
 
 /// Run `forage bench`.
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
-    let opts = crate::bench::BenchOptions::new(a.quick);
+    let mut opts = crate::bench::BenchOptions::new(a.quick);
+    opts.only = a.only;
     // The report goes to stdout in one piece; say on stderr that work is under way.
+    let sections = if opts.only.is_empty() {
+        crate::bench::SECTIONS.join(", ")
+    } else {
+        opts.only.join(", ")
+    };
     tracing::info!(
-        "forage bench: measuring sim, fuzzy, policy, CMA-ES, the other strategies, episodes (about {})…",
-        if a.quick { "10 s" } else { "1.5 min" }
+        "forage bench: measuring {sections} (all: about {})…",
+        if a.quick { "15 s" } else { "2 min" }
     );
     let t0 = std::time::Instant::now();
     let report = crate::bench::run_all(&opts);

@@ -95,6 +95,44 @@ impl Config {
                 self.task.wall_margin, w.arena.width, w.arena.height
             )));
         }
+        self.swarm_fits()
+    }
+
+    /// Whether the swarm and the box fit the arena: the robots cover at most
+    /// half of it, the (fitted) U they start in fits inside the walls, and a box
+    /// placed `task.wall_margin` from a wall stays clear of it.
+    fn swarm_fits(&self) -> Result<()> {
+        let w = &self.world;
+        let (aw, ah) = (w.arena.width, w.arena.height);
+        let (n, r) = (self.swarm.robots, w.robot.radius);
+        let cover = n as f64 * std::f64::consts::PI * r * r;
+        if cover > 0.5 * aw * ah {
+            return Err(EnvError::Invalid(format!(
+                "swarm.robots = {n}: {n} robots of radius {r} m cover {cover:.1} m², more than \
+                 half of the {aw} × {ah} m arena ({:.1} m²); use fewer robots or a larger \
+                 world.arena",
+                0.5 * aw * ah
+            )));
+        }
+        let f = self.swarm.formation.fitted(n, r, w.boxes.size);
+        let room = 0.5 * aw.min(ah) - r;
+        if f.radius > room {
+            return Err(EnvError::Invalid(format!(
+                "swarm.robots = {n}: the U that holds {n} robots around a {} m box starts at \
+                 radius {:.2} m, more than the {aw} × {ah} m arena leaves ({room:.2} m); \
+                 use a larger world.arena or fewer robots",
+                w.boxes.size, f.radius
+            )));
+        }
+        let half_diagonal = w.boxes.size * std::f64::consts::FRAC_1_SQRT_2;
+        if half_diagonal > self.task.wall_margin {
+            return Err(EnvError::Invalid(format!(
+                "world.boxes.size = {} m: a box placed task.wall_margin = {} m from a wall \
+                 could overlap it (its half diagonal is {half_diagonal:.3} m); raise \
+                 task.wall_margin to at least that",
+                w.boxes.size, self.task.wall_margin
+            )));
+        }
         Ok(())
     }
 

@@ -9,7 +9,8 @@
 //! - [`observation`]: the observation as a table of named terms.
 //! - [`task`]: the foraging scenario (the only place the reward and the nest
 //!   live), with its term table and scripted driver.
-//! - [`config`]: the scenario TOML (`[world]`, `[swarm]`, `[task]`).
+//! - [`config`]: the scenario TOML (`[world]`, `[swarm]`, `[task]`); [`presets`]:
+//!   the shipped ones beyond the paper's (swarms of 20–100).
 //! - [`driver`]: what moves the formation each macro step (learned, scripted).
 //! - [`episode`]: the one episode runner, its seeds, traces and summaries.
 //! - [`setting`]: the settings experiments vary (robots, box size and mass, ...),
@@ -28,6 +29,7 @@ pub mod driver;
 pub mod episode;
 pub mod error;
 pub mod observation;
+pub mod presets;
 pub mod scenario;
 pub mod setting;
 pub mod swarm;

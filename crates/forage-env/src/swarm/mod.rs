@@ -109,6 +109,12 @@ impl Default for Jam {
     }
 }
 
+/// The largest swarm a config may ask for. Memory is linear in the swarm
+/// (a few kB a robot on either engine), so this is no memory bound: it keeps
+/// an accidental 10⁶ from starting a run that would take days, and keeps body
+/// ids well inside the fast engine's contact keys (< 2¹⁵).
+pub const MAX_ROBOTS: usize = 1000;
+
 impl Default for SwarmConfig {
     fn default() -> Self {
         SwarmConfig {
@@ -124,9 +130,9 @@ impl Default for SwarmConfig {
 impl SwarmConfig {
     /// Check ranges; errors name the field.
     pub fn validate(&self) -> Result<(), EnvError> {
-        if self.robots == 0 || self.robots > 64 {
+        if self.robots == 0 || self.robots > MAX_ROBOTS {
             return Err(EnvError::Invalid(format!(
-                "swarm.robots = {}: expected 1 to 64 robots",
+                "swarm.robots = {}: expected 1 to {MAX_ROBOTS} robots",
                 self.robots
             )));
         }

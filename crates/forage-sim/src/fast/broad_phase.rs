@@ -2,6 +2,14 @@
 //! bounding circles, body–wall by reach) may touch, their manifolds made afresh
 //! ([`super::contact`]) or recycled from the pair's last full update as rapier
 //! does, prepared for the solver and warm-started from last step's impulses.
+//!
+//! Body pairs are found by sweep and prune along x (bodies kept sorted by the
+//! low end of their bounding interval; an insertion sort, since they move little
+//! between steps), and only the pairs found keep a state, so a step costs
+//! O(n + pairs near) in time and memory rather than O(n²): with 100 robots the
+//! all-pairs loop and its n² pair slots (400 B each) cost more than the
+//! contacts. The pairs are then taken in the all-pairs loop's order, so the
+//! contacts, and every result, are bit for bit what that loop gave.
 use crate::config::WorldConfig;
 use crate::geometry::wall_boxes;
 
@@ -81,9 +89,17 @@ pub(super) struct BroadPhase {
     pub(super) contacts: Vec<Contact>,
     /// Last step's contacts, for warm starting.
     old: Vec<Contact>,
-    /// Per pair (`i·N + j` for bodies, `N² + 4i + k` for walls, N = the body
-    /// count): the state its contacts are recycled from.
-    pairs: Vec<PairState>,
+    /// This step's pairs (bodies or a body and a wall the broad phase found), by
+    /// ascending [`gen_key`], with the state their contacts are recycled from.
+    pairs: Vec<(u64, PairState)>,
+    /// Last step's: a pair the broad phase did not find last step starts afresh.
+    prev: Vec<(u64, PairState)>,
+    /// Body indices sorted by the low end of their bounding interval on x.
+    order: Vec<u32>,
+    /// Each body's bounding interval on x this step (low, high), widened by the margin.
+    span: Vec<(f64, f64)>,
+    /// This step's candidate body pairs (i < j) from the sweep, sorted.
+    candidates: Vec<(u32, u32)>,
     /// The wall boxes' centres and the distance of their corners from them.
     wall_centre: [(f64, f64); 4],
     wall_extent: [f64; 4],
@@ -93,17 +109,15 @@ pub(super) struct BroadPhase {
 
 impl Clone for BroadPhase {
     fn clone(&self) -> BroadPhase {
-        // Keep the contact lists' capacity, so a reset episode does not allocate
-        // while its contacts appear.
-        let mut contacts = Vec::with_capacity(self.contacts.capacity());
-        contacts.extend_from_slice(&self.contacts);
-        let mut old = Vec::with_capacity(self.old.capacity());
-        old.extend_from_slice(&self.old);
         BroadPhase {
             walls: self.walls,
-            contacts,
-            old,
-            pairs: self.pairs.clone(),
+            contacts: with_room(&self.contacts, self.contacts.capacity()),
+            old: with_room(&self.old, self.old.capacity()),
+            pairs: with_room(&self.pairs, self.pairs.capacity()),
+            prev: with_room(&self.prev, self.prev.capacity()),
+            order: self.order.clone(),
+            span: self.span.clone(),
+            candidates: with_room(&self.candidates, self.candidates.capacity()),
             wall_centre: self.wall_centre,
             wall_extent: self.wall_extent,
             restitution: self.restitution,
@@ -119,6 +133,10 @@ impl BroadPhase {
             contacts: Vec::new(),
             old: Vec::new(),
             pairs: Vec::new(),
+            prev: Vec::new(),
+            order: Vec::new(),
+            span: Vec::new(),
+            candidates: Vec::new(),
             wall_centre: {
                 let w = wall_boxes(&cfg.arena);
                 [0, 1, 2, 3].map(|k| (w[k].0, w[k].1))
@@ -128,22 +146,72 @@ impl BroadPhase {
         }
     }
 
-    /// Make room for `n` bodies: every pair's contacts fit (the step never
-    /// allocates), and the pair slots, laid out for this body count, start afresh.
+    /// Make room for `n` bodies, and forget every pair (their keys depend on
+    /// the body count). Up to 16 bodies every pair fits, so the step never
+    /// allocates; beyond, room for the pairs a crowd can have (non-overlapping
+    /// bodies touch in a planar graph: < 3n pairs, plus ≤ 2 walls each), which
+    /// a step grows only if bodies pile up past it.
     pub(super) fn resize(&mut self, n: usize) {
-        let cap = 4 * (n * (n - 1) / 2 + 2 * n) + 8;
+        let body_pairs = (n * n.saturating_sub(1) / 2).min(3 * n.max(40));
+        let cap = 4 * (body_pairs + 2 * n) + 8;
         self.contacts
             .reserve(cap.saturating_sub(self.contacts.len()));
         self.old.reserve(cap.saturating_sub(self.old.len()));
-        self.pairs.clear();
-        self.pairs.resize(n * n + 4 * n, PairState::default());
+        let pairs = body_pairs + 4 * n;
+        for list in [&mut self.pairs, &mut self.prev] {
+            list.clear();
+            list.reserve(pairs);
+        }
+        self.candidates.clear();
+        self.candidates
+            .reserve((n * n.saturating_sub(1) / 2).min(8 * n.max(16)));
+        self.order.clear();
+        self.order.extend(0..n as u32);
+        self.span.clear();
+        self.span.resize(n, (0.0, 0.0));
     }
 
     /// Forget every pair's history: a teleported body's old contacts do not
     /// describe its new place.
     pub(super) fn forget(&mut self) {
         self.old.clear();
-        self.pairs.iter_mut().for_each(|p| p.valid = false);
+        self.pairs.clear();
+    }
+
+    /// This step's candidate body pairs: enabled bodies whose bounding
+    /// intervals on x (widened by twice the margin: a superset of the exact
+    /// test's pairs, whatever the rounding) overlap, sorted (i < j).
+    fn sweep(&mut self, bodies: &[Body]) {
+        for (span, b) in self.span.iter_mut().zip(bodies) {
+            let r = b.bound + MARGIN;
+            *span = (b.x - r, b.x + r);
+        }
+        // Insertion sort: the bodies barely move between steps.
+        let span = &self.span;
+        let order = &mut self.order;
+        for k in 1..order.len() {
+            let mut m = k;
+            while m > 0 && span[order[m - 1] as usize].0 > span[order[m] as usize].0 {
+                order.swap(m - 1, m);
+                m -= 1;
+            }
+        }
+        self.candidates.clear();
+        for (k, &i) in order.iter().enumerate() {
+            if !bodies[i as usize].enabled {
+                continue;
+            }
+            let hi = span[i as usize].1;
+            for &j in &order[k + 1..] {
+                if span[j as usize].0 > hi {
+                    break;
+                }
+                if bodies[j as usize].enabled {
+                    self.candidates.push((i.min(j), i.max(j)));
+                }
+            }
+        }
+        self.candidates.sort_unstable();
     }
 
     /// Find this step's contacts at the current poses; warm-start them from last
@@ -153,10 +221,17 @@ impl BroadPhase {
     pub(super) fn collide(&mut self, bodies: &[Body]) {
         std::mem::swap(&mut self.contacts, &mut self.old);
         self.contacts.clear();
+        std::mem::swap(&mut self.pairs, &mut self.prev);
+        self.pairs.clear();
+        if self.order.len() != bodies.len() {
+            self.resize(bodies.len());
+        }
+        self.sweep(bodies);
         let n = bodies.len();
-        let mut cursor = 0;
+        let mut cursor = Cursors::default();
         let mut manifold = Manifold::default();
         let Walls { hw, hh } = self.walls;
+        let mut next = 0;
         for i in 0..n {
             let (xi, yi, reach_i, enabled) = {
                 let b = &bodies[i];
@@ -168,15 +243,17 @@ impl BroadPhase {
             // The broad phase: bodies whose bounding circles (plus the margin)
             // overlap, walls the body's circle reaches (in the walls' order: +y, −y,
             // +x, −x). A pair outside it starts afresh.
-            for j in i + 1..n {
+            while let Some(&(a, j)) = self.candidates.get(next) {
+                if a as usize != i {
+                    break;
+                }
+                next += 1;
+                let j = j as usize;
                 let bj = &bodies[j];
                 let (dx, dy) = (bj.x - xi, bj.y - yi);
                 let reach = reach_i + bj.bound;
-                let slot = i * n + j;
-                if bj.enabled && dx * dx + dy * dy <= reach * reach {
-                    self.pair_contacts(bodies, i, j, slot, &mut cursor, &mut manifold);
-                } else {
-                    self.pairs[slot].valid = false;
+                if dx * dx + dy * dy <= reach * reach {
+                    self.pair_contacts(bodies, i, j, &mut cursor, &mut manifold);
                 }
             }
             let near = [
@@ -186,11 +263,8 @@ impl BroadPhase {
                 reach_i - xi > hw,
             ];
             for (k, near) in near.into_iter().enumerate() {
-                let slot = n * n + 4 * i + k;
                 if near {
-                    self.pair_contacts(bodies, i, n + k, slot, &mut cursor, &mut manifold);
-                } else {
-                    self.pairs[slot].valid = false;
+                    self.pair_contacts(bodies, i, n + k, &mut cursor, &mut manifold);
                 }
             }
         }
@@ -204,18 +278,31 @@ impl BroadPhase {
         bodies: &[Body],
         i: usize,
         j: usize,
-        slot: usize,
-        cursor: &mut usize,
+        cursor: &mut Cursors,
         manifold: &mut Manifold,
     ) {
         let n = bodies.len();
+        // Last step's state of the pair, if the broad phase found it then (keys
+        // ascend in both lists, so one merge pass finds them all).
+        let key = gen_key(i, j, n);
+        let prev = &self.prev;
+        while cursor.prev < prev.len() && prev[cursor.prev].0 < key {
+            cursor.prev += 1;
+        }
+        let st = match prev.get(cursor.prev) {
+            Some(&(k, st)) if k == key => st,
+            _ => PairState::default(),
+        };
+        self.pairs.push((key, st));
+        let slot = self.pairs.len() - 1;
         let (a, b, _) = self.pair_ids(i, j, n, slot);
         if !self.recyclable(bodies, a, b, slot) {
             self.full_update(bodies, i, j, n, slot, manifold);
         }
         let (a, b, pair) = self.pair_ids(i, j, n, slot);
-        for k in 0..self.pairs[slot].n {
-            let st = &self.pairs[slot];
+        let cursor = &mut cursor.old;
+        for k in 0..self.pairs[slot].1.n {
+            let st = &self.pairs[slot].1;
             let f = &st.pts[k];
             let key = pair | f.feature as u64;
             let mut c = prepare_frozen(bodies, a, b, f, st);
@@ -249,7 +336,7 @@ impl BroadPhase {
             WALL + (j - n) as u32
         };
         // A flipped disc–square manifold has the square first.
-        let st = &self.pairs[slot];
+        let st = &self.pairs[slot].1;
         if st.valid && st.n > 0 && st.pts[0].feature & FLIPPED != 0 {
             (b, i as u32, pair)
         } else {
@@ -271,7 +358,7 @@ impl BroadPhase {
     /// Whether the pair moved little enough since its freeze to reuse it
     /// (rapier's `relative_pose_drift` and rotation bound).
     fn recyclable(&self, bodies: &[Body], a: u32, b: u32, slot: usize) -> bool {
-        let st = &self.pairs[slot];
+        let st = &self.pairs[slot].1;
         if !st.valid {
             return false;
         }
@@ -349,8 +436,31 @@ impl BroadPhase {
                 feature: p.feature | if m.flipped { FLIPPED } else { 0 },
             };
         }
-        self.pairs[slot] = st;
+        self.pairs[slot].1 = st;
     }
+}
+
+/// Where the merge passes of one step stand: in last step's contacts (warm
+/// starting) and in last step's pairs (recycling).
+#[derive(Default)]
+struct Cursors {
+    old: usize,
+    prev: usize,
+}
+
+/// Pair (i, j)'s place in the all-pairs loop's order (j ≥ the body count `n`:
+/// wall j − n, taken after body i's body pairs): the order the pairs' states
+/// are kept in.
+fn gen_key(i: usize, j: usize, n: usize) -> u64 {
+    (i * (n + 4) + j) as u64
+}
+
+/// A copy of `v` with room for `capacity` items, so a reset world (a clone)
+/// does not allocate while its contacts and pairs appear again.
+fn with_room<T: Clone>(v: &[T], capacity: usize) -> Vec<T> {
+    let mut out = Vec::with_capacity(capacity.max(v.len()));
+    out.extend_from_slice(v);
+    out
 }
 
 /// A frozen point prepared for the solver at the current poses: the frozen

@@ -74,9 +74,18 @@ impl Scanner {
                 t[k] = wall_boxes_ray(walls, ox, oy, dx[k], dy[k]);
             }
         }
-        // Body by body over all beams: each shape's per-scan terms once.
+        // Body by body over all beams: each shape's per-scan terms once. A body
+        // whose bounding circle lies wholly beyond the range cannot lower a
+        // reading below it, so it is skipped: one distance test instead of 13
+        // beam tests, which keeps a scan's cost nearly flat in the swarm's size
+        // (a grid would save the distance tests too; at 100 robots they are
+        // ~2 % of a scan, `forage bench`'s scaling section). The 1 µm slack
+        // covers rounding, so the readings are bit for bit those of the full
+        // loop.
         for (j, b) in bodies.iter().enumerate() {
-            if j != own && b.enabled {
+            let (mx, my) = (b.x - ox, b.y - oy);
+            let reach = range + b.bound + 1e-6;
+            if j != own && b.enabled && mx * mx + my * my <= reach * reach {
                 body_all(b, ox, oy, &dx, &dy, &mut t);
             }
         }

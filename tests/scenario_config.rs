@@ -39,8 +39,11 @@ fn errors_name_the_file_and_field() {
         // Swarms that cannot be: too many to count, too many for the arena,
         // a U too wide for it, a box that would overlap a wall.
         ("[swarm]\nrobots = 1001\n", "1 to 1000 robots"),
-        ("[swarm]\nrobots = 500\n", "more than half of the 5 × 5 m arena"),
-        ("[swarm]\nrobots = 100\n", "starts at radius"),
+        (
+            "[swarm]\nrobots = 500\n",
+            "more than half of the 5 × 5 m arena",
+        ),
+        ("[swarm]\nrobots = 100\n", "m from its centre at the start"),
         ("[world.boxes]\nsize = 1.0\n", "world.boxes.size = 1 m"),
     ];
     for (text, field) in cases {

@@ -116,12 +116,14 @@ impl Config {
         }
         let f = self.swarm.formation.fitted(n, r, w.boxes.size);
         let room = 0.5 * aw.min(ah) - r;
-        if f.radius > room {
+        let reach = f.outer_radius(f.radius);
+        if reach > room {
             return Err(EnvError::Invalid(format!(
-                "swarm.robots = {n}: the U that holds {n} robots around a {} m box starts at \
-                 radius {:.2} m, more than the {aw} × {ah} m arena leaves ({room:.2} m); \
-                 use a larger world.arena or fewer robots",
-                w.boxes.size, f.radius
+                "swarm.robots = {n}: the U that holds {n} robots around a {} m box reaches \
+                 {reach:.2} m from its centre at the start, more than the {aw} × {ah} m arena \
+                 leaves ({room:.2} m); use a larger world.arena, more swarm.formation.rows \
+                 (0 = fit) or fewer robots",
+                w.boxes.size
             )));
         }
         let half_diagonal = w.boxes.size * std::f64::consts::FRAC_1_SQRT_2;

@@ -1,6 +1,11 @@
 //! The U formation (paper §2.2, Figure 2): slots on a circle of radius C around a
 //! virtual pose, leaving an opening α centred on the heading, β = (2π − α)/n apart.
 //!
+//! A large swarm stands in several such U's, one inside the other
+//! (`[swarm.formation] rows`): row j at radius C + j·spacing with slots in
+//! proportion to its length, so 100 robots hold a box in a U 1.7 m across instead
+//! of one ring 4 m across, and the rows behind push the row at the box.
+//!
 //! The policy never drives a robot; it moves, turns and scales this formation, and
 //! each robot's fuzzy controller chases its slot.
 use serde::{Deserialize, Serialize};
@@ -34,6 +39,13 @@ pub struct FormationConfig {
     /// `radius_min` cannot hold it (see [`FormationConfig::fitted`]); `false`
     /// keeps the configured values for every swarm and box.
     pub fit: bool,
+    /// Rows of the U, one inside the other (1: the paper's U); 0 = the number
+    /// of rows whose fitted U is smallest for the swarm and the box (see
+    /// [`FormationConfig::fitted`]).
+    pub rows: usize,
+    /// Distance between neighbouring rows (m): a robot's diameter and
+    /// [`NEIGHBOUR_GAP`].
+    pub row_spacing: f64,
 }
 
 impl Default for FormationConfig {
@@ -48,6 +60,8 @@ impl Default for FormationConfig {
             max_scale_rate: 0.1,
             leash: 0.3,
             fit: true,
+            rows: 1,
+            row_spacing: 0.25,
         }
     }
 }
@@ -107,9 +121,25 @@ impl FormationConfig {
             self.max_scale_rate >= 0.0,
             "a rate ≥ 0 m/s",
         )?;
-        f("leash", self.leash, self.leash > 0.0, "a distance > 0 m")
+        f("leash", self.leash, self.leash > 0.0, "a distance > 0 m")?;
+        f(
+            "row_spacing",
+            self.row_spacing,
+            self.row_spacing > 0.0,
+            "a distance > 0 m",
+        )?;
+        if self.rows > MAX_ROWS {
+            return Err(EnvError::Invalid(format!(
+                "swarm.formation.rows = {}: expected 0 (fit) to {MAX_ROWS} rows",
+                self.rows
+            )));
+        }
+        Ok(())
     }
 }
+
+/// The most rows a U may have (and `rows = 0` tries).
+pub const MAX_ROWS: usize = 8;
 
 /// Free gap (m) the fitted U keeps between neighbouring robots at its smallest
 /// radius: a quarter of the paper's robot diameter, so that robots chasing
@@ -122,6 +152,37 @@ pub const NEIGHBOUR_GAP: f64 = 0.05;
 /// (the paper's U with a 40 cm box: 78 % for the scripted baseline, 57 % with
 /// the mouth widened to the box).
 pub const MOUTH_TOLERANCE: f64 = 0.02;
+
+/// How `n` slots share `rows` rows at inner radius `c`, `spacing` apart: in
+/// proportion to each row's radius (largest remainders first, the inner rows
+/// on a tie), every row at least one slot while there are robots for it.
+pub fn row_counts(n: usize, rows: usize, c: f64, spacing: f64) -> Vec<usize> {
+    let rows = rows.clamp(1, n.max(1));
+    if rows == 1 {
+        return vec![n];
+    }
+    let radius = |j: usize| c + j as f64 * spacing;
+    let total: f64 = (0..rows).map(radius).sum();
+    let share: Vec<f64> = (0..rows).map(|j| n as f64 * radius(j) / total).collect();
+    let mut counts: Vec<usize> = share.iter().map(|&x| (x.floor() as usize).max(1)).collect();
+    let mut order: Vec<usize> = (0..rows).collect();
+    order.sort_by(|&a, &b| {
+        (share[b] - share[b].floor())
+            .total_cmp(&(share[a] - share[a].floor()))
+            .then(a.cmp(&b))
+    });
+    let mut k = 0;
+    while counts.iter().sum::<usize>() < n {
+        counts[order[k % rows]] += 1;
+        k += 1;
+    }
+    while counts.iter().sum::<usize>() > n {
+        // Only from the `max(1)` floors of tiny rows: take from the outermost.
+        let j = (0..rows).rev().find(|&j| counts[j] > 1).unwrap_or(rows - 1);
+        counts[j] -= 1;
+    }
+    counts
+}
 
 /// Free gaps (m) of a U with opening `alpha` and radius `c` for `n` robots of
 /// radius `r`: (between neighbouring robots, between the two edge robots).
@@ -160,7 +221,102 @@ impl FormationConfig {
     /// robots stand side by side behind the box, [`NEIGHBOUR_GAP`] apart.
     /// `radius` and `radius_max` move with `radius_min`, so the policy's range
     /// of scales keeps its width.
+    ///
+    /// With several rows (`rows` ≥ 2, or `rows = 0` choosing the count whose U
+    /// reaches least far from its centre, fewest on a tie) the inner row is
+    /// fitted the same way, and every row keeps its neighbours' gap.
     pub fn fitted(&self, n: usize, r: f64, s: f64) -> FormationConfig {
+        match self.rows {
+            1 => self.fitted_one_row(n, r, s),
+            0 => {
+                let outer =
+                    |c: &FormationConfig| c.radius_min + (c.rows.max(1) - 1) as f64 * c.row_spacing;
+                (1..=MAX_ROWS.min(n.max(1)))
+                    .map(|rows| {
+                        FormationConfig {
+                            rows,
+                            ..self.clone()
+                        }
+                        .fitted(n, r, s)
+                    })
+                    .fold(None, |best: Option<FormationConfig>, c| match best {
+                        Some(b) if outer(&b) <= outer(&c) + 1e-9 => Some(b),
+                        _ => Some(c),
+                    })
+                    .unwrap_or_else(|| self.clone())
+            }
+            rows => self.fitted_rows(n.max(1), rows.min(n.max(1)), r, s),
+        }
+    }
+
+    /// The formation this config starts: `n` slots at `pose`, at the initial
+    /// radius, in its rows.
+    pub fn start(&self, pose: Pose, n: usize) -> Formation {
+        let f = Formation::new(pose, self.radius, self.alpha, n);
+        if self.rows <= 1 {
+            return f;
+        }
+        f.with_rows(self.row_counts(n), self.row_spacing)
+    }
+
+    /// How far the U's outer row reaches from its centre at radius `c` (m).
+    pub fn outer_radius(&self, c: f64) -> f64 {
+        c + self.rows.saturating_sub(1) as f64 * self.row_spacing
+    }
+
+    /// The rows' slot counts for `n` robots (see [`row_counts`]).
+    pub fn row_counts(&self, n: usize) -> Vec<usize> {
+        row_counts(n, self.rows.max(1), self.radius_min, self.row_spacing)
+    }
+
+    /// [`FormationConfig::fitted`] for `rows` ≥ 2 rows: the smallest inner
+    /// radius (1 mm steps from the narrowest that spans the box) at which the
+    /// inner row's mouth is the box's width and every row keeps its
+    /// neighbours [`NEIGHBOUR_GAP`] apart.
+    fn fitted_rows(&self, n: usize, rows: usize, r: f64, s: f64) -> FormationConfig {
+        if !self.fit {
+            return FormationConfig {
+                rows,
+                ..self.clone()
+            };
+        }
+        if rows <= 1 {
+            return FormationConfig {
+                rows: 1,
+                ..self.fitted_one_row(n, r, s)
+            };
+        }
+        let pi = std::f64::consts::PI;
+        let w = s + 2.0 * r;
+        let mut c = (w / 2.0).max(self.radius_min.min(w / 2.0));
+        let alpha = loop {
+            let counts = row_counts(n, rows, c, self.row_spacing);
+            let inner = counts[0].max(2);
+            let edge = (w / (2.0 * c)).min(1.0).asin();
+            let beta = (2.0 * pi - 2.0 * edge) / (inner - 1) as f64;
+            let alpha = 2.0 * edge - beta;
+            let ok = counts.iter().enumerate().all(|(j, &m)| {
+                let (neighbour, _) = u_gaps(alpha, c + j as f64 * self.row_spacing, m, r);
+                m < 2 || neighbour >= NEIGHBOUR_GAP
+            });
+            if ok || c > 10.0 {
+                break alpha;
+            }
+            c += 0.001;
+        };
+        let shift = c - self.radius_min;
+        FormationConfig {
+            alpha,
+            radius_min: c,
+            radius_max: self.radius_max + shift,
+            radius: self.radius + shift,
+            rows,
+            ..self.clone()
+        }
+    }
+
+    /// [`FormationConfig::fitted`] for the paper's one row.
+    fn fitted_one_row(&self, n: usize, r: f64, s: f64) -> FormationConfig {
         if !self.fit || n < 2 || self.holds(n, r, s) {
             return self.clone();
         }
@@ -215,6 +371,11 @@ pub struct Formation {
     /// robot pressed on a wall does not count as lagging and the leash cannot
     /// freeze the formation there. Unbounded by default.
     pub reach: (f64, f64),
+    /// Slots per row, inner row first (one row: the paper's U); they sum to
+    /// the slot count.
+    pub rows: Vec<usize>,
+    /// Distance between neighbouring rows (m).
+    pub row_spacing: f64,
 }
 
 /// Wrap an angle to (−π, π].
@@ -246,7 +407,35 @@ impl Formation {
             alpha,
             slot_of: (0..n).collect(),
             reach: (f64::INFINITY, f64::INFINITY),
+            rows: vec![n],
+            row_spacing: 0.0,
         }
+    }
+
+    /// The same formation in rows of `counts` slots (inner first; they must
+    /// sum to the slot count), `spacing` apart.
+    pub fn with_rows(mut self, counts: Vec<usize>, spacing: f64) -> Formation {
+        assert_eq!(counts.iter().sum::<usize>(), self.len(), "row counts");
+        self.rows = counts;
+        self.row_spacing = spacing;
+        self
+    }
+
+    /// Row of slot k and its place in the row.
+    pub fn row_of(&self, k: usize) -> (usize, usize) {
+        let mut i = k;
+        for (j, &m) in self.rows.iter().enumerate() {
+            if i < m {
+                return (j, i);
+            }
+            i -= m;
+        }
+        (self.rows.len().saturating_sub(1), i)
+    }
+
+    /// Radius of row j (m).
+    pub fn row_radius(&self, j: usize) -> f64 {
+        self.radius + j as f64 * self.row_spacing
     }
 
     /// Number of slots (= robots).
@@ -259,24 +448,32 @@ impl Formation {
         self.slot_of.is_empty()
     }
 
-    /// β = (2π − α)/n, the angle between neighbouring slots.
+    /// β = (2π − α)/n, the angle between neighbouring slots (of the inner row).
     pub fn beta(&self) -> f64 {
-        (std::f64::consts::TAU - self.alpha) / self.len().max(1) as f64
+        self.beta_of(0)
+    }
+
+    /// The angle between neighbouring slots of row j.
+    fn beta_of(&self, j: usize) -> f64 {
+        let m = self.rows.get(j).copied().unwrap_or(self.len());
+        (std::f64::consts::TAU - self.alpha) / m.max(1) as f64
     }
 
     /// Angle (world frame) of slot k: slots fill the circle outside the opening,
-    /// symmetric about the back of the formation (heading + π).
+    /// symmetric about the back of the formation (heading + π); each row alike.
     pub fn slot_angle(&self, k: usize) -> f64 {
-        let b = self.beta();
-        self.pose.theta + self.alpha / 2.0 + b / 2.0 + k as f64 * b
+        let (j, i) = self.row_of(k);
+        let b = self.beta_of(j);
+        self.pose.theta + self.alpha / 2.0 + b / 2.0 + i as f64 * b
     }
 
     /// World position of slot k.
     pub fn slot(&self, k: usize) -> (f64, f64) {
         let a = self.slot_angle(k);
+        let radius = self.row_radius(self.row_of(k).0);
         (
-            self.pose.x + self.radius * a.cos(),
-            self.pose.y + self.radius * a.sin(),
+            self.pose.x + radius * a.cos(),
+            self.pose.y + radius * a.sin(),
         )
     }
 
@@ -324,7 +521,21 @@ impl Formation {
             let (x, y) = robots[i];
             (y - self.pose.y).atan2(x - self.pose.x).sub_euclid(start)
         };
-        order.sort_by(|&a, &b| ang(a).total_cmp(&ang(b)).then(a.cmp(&b)));
+        // Several rows: the robots nearest the centre take the inner row, and
+        // so on outward; within a row, the angular order.
+        if self.rows.len() > 1 {
+            let dist = |i: usize| {
+                let (x, y) = robots[i];
+                (x - self.pose.x).hypot(y - self.pose.y)
+            };
+            order.sort_by(|&a, &b| dist(a).total_cmp(&dist(b)).then(a.cmp(&b)));
+        }
+        let mut first = 0;
+        for &m in &self.rows {
+            let row = &mut order[first..(first + m).min(n)];
+            row.sort_by(|&a, &b| ang(a).total_cmp(&ang(b)).then(a.cmp(&b)));
+            first += m;
+        }
         let mut candidate = vec![0; n];
         for (k, &i) in order.iter().enumerate() {
             candidate[i] = k;
@@ -366,6 +577,8 @@ impl Targets {
                     g.alpha = f.alpha;
                     g.slot_of.clone_from(&f.slot_of);
                     g.reach = f.reach;
+                    g.rows.clone_from(&f.rows);
+                    g.row_spacing = f.row_spacing;
                 }
                 None => self.from = Some(f.clone()),
             }
@@ -387,6 +600,8 @@ impl Formation {
             && eq(self.reach.0, o.reach.0)
             && eq(self.reach.1, o.reach.1)
             && self.slot_of == o.slot_of
+            && self.rows == o.rows
+            && eq(self.row_spacing, o.row_spacing)
     }
 
     /// Mean distance of the robots from their slots (m).

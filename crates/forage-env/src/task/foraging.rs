@@ -16,7 +16,7 @@ use crate::learn::{Env, Step};
 use crate::observation::ObsTerm;
 use crate::scenario::{Done, Scenario};
 use crate::sim::{BoxId, Pose, World, WorldConfig};
-use crate::swarm::{range_bearing, wrap_angle, Controller, Formation, Swarm, SwarmConfig};
+use crate::swarm::{range_bearing, wrap_angle, Controller, Swarm, SwarmConfig};
 
 mod config;
 mod observation;
@@ -237,7 +237,7 @@ impl Foraging {
             .map(|_| prepared.add_box(Pose::new(0.0, 0.0, 0.0), world.boxes.size, world.boxes.mass))
             .collect();
         let f = &swarm.formation;
-        let formation = Formation::new(Pose::new(0.0, 0.0, 0.0), f.radius, f.alpha, swarm.robots);
+        let formation = f.start(Pose::new(0.0, 0.0, 0.0), swarm.robots);
         let beams = world.lidar.angles_deg.len();
         let swarm_live = Swarm::new(
             robots,
@@ -336,14 +336,12 @@ impl Foraging {
         let goal = self.goal();
         let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
         let f = &self.swarm_cfg.formation;
-        self.swarm.formation = Formation::new(
+        self.swarm.formation = f.start(
             Pose {
                 x: goal.0,
                 y: goal.1,
                 theta: heading,
             },
-            f.radius,
-            f.alpha,
             self.swarm.robots.len(),
         );
         // A robot's centre stays a radius (and 2 cm of play) inside the walls.

@@ -240,3 +240,94 @@ fn cached_targets_follow_every_change_of_the_formation() {
         }
     }
 }
+
+#[test]
+fn row_counts_share_the_slots_by_row_length() {
+    for n in 1..=120 {
+        for rows in 1..=MAX_ROWS {
+            let c = row_counts(n, rows, 0.5, 0.25);
+            assert_eq!(c.iter().sum::<usize>(), n, "n = {n}, rows = {rows}");
+            assert_eq!(c.len(), rows.min(n));
+            assert!(c.iter().all(|&m| m >= 1));
+            // Longer rows never hold fewer slots (the shares grow outward).
+            if n >= 4 * rows {
+                assert!(c.windows(2).all(|w| w[0] <= w[1] + 1), "{n} {rows}: {c:?}");
+            }
+        }
+    }
+    assert_eq!(row_counts(20, 2, 0.5, 0.25), vec![8, 12]);
+}
+
+#[test]
+fn a_fitted_u_of_several_rows_keeps_every_gap_and_is_smaller_than_one_row() {
+    let r = 0.1;
+    for (n, s) in [(20, 0.2), (20, 0.5), (50, 0.8), (100, 1.15)] {
+        let one = FormationConfig::default().fitted(n, r, s);
+        let auto = FormationConfig {
+            rows: 0,
+            ..FormationConfig::default()
+        }
+        .fitted(n, r, s);
+        auto.validate().unwrap();
+        assert!(auto.rows >= 2, "n = {n}: {} rows", auto.rows);
+        assert!(
+            auto.outer_radius(auto.radius_min) < one.radius_min,
+            "n = {n}"
+        );
+        // No two slots closer than two radii and the gap, in any row or across
+        // rows, at every radius the policy can choose.
+        for radius in [auto.radius_min, auto.radius, auto.radius_max] {
+            let f = FormationConfig {
+                radius,
+                ..auto.clone()
+            }
+            .start(Pose::new(0.0, 0.0, 0.3), n);
+            assert_eq!(f.rows, auto.row_counts(n));
+            let slots = f.slots();
+            for i in 0..n {
+                for j in i + 1..n {
+                    let d = (slots[i].0 - slots[j].0).hypot(slots[i].1 - slots[j].1);
+                    assert!(d >= 2.0 * r + NEIGHBOUR_GAP - 1e-6, "n = {n}: {i}–{j} {d}");
+                }
+                // Each slot on its row's circle.
+                let (row, _) = f.row_of(i);
+                let d = slots[i].0.hypot(slots[i].1);
+                assert!((d - f.row_radius(row)).abs() < 1e-9);
+            }
+        }
+        // The inner row's mouth spans the box.
+        let (_, mouth) = u_gaps(auto.alpha, auto.radius_min, auto.row_counts(n)[0], r);
+        assert!(
+            mouth <= s + MOUTH_TOLERANCE && mouth > 0.0,
+            "n = {n}: mouth {mouth}"
+        );
+    }
+    // The paper's U is one row, unchanged, even when rows are fitted.
+    let paper = FormationConfig {
+        rows: 0,
+        ..FormationConfig::default()
+    };
+    let fitted = paper.fitted(3, r, 0.2);
+    assert_eq!(fitted.rows, 1);
+    assert_eq!(fitted.radius_min, FormationConfig::default().radius_min);
+}
+
+#[test]
+fn reassignment_in_rows_puts_the_nearest_robots_in_the_inner_row() {
+    let cfg = FormationConfig {
+        rows: 3,
+        ..FormationConfig::default()
+    }
+    .fitted(30, 0.1, 0.5);
+    let mut f = cfg.start(Pose::new(0.0, 0.0, 0.0), 30);
+    // Robots on the slots in reverse order: every robot sits on another slot.
+    let robots: Vec<(f64, f64)> = (0..30).rev().map(|k| f.slot(k)).collect();
+    f.reassign(&robots);
+    for (i, &(x, y)) in robots.iter().enumerate() {
+        let (sx, sy) = f.slot(f.slot_of[i]);
+        assert!(
+            (sx - x).hypot(sy - y) < 1e-9,
+            "robot {i} not on its own slot"
+        );
+    }
+}

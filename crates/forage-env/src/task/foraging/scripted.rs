@@ -92,18 +92,22 @@ fn steer_to(p: (f64, f64)) -> (f64, f64) {
 }
 
 /// The U's shape as the baseline needs it, in the formation frame (x along the
-/// heading), for radius `c`.
+/// heading), for radius `c`: its inner row, which holds the box, and how much
+/// deeper the rows behind it reach.
 struct UShape {
-    /// Slot directions (cos, sin) relative to the heading.
+    /// Inner-row slot directions (cos, sin) relative to the heading.
     dirs: Vec<(f64, f64)>,
     /// Angle of the edge slots from the heading (half the mouth's angle).
     edge: f64,
+    /// How far the outer row stands outside the inner one (m; 0 for one row).
+    depth: f64,
 }
 
 impl UShape {
     fn of(env: &Foraging) -> UShape {
         let f = &env.swarm.formation;
-        let dirs: Vec<_> = (0..f.len())
+        let inner = f.rows.first().copied().unwrap_or(f.len());
+        let dirs: Vec<_> = (0..inner)
             .map(|k| {
                 let a = f.slot_angle(k) - f.pose.theta;
                 (a.cos(), a.sin())
@@ -113,7 +117,8 @@ impl UShape {
             .iter()
             .map(|d| d.1.atan2(d.0).abs())
             .fold(std::f64::consts::PI, f64::min);
-        UShape { dirs, edge }
+        let depth = f.rows.len().saturating_sub(1) as f64 * f.row_spacing;
+        UShape { dirs, edge, depth }
     }
 
     /// Radius at which the mouth (the gap between the edge robots) is `width`.
@@ -169,7 +174,7 @@ impl Driver for ScriptedDriver {
         let c_open = if encloses {
             shape
                 .radius_for_mouth(s * std::f64::consts::SQRT_2 + MOUTH_CLEARANCE, r)
-                .min(wall - r - 0.05)
+                .min(wall - r - 0.05 - shape.depth)
                 .clamp(closed, fc.radius_max)
         } else {
             closed
@@ -184,11 +189,11 @@ impl Driver for ScriptedDriver {
         // How far the open U reaches behind its centre, and the room it needs
         // behind the box to stand clear of it (box diagonal + 0.1 m ahead of the
         // U's front) without a robot at a wall.
-        let back = shape.dirs.iter().map(|d| -c_open * d.0).fold(0.0, f64::max);
+        let back = shape.dirs.iter().map(|d| -c_open * d.0).fold(0.0, f64::max) + shape.depth;
         let front_open = (c_open * shape.edge.cos()).max(shape.hold(c_open, r, s));
         let stand = front_open + s * std::f64::consts::FRAC_1_SQRT_2 + 0.1;
         // The closest orbit on which no robot of the open U touches the box.
-        let clear = s * std::f64::consts::FRAC_1_SQRT_2 + r + c_open + 0.05;
+        let clear = s * std::f64::consts::FRAC_1_SQRT_2 + r + c_open + shape.depth + 0.05;
         let needed = clear.max(stand) + back + r + 0.1;
         // Push toward the goal where the U fits behind the box; otherwise the
         // direction nearest to it that has the room (the box near a wall is

@@ -18,6 +18,21 @@ pub(super) struct Point {
     pub feature: u32,
 }
 
+impl Point {
+    /// The point `d` along the normal `(nx, ny)` from `(x, y)`: the contacts whose
+    /// point is offset from a centre or a corner along the normal alone.
+    fn along((x, y): (f64, f64), (nx, ny): (f64, f64), d: f64, sep: f64, feature: u32) -> Point {
+        Point {
+            nx,
+            ny,
+            px: x + d * nx,
+            py: y + d * ny,
+            sep,
+            feature,
+        }
+    }
+}
+
 /// Up to four points of one pair (a square on a wall corner has two).
 #[derive(Default)]
 pub(super) struct Manifold {
@@ -61,14 +76,7 @@ pub(super) fn body_wall(a: &Body, w: &Walls, k: usize, margin: f64, m: &mut Mani
             if sep < margin {
                 // Midway between the disc's surface and the wall face.
                 let d = r + 0.5 * sep;
-                m.push(Point {
-                    nx,
-                    ny,
-                    px: a.x + d * nx,
-                    py: a.y + d * ny,
-                    sep,
-                    feature: 0,
-                });
+                m.push(Point::along((a.x, a.y), (nx, ny), d, sep, 0));
             }
         }
         Shape::Square(h) => {
@@ -78,14 +86,7 @@ pub(super) fn body_wall(a: &Body, w: &Walls, k: usize, margin: f64, m: &mut Mani
             for (i, (cx, cy)) in corners(a, h).into_iter().enumerate() {
                 let sep = off - (cx * nx + cy * ny);
                 if sep < margin {
-                    m.push(Point {
-                        nx,
-                        ny,
-                        px: cx + 0.5 * sep * nx,
-                        py: cy + 0.5 * sep * ny,
-                        sep,
-                        feature: i as u32,
-                    });
+                    m.push(Point::along((cx, cy), (nx, ny), 0.5 * sep, sep, i as u32));
                 }
             }
         }
@@ -133,14 +134,7 @@ fn disc_disc(a: &Body, ra: f64, b: &Body, rb: f64, margin: f64, m: &mut Manifold
         (1.0, 0.0)
     };
     let k = ra + 0.5 * sep;
-    m.push(Point {
-        nx,
-        ny,
-        px: a.x + k * nx,
-        py: a.y + k * ny,
-        sep,
-        feature: 0,
-    });
+    m.push(Point::along((a.x, a.y), (nx, ny), k, sep, 0));
 }
 
 /// Square `a` (half side `h`) against disc `b` (radius `r`): normal from the square.

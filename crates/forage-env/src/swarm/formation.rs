@@ -418,21 +418,11 @@ impl Formation {
     /// the advance is slowed in proportion to how far the robots lag behind their
     /// slots and stops at the leash; beyond the leash the formation is pulled back
     /// toward the robots. The centre stays `margin` inside the arena half-extents.
-    pub fn advance(
-        &mut self,
-        rates: [f64; 3],
-        dt: f64,
-        cfg: &FormationConfig,
-        robots: &[(f64, f64)],
-        half_extent: (f64, f64),
-    ) {
-        self.advance_with(rates, dt, cfg, robots, half_extent, &mut Targets::new());
-    }
-
-    /// [`Formation::advance`] reading the robots' targets through `targets`:
-    /// the same result, with the slots' positions computed once per state of
-    /// the formation (a caller that keeps `targets` from one call to the next
-    /// also skips the first).
+    ///
+    /// The robots' targets are read through `targets`, which computes the slots'
+    /// positions once per state of the formation: a caller that keeps `targets`
+    /// from one call to the next also skips the first, and a fresh
+    /// `Targets::new()` gives the same result.
     pub fn advance_with(
         &mut self,
         rates: [f64; 3],

@@ -52,17 +52,38 @@ fn advance_clips_rates_and_respects_the_leash() {
     let mut f = Formation::new(pose(0.0, 0.0, 0.0), 0.35, cfg.alpha, 3);
     let on_slots = f.slots();
     // Robots on their slots: a huge forward rate is clipped to max_speed.
-    f.advance([10.0, 0.0, 0.0], 1.0, &cfg, &on_slots, (2.5, 2.5));
+    f.advance_with(
+        [10.0, 0.0, 0.0],
+        1.0,
+        &cfg,
+        &on_slots,
+        (2.5, 2.5),
+        &mut Targets::new(),
+    );
     assert!((f.pose.x - cfg.max_speed).abs() < 1e-12, "{}", f.pose.x);
     // Robots left far behind: the formation does not advance further, and is
     // pulled back to within the leash.
     let behind = vec![(-2.0, 0.3), (-2.2, 0.0), (-2.0, -0.3)];
     let before = f.pose.x;
-    f.advance([10.0, 0.0, 0.0], 1.0, &cfg, &behind, (2.5, 2.5));
+    f.advance_with(
+        [10.0, 0.0, 0.0],
+        1.0,
+        &cfg,
+        &behind,
+        (2.5, 2.5),
+        &mut Targets::new(),
+    );
     assert!(f.pose.x < before);
     assert!(f.lag(&behind) <= cfg.leash + 0.02, "{}", f.lag(&behind));
     // Radius stays within limits.
-    f.advance([0.0, 0.0, -100.0], 10.0, &cfg, &behind, (2.5, 2.5));
+    f.advance_with(
+        [0.0, 0.0, -100.0],
+        10.0,
+        &cfg,
+        &behind,
+        (2.5, 2.5),
+        &mut Targets::new(),
+    );
     assert_eq!(f.radius, cfg.radius_min);
 }
 
@@ -140,7 +161,14 @@ fn a_slot_past_the_wall_is_chased_at_the_wall_and_does_not_freeze_the_formation(
     let robots: Vec<_> = (0..3).map(|i| f.target_of(i)).collect();
     assert!(f.lag(&robots) < 1e-12);
     let x0 = f.pose.x;
-    f.advance([-cfg.max_speed, 0.0, 0.0], 1.0, &cfg, &robots, (2.5, 2.5));
+    f.advance_with(
+        [-cfg.max_speed, 0.0, 0.0],
+        1.0,
+        &cfg,
+        &robots,
+        (2.5, 2.5),
+        &mut Targets::new(),
+    );
     assert!((x0 - f.pose.x + cfg.max_speed).abs() < 1e-9, "{}", f.pose.x);
 }
 
@@ -225,7 +253,7 @@ fn cached_targets_follow_every_change_of_the_formation() {
     check(&mut t, &f);
     f.slot_of = vec![0, 1];
     check(&mut t, &f);
-    // advance_with with a kept cache is advance.
+    // advance_with with a kept cache is advance_with with a fresh one.
     let cfg = FormationConfig::default();
     let robots = [(0.9, 0.1), (1.4, -0.3), (0.2, 0.5), (3.0, 3.0)];
     for n in [3, 4] {
@@ -234,7 +262,8 @@ fn cached_targets_follow_every_change_of_the_formation() {
         for step in 0..50 {
             let rates = [0.15, 0.6 * (step as f64 * 0.3).sin(), -0.05];
             let c = b.get_or_insert_with(|| a.clone());
-            a.advance(rates, 1.0 / 15.0, &cfg, &robots[..n], (1.0, 1.0));
+            let fresh = &mut Targets::new();
+            a.advance_with(rates, 1.0 / 15.0, &cfg, &robots[..n], (1.0, 1.0), fresh);
             c.advance_with(rates, 1.0 / 15.0, &cfg, &robots[..n], (1.0, 1.0), &mut t);
             assert!(a.same_bits(c), "n {n} step {step}: {a:?} vs {c:?}");
         }

@@ -252,6 +252,15 @@ pub fn parse(text: &str) -> Result<Engine, FllError> {
     reader.finish()
 }
 
+/// A `key: value` line inside a section, and where it stands (for its errors):
+/// what every section's property handler reads.
+#[derive(Clone, Copy)]
+struct Property<'a> {
+    src: Src<'a>,
+    key: &'a str,
+    value: &'a str,
+}
+
 /// What has been read so far, and what can only be checked once the file has ended.
 struct Reader<'a> {
     e: Engine,
@@ -303,12 +312,15 @@ impl<'a> Reader<'a> {
                 self.rule_block_header(value);
                 Ok(())
             }
-            _ => match self.section {
-                Section::None | Section::Engine => engine_property(&mut self.e, src, key, value),
-                Section::Input(ix) => input_property(&mut self.e.inputs[ix], src, key, value),
-                Section::Output(ix) => self.output_property(ix, src, key, value),
-                Section::Block(ix) => self.rule_block_property(ix, src, key, value),
-            },
+            _ => {
+                let p = Property { src, key, value };
+                match self.section {
+                    Section::None | Section::Engine => engine_property(&mut self.e, p),
+                    Section::Input(ix) => input_property(&mut self.e.inputs[ix], p),
+                    Section::Output(ix) => self.output_property(ix, p),
+                    Section::Block(ix) => self.rule_block_property(ix, p),
+                }
+            }
         }
     }
 
@@ -362,13 +374,8 @@ impl<'a> Reader<'a> {
     }
 
     /// A property of output `ix`; remembers what [`Reader::finish`] checks later.
-    fn output_property(
-        &mut self,
-        ix: usize,
-        src: Src<'a>,
-        key: &str,
-        value: &'a str,
-    ) -> Result<(), FllError> {
+    fn output_property(&mut self, ix: usize, p: Property<'a>) -> Result<(), FllError> {
+        let Property { src, key, value } = p;
         let var = &mut self.e.outputs[ix];
         match key {
             "aggregation" | "accumulation" => var.aggregation = parse_snorm(src, value)?,
@@ -399,13 +406,8 @@ impl<'a> Reader<'a> {
     }
 
     /// A property of rule block `ix`; rules are kept as text until every variable is known.
-    fn rule_block_property(
-        &mut self,
-        ix: usize,
-        src: Src<'a>,
-        key: &str,
-        value: &'a str,
-    ) -> Result<(), FllError> {
+    fn rule_block_property(&mut self, ix: usize, p: Property<'a>) -> Result<(), FllError> {
+        let Property { src, key, value } = p;
         let b = &mut self.e.blocks[ix];
         match key {
             "description" => b.description = value.to_string(),
@@ -491,7 +493,8 @@ impl<'a> Reader<'a> {
 }
 
 /// A property in the `Engine:` section (or before any section).
-fn engine_property(e: &mut Engine, src: Src, key: &str, value: &str) -> Result<(), FllError> {
+fn engine_property(e: &mut Engine, p: Property) -> Result<(), FllError> {
+    let Property { src, key, value } = p;
     match key {
         "description" => e.description = value.to_string(),
         _ => {
@@ -507,12 +510,8 @@ fn engine_property(e: &mut Engine, src: Src, key: &str, value: &str) -> Result<(
 }
 
 /// A property of an `InputVariable:` section.
-fn input_property(
-    var: &mut InputVariable,
-    src: Src,
-    key: &str,
-    value: &str,
-) -> Result<(), FllError> {
+fn input_property(var: &mut InputVariable, p: Property) -> Result<(), FllError> {
+    let Property { src, key, value } = p;
     if variable_property(&mut var.var, src, key, value, false)? {
         return Ok(());
     }

@@ -1,4 +1,6 @@
-use super::loss::{gaussian_logp, loss_and_grad, par_loss_and_grad, Minibatch, GRAD_CHUNK};
+use super::loss::{
+    gaussian_logp, loss_and_grad, par_loss_and_grad, LossParts, Minibatch, GRAD_CHUNK,
+};
 use super::*;
 use crate::rollout::run_episode;
 use crate::test_util::in_pool;
@@ -106,6 +108,28 @@ fn random_batch<'a>(obs: &'a [f64], rng: &mut ChaCha8Rng, logp_spread: f64) -> M
     }
 }
 
+/// `loss_and_grad` on fresh workspaces: the minibatch's loss in one piece, its
+/// gradient in `grad` (what `par_loss_and_grad` splits into chunks).
+fn whole_loss_and_grad(
+    actor: &Mlp,
+    log_std: &[f64],
+    critic: &Mlp,
+    batch: &Minibatch,
+    cfg: &PpoConfig,
+    grad: &mut [f64],
+) -> LossParts {
+    let mut ws = (BatchWorkspace::new(), BatchWorkspace::new());
+    loss_and_grad(
+        actor,
+        log_std,
+        critic,
+        (&mut ws.0, &mut ws.1),
+        batch,
+        cfg,
+        grad,
+    )
+}
+
 #[test]
 fn whole_loss_gradient_matches_finite_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(8);
@@ -125,22 +149,12 @@ fn whole_loss_gradient_matches_finite_differences() {
         ..Default::default()
     };
     let (na, nc) = (actor.n_params(), critic.n_params());
-    let mut ws = (BatchWorkspace::new(), BatchWorkspace::new());
     let mut grad = vec![0.0; na + 2 + nc];
     let loss_at = |a: &Mlp, l: &[f64], c: &Mlp| {
-        let mut ws = (BatchWorkspace::new(), BatchWorkspace::new());
         let mut g = vec![0.0; na + 2 + nc];
-        loss_and_grad(a, l, c, (&mut ws.0, &mut ws.1), &batch, &cfg, &mut g).total
+        whole_loss_and_grad(a, l, c, &batch, &cfg, &mut g).total
     };
-    loss_and_grad(
-        &actor,
-        &log_std,
-        &critic,
-        (&mut ws.0, &mut ws.1),
-        &batch,
-        &cfg,
-        &mut grad,
-    );
+    whole_loss_and_grad(&actor, &log_std, &critic, &batch, &cfg, &mut grad);
     assert!(grad.iter().any(|g| g.abs() > 1e-3));
     let h = 1e-6;
     for j in 0..na + 2 + nc {
@@ -182,16 +196,7 @@ fn chunked_parallel_gradient_equals_the_whole_minibatch_gradient() {
     };
     let n = actor.n_params() + 2 + critic.n_params();
     let (mut g1, mut g2) = (vec![0.0; n], vec![7.0; n]);
-    let mut ws = (BatchWorkspace::new(), BatchWorkspace::new());
-    let whole = loss_and_grad(
-        &actor,
-        &log_std,
-        &critic,
-        (&mut ws.0, &mut ws.1),
-        &batch,
-        &cfg,
-        &mut g1,
-    );
+    let whole = whole_loss_and_grad(&actor, &log_std, &critic, &batch, &cfg, &mut g1);
     let par = par_loss_and_grad(&actor, &log_std, &critic, &batch, &cfg, &mut g2);
     assert!((whole.total - par.total).abs() < 1e-12 * (1.0 + whole.total.abs()));
     assert_eq!(whole.clipped, par.clipped);

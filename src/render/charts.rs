@@ -338,19 +338,41 @@ fn draw_mesh<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
+    let grid = Grid {
+        light: RGBColor(235, 235, 235),
+        ticks: Some(fmt_tick),
+    };
+    draw_grid(chart, (x_desc, y_desc), fs, grid).map_err(pe)
+}
+
+/// How a chart's grid differs between the line charts and the membership plots.
+pub(super) struct Grid {
+    /// The minor lines' colour.
+    pub light: RGBColor,
+    /// The tick labels' format; None keeps plotters' own.
+    pub ticks: Option<fn(f64) -> String>,
+}
+
+/// The grid, ticks and axis names of every chart forage plots (one style, so the
+/// pictures match); the caller names the error.
+pub(super) fn draw_grid<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    (x_desc, y_desc): (&str, &str),
+    fs: f64,
+    grid: Grid,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let format = grid.ticks.map(|t| move |v: &f64| t(*v));
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(x_desc)
         .y_desc(y_desc)
         .label_style(("sans-serif", fs * 0.8))
         .axis_desc_style(("sans-serif", fs * 0.9))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .x_label_formatter(&|v| fmt_tick(*v))
-        .y_label_formatter(&|v| fmt_tick(*v))
-        .draw()
-        .map_err(pe)?;
-    Ok(())
+        .light_line_style(grid.light)
+        .bold_line_style(RGBColor(215, 215, 215));
+    if let Some(f) = &format {
+        mesh.x_label_formatter(f).y_label_formatter(f);
+    }
+    mesh.draw()
 }
 
 /// Vertical dashed markers with their labels, on a chart spanning

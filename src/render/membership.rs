@@ -1,7 +1,7 @@
 //! Membership-function plots of a fuzzy engine (the paper's Figure 1): one picture per
 //! input variable with every term drawn over the range and labelled, and one stem picture
 //! per output variable with its Constant consequents.
-use super::charts::PALETTE;
+use super::charts::{draw_grid, Grid, PALETTE};
 use super::io::{check_size, PngImage, RgbImage};
 use anyhow::{anyhow, bail, Result};
 use forage_fuzzy::{Engine, TermKind};
@@ -21,6 +21,29 @@ fn colour(i: usize) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
 }
 
+/// A membership plot's area.
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// `text` in `col`, centred above `at`: a term's name over its plateau, a Constant's
+/// value over its stem.
+fn label(chart: &mut Chart, text: String, at: (f64, f64), size: f64, col: RGBColor) -> Result<()> {
+    chart
+        .draw_series(std::iter::once(Text::new(
+            text,
+            at,
+            ("sans-serif", size)
+                .into_font()
+                .color(&col)
+                .pos(Pos::new(HPos::Center, VPos::Bottom)),
+        )))
+        .map_err(pe)?;
+    Ok(())
+}
+
 /// The plot area both kinds of picture share: caption, margins and a light grid with the
 /// variable's axis label, over `x` × `y`.
 fn axes<'a, 'b>(
@@ -31,13 +54,7 @@ fn axes<'a, 'b>(
     x_desc: String,
     y_desc: &str,
     fs: f64,
-) -> Result<
-    ChartContext<
-        'a,
-        BitMapBackend<'b>,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-> {
+) -> Result<Chart<'a, 'b>> {
     let mut chart = ChartBuilder::on(root)
         .caption(caption, ("sans-serif", fs))
         .margin(fs * 0.8)
@@ -45,16 +62,11 @@ fn axes<'a, 'b>(
         .y_label_area_size(fs * 3.2)
         .build_cartesian_2d(x, y)
         .map_err(pe)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .label_style(("sans-serif", fs * 0.8))
-        .axis_desc_style(("sans-serif", fs * 0.9))
-        .light_line_style(RGBColor(238, 238, 238))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .draw()
-        .map_err(pe)?;
+    let grid = Grid {
+        light: RGBColor(238, 238, 238),
+        ticks: None,
+    };
+    draw_grid(&mut chart, (&x_desc, y_desc), fs, grid).map_err(pe)?;
     Ok(chart)
 }
 
@@ -175,16 +187,7 @@ pub fn render_input(engine: &Engine, i: usize, width: u32, height: u32) -> Resul
             };
             last_label = Some((lx, level));
             let ly = peak + top * (0.02 + 0.07 * level as f64);
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    t.name().to_string(),
-                    (lx, ly),
-                    ("sans-serif", fs * 0.9)
-                        .into_font()
-                        .color(&col)
-                        .pos(Pos::new(HPos::Center, VPos::Bottom)),
-                )))
-                .map_err(pe)?;
+            label(&mut chart, t.name().to_string(), (lx, ly), fs * 0.9, col)?;
         }
         root.present().map_err(pe)?;
     }
@@ -261,16 +264,8 @@ pub fn render_output(engine: &Engine, o: usize, width: u32, height: u32) -> Resu
                 _ => 0,
             };
             prev = Some((*c, level));
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!("{name} = {c}"),
-                    (*c, 1.05 + 0.11 * level as f64),
-                    ("sans-serif", fs * 0.85)
-                        .into_font()
-                        .color(&col)
-                        .pos(Pos::new(HPos::Center, VPos::Bottom)),
-                )))
-                .map_err(pe)?;
+            let at = (*c, 1.05 + 0.11 * level as f64);
+            label(&mut chart, format!("{name} = {c}"), at, fs * 0.85, col)?;
         }
         root.present().map_err(pe)?;
     }

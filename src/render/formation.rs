@@ -5,6 +5,7 @@
 //! [`u_slots`] gives the symmetric layout for a diagram when no swarm is at hand.
 use super::io::{check_size, PngImage, RgbImage};
 use anyhow::{anyhow, bail, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::f64::consts::{PI, TAU};
@@ -59,6 +60,10 @@ fn arc(c: Point, r: f64, a0: f64, a1: f64) -> Vec<Point> {
         })
         .collect()
 }
+
+/// The diagram's plot area.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Draw the diagram into an RGB image.
 pub fn render_formation(d: &FormationDiagram) -> Result<RgbImage> {
@@ -169,6 +174,36 @@ pub fn render_formation(d: &FormationDiagram) -> Result<RgbImage> {
             )))
             .map_err(pe)?;
 
+        // α and β are marked alike: an arc about the centre and the symbol beside it,
+        // at radii given as fractions of C.
+        let mark = |chart: &mut Chart,
+                    (arc_r, a0, a1): (f64, f64, f64),
+                    symbol: &str,
+                    (label_r, at): (f64, f64),
+                    colour: RGBColor|
+         -> Result<()> {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    arc(c, arc_r * d.radius, a0, a1),
+                    colour.stroke_width(2),
+                )))
+                .map_err(pe)?;
+            chart
+                .draw_series(std::iter::once(text(
+                    symbol,
+                    (
+                        c.0 + label_r * d.radius * at.cos(),
+                        c.1 + label_r * d.radius * at.sin(),
+                    ),
+                    HPos::Center,
+                    VPos::Center,
+                    fs * 1.2,
+                    colour,
+                )))
+                .map_err(pe)?;
+            Ok(())
+        };
+
         // The opening α: two radial lines and an arc, centred on the heading.
         let blue = RGBColor(31, 100, 220);
         let (a0, a1) = (d.theta - d.alpha / 2.0, d.theta + d.alpha / 2.0);
@@ -181,27 +216,9 @@ pub fn render_formation(d: &FormationDiagram) -> Result<RgbImage> {
                 .map_err(pe)?;
         }
         if d.alpha > 0.0 {
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    arc(c, 0.3 * d.radius, a0, a1),
-                    blue.stroke_width(2),
-                )))
-                .map_err(pe)?;
             // Off the heading arrow, inside the wedge.
             let la = d.theta + 0.33 * d.alpha;
-            chart
-                .draw_series(std::iter::once(text(
-                    "α",
-                    (
-                        c.0 + 0.4 * d.radius * la.cos(),
-                        c.1 + 0.4 * d.radius * la.sin(),
-                    ),
-                    HPos::Center,
-                    VPos::Center,
-                    fs * 1.2,
-                    blue,
-                )))
-                .map_err(pe)?;
+            mark(&mut chart, (0.3, a0, a1), "α", (0.4, la), blue)?;
         }
 
         // β between the first two robots, measured at the centre.
@@ -225,26 +242,8 @@ pub fn render_formation(d: &FormationDiagram) -> Result<RgbImage> {
                     )))
                     .map_err(pe)?;
             }
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    arc(c, 0.55 * d.radius, b0, b1),
-                    green.stroke_width(2),
-                )))
-                .map_err(pe)?;
             let lb = 0.5 * (b0 + b1);
-            chart
-                .draw_series(std::iter::once(text(
-                    "β",
-                    (
-                        c.0 + 0.68 * d.radius * lb.cos(),
-                        c.1 + 0.68 * d.radius * lb.sin(),
-                    ),
-                    HPos::Center,
-                    VPos::Center,
-                    fs * 1.2,
-                    green,
-                )))
-                .map_err(pe)?;
+            mark(&mut chart, (0.55, b0, b1), "β", (0.68, lb), green)?;
         }
 
         // The radius C, to the robot farthest from slot 0 (so it does not overlap β).

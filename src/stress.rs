@@ -116,6 +116,32 @@ struct State {
     square: bool,
 }
 
+impl State {
+    /// `body` at pose `p` with velocity `(vx, vy, omega)`; a box is the square one.
+    fn new(
+        body: Body,
+        p: Pose,
+        (vx, vy, omega): (f64, f64, f64),
+        mass: f64,
+        inertia: f64,
+        half: f64,
+    ) -> State {
+        State {
+            body,
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            vx,
+            vy,
+            omega,
+            mass,
+            inertia,
+            half,
+            square: matches!(body, Body::Box(_)),
+        }
+    }
+}
+
 /// Build the world: walls, `robots` robots and `boxes` boxes at random
 /// non-overlapping poses, seeded by `seed`.
 pub fn stress_world(cfg: &WorldConfig, o: &StressOptions) -> Result<World, String> {
@@ -238,42 +264,27 @@ fn check(
     states.clear();
     let r = cfg.robot.radius;
     for i in 0..world.n_robots() {
-        let (p, (vx, vy, omega)) = (
+        let m = cfg.robot.mass;
+        states.push(State::new(
+            Body::Robot(i),
             world.robot_pose(RobotId(i)),
             world.robot_velocity(RobotId(i)),
-        );
-        let m = cfg.robot.mass;
-        states.push(State {
-            body: Body::Robot(i),
-            x: p.x,
-            y: p.y,
-            theta: p.theta,
-            vx,
-            vy,
-            omega,
-            mass: m,
-            inertia: 0.5 * m * r * r,
-            half: r,
-            square: false,
-        });
+            m,
+            0.5 * m * r * r,
+            r,
+        ));
     }
     for i in 0..world.n_boxes() {
         let id = BoxId(i);
-        let (p, (vx, vy, omega)) = (world.box_pose(id), world.box_velocity(id));
         let (m, s) = (world.box_mass(id), world.box_size(id));
-        states.push(State {
-            body: Body::Box(i),
-            x: p.x,
-            y: p.y,
-            theta: p.theta,
-            vx,
-            vy,
-            omega,
-            mass: m,
-            inertia: m * s * s / 6.0,
-            half: s / 2.0,
-            square: true,
-        });
+        states.push(State::new(
+            Body::Box(i),
+            world.box_pose(id),
+            world.box_velocity(id),
+            m,
+            m * s * s / 6.0,
+            s / 2.0,
+        ));
     }
     let (hw, hh) = (cfg.arena.width / 2.0, cfg.arena.height / 2.0);
     let vmax = cfg.robot.max_wheel_speed;
@@ -285,6 +296,22 @@ fn check(
         if depth > rep.max_penetration.0 {
             rep.max_penetration = (depth, what());
         }
+    };
+    // A body deeper than the tolerance into a wall or another body fails the
+    // step; `into_at` names what it is in and where (written only then).
+    let too_deep = |depth: f64, body: Body, into_at: &dyn Fn() -> (String, String)| {
+        if depth > o.penetration_tolerance {
+            let (into, at) = into_at();
+            return Err(fail(
+                body,
+                format!(
+                    "{:.2} mm into {into} (tolerance {:.2} mm){at}",
+                    1e3 * depth,
+                    1e3 * o.penetration_tolerance
+                ),
+            ));
+        }
+        Ok(())
     };
     for st in states.iter() {
         let nums = [st.x, st.y, st.theta, st.vx, st.vy, st.omega];
@@ -315,18 +342,9 @@ fn check(
         };
         let into_wall = (st.x.abs() + ex - hw).max(st.y.abs() + ey - hh);
         deepest(into_wall, &|| format!("{} / wall", st.body), rep);
-        if into_wall > o.penetration_tolerance {
-            return Err(fail(
-                st.body,
-                format!(
-                    "{:.2} mm into a wall (tolerance {:.2} mm) at ({:.4}, {:.4}) m",
-                    1e3 * into_wall,
-                    1e3 * o.penetration_tolerance,
-                    st.x,
-                    st.y
-                ),
-            ));
-        }
+        too_deep(into_wall, st.body, &|| {
+            ("a wall".into(), format!(" at ({:.4}, {:.4}) m", st.x, st.y))
+        })?;
         let speed = st.vx.hypot(st.vy);
         rep.max_speed = rep.max_speed.max(speed);
         let energy = 0.5 * st.mass * speed * speed + 0.5 * st.inertia * st.omega * st.omega;
@@ -350,21 +368,10 @@ fn check(
         for b in &states[a_i + 1..] {
             let depth = overlap(a, b);
             deepest(depth, &|| format!("{} / {}", a.body, b.body), rep);
-            if depth > o.penetration_tolerance {
-                return Err(fail(
-                    a.body,
-                    format!(
-                        "{:.2} mm into {} (tolerance {:.2} mm): ({:.4}, {:.4}) and ({:.4}, {:.4}) m",
-                        1e3 * depth,
-                        b.body,
-                        1e3 * o.penetration_tolerance,
-                        a.x,
-                        a.y,
-                        b.x,
-                        b.y
-                    ),
-                ));
-            }
+            too_deep(depth, a.body, &|| {
+                let at = format!(": ({:.4}, {:.4}) and ({:.4}, {:.4}) m", a.x, a.y, b.x, b.y);
+                (b.body.to_string(), at)
+            })?;
         }
     }
     if touching {

@@ -27,7 +27,7 @@ use crate::render::io::{PngImage, RgbImage};
 use crate::render::training::Charts;
 use crate::task::foraging::Foraging;
 use crate::train::run::read_log;
-use crate::train::{train, TrainMeter, TrainOptions};
+use crate::train::{train, LogRow, Observer, TrainMeter, TrainOptions};
 use crate::train::{train_ppo, PpoTrainOptions};
 
 /// What to compare, and where (`forage compare`'s flags build it).
@@ -226,16 +226,9 @@ fn train_one(
     match (algo.algo.name, algo.batch) {
         (_, Some(b)) => {
             let opts = ppo_options(seed, b, a.budget);
-            let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
-            let pb = progress(meter.len(1), what);
-            train_ppo(
-                cfg,
-                &opts,
-                &dir,
-                resume,
-                &mut Charts(|_, row: &_, it| pb.set_position(meter.position(1, row, it))),
-            )?;
-            pb.finish_and_clear();
+            with_step_bar(opts.iterations, opts.max_sim_steps, what, |obs| {
+                train_ppo(cfg, &opts, &dir, resume, obs)
+            })?;
         }
         ("cmaes", None) => {
             let opts = cma_options(seed, a.budget, cfg.task.max_steps);
@@ -257,18 +250,28 @@ fn train_one(
             if crate::train::finished(&dir, &opts)? {
                 return Ok(());
             }
-            let mut meter = TrainMeter::new(opts.iterations, opts.max_sim_steps);
-            let pb = progress(meter.len(1), what);
-            train(
-                cfg,
-                &opts,
-                &dir,
-                resume,
-                &mut Charts(|_, row: &_, it| pb.set_position(meter.position(1, row, it))),
-            )?;
-            pb.finish_and_clear();
+            with_step_bar(opts.iterations, opts.max_sim_steps, what, |obs| {
+                train(cfg, &opts, &dir, resume, obs)
+            })?;
         }
     }
+    Ok(())
+}
+
+/// Run `train_run` with a progress bar that follows its [`TrainMeter`]: the PPO
+/// and the registry's strategies report their progress the same way.
+fn with_step_bar(
+    iterations: usize,
+    max_sim_steps: u64,
+    what: &str,
+    train_run: impl FnOnce(&mut dyn Observer) -> anyhow::Result<Vec<LogRow>>,
+) -> anyhow::Result<()> {
+    let mut meter = TrainMeter::new(iterations, max_sim_steps);
+    let pb = progress(meter.len(1), what);
+    train_run(&mut Charts(|_, row: &_, it| {
+        pb.set_position(meter.position(1, row, it))
+    }))?;
+    pb.finish_and_clear();
     Ok(())
 }
 

@@ -1,35 +1,28 @@
 //! CMA-ES training: resume continues exactly, results do not depend on threads,
 //! and the run folder holds what it promises.
 mod common;
-use common::strip_wall;
+use common::{strip_wall, tiny_options};
 use std::path::Path;
 
 use forage::config::Config;
 use forage::policy::PolicyFile;
 use forage::train::{train, LogRow, TrainOptions};
 
+/// Validation every other iteration (`tiny_options`), so the checkpoint holds
+/// rows without a validation (NaN in JSON is null) and resume must read them back.
 fn tiny() -> (Config, TrainOptions) {
-    let mut c = Config::default();
-    c.task.max_steps = 12;
+    let (c, o) = tiny_options(TrainOptions::default());
     let o = TrainOptions {
         iterations: 3,
         seed: 5,
         cma: forage::train::Covariance::Full,
         popsize: 4,
         sigma0: 0.1,
-        episodes: 2,
-        hidden: vec![5],
-        // Every other iteration, so the checkpoint holds rows without a
-        // validation (NaN in JSON is null) and resume must read them back.
-        validate_every: 2,
-        validate_episodes: 2,
-        finalists: 2,
-        final_episodes: 3,
         randomize: None,
         init: None,
         // Keep the optimiser state, which the test below counts.
         keep_checkpoints: true,
-        ..TrainOptions::default()
+        ..o
     };
     (c, o)
 }

@@ -3,7 +3,7 @@
 //! binary) resumes to the same policy, whatever the thread count, with each
 //! variance-control option.
 mod common;
-use common::strip_wall;
+use common::{strip_wall, tiny_options};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
@@ -12,21 +12,14 @@ use forage::policy::PolicyFile;
 use forage::train::{algorithm, train, Covariance, LogRow, TrainOptions};
 
 fn tiny(algo: &str) -> (Config, TrainOptions) {
-    let mut c = Config::default();
-    c.task.max_steps = 12;
+    let (c, o) = tiny_options(TrainOptions::defaults(algorithm(algo)));
     let o = TrainOptions {
         iterations: 4,
         seed: 5,
         popsize: 6,
         sigma0: 0.1,
-        episodes: 2,
-        hidden: vec![5],
-        validate_every: 2,
-        validate_episodes: 2,
-        finalists: 2,
-        final_episodes: 3,
         keep_checkpoints: true,
-        ..TrainOptions::defaults(algorithm(algo))
+        ..o
     };
     (c, o)
 }

@@ -3,7 +3,7 @@
 //! splitting, gathering and rank-0-only writing are tested without MPI.
 //! (`scripts/mpi-test.sh` runs the same under `mpirun` with `--features mpi`.)
 mod common;
-use common::strip_wall;
+use common::{strip_wall, tiny_options};
 use std::path::Path;
 
 use forage::config::Config;
@@ -12,20 +12,14 @@ use forage::train::team::{LocalTeam, Team};
 use forage::train::{train, train_on, TrainOptions};
 
 fn tiny() -> (Config, TrainOptions) {
-    let mut c = Config::default();
-    c.task.max_steps = 12;
+    let (c, o) = tiny_options(TrainOptions::default());
     let o = TrainOptions {
         iterations: 4,
         seed: 11,
         // 5 candidates × 2 episodes = 10 jobs: 2 and 3 ranks get unequal shares.
         popsize: 5,
-        episodes: 2,
-        hidden: vec![5],
-        validate_every: 2,
         validate_episodes: 3,
-        finalists: 2,
-        final_episodes: 3,
-        ..TrainOptions::default()
+        ..o
     };
     (c, o)
 }

@@ -141,23 +141,19 @@ fn the_viewer_draws_robots_and_box_where_the_trace_says() {
         .collect();
     for (k, img) in &shots {
         let world = &t.worlds[*k];
-        for (i, r) in world.robots.iter().enumerate() {
-            let p = pixel(img, w, h, r.x, r.y);
+        // Each robot and box is drawn in its colour where the trace has it.
+        let drawn = |what: String, (x, y): (f64, f64), want: [u8; 3]| {
+            let p = pixel(img, w, h, x, y);
             assert!(
-                near(p, ROBOT),
-                "step {k}: robot {i} at ({:.2}, {:.2}) drawn {p:?}, expected {ROBOT:?}",
-                r.x,
-                r.y
+                near(p, want),
+                "step {k}: {what} at ({x:.2}, {y:.2}) drawn {p:?}, expected {want:?}"
             );
+        };
+        for (i, r) in world.robots.iter().enumerate() {
+            drawn(format!("robot {i}"), (r.x, r.y), ROBOT);
         }
         for b in world.boxes.iter().filter(|b| !b.delivered) {
-            let p = pixel(img, w, h, b.x, b.y);
-            assert!(
-                near(p, BOX),
-                "step {k}: box at ({:.2}, {:.2}) drawn {p:?}, expected {BOX:?}",
-                b.x,
-                b.y
-            );
+            drawn("box".to_string(), (b.x, b.y), BOX);
         }
     }
     // The replay moved: where a robot stood at step 0 and no robot or box is at

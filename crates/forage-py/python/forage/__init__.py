@@ -12,6 +12,7 @@ the Rust message, which names the file, field or argument.
 """
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import warnings
@@ -101,6 +102,9 @@ def _check_options(options: Optional[dict], allowed=()) -> None:
 
 
 def _scenario_of(scenario, kwargs) -> _forage.Scenario:
+    # The vector and parallel envs pass their setting keywords through here
+    # unchecked: a misspelt one is a TypeError even beside scenario=.
+    inspect.signature(Scenario).bind(**kwargs)
     if scenario is not None:
         if kwargs.get("config") is not None or any(
             kwargs.get(k) is not None for k in kwargs if k != "config"

@@ -4,7 +4,7 @@ from __future__ import annotations
 import functools
 import math
 import os
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 from gymnasium import spaces
@@ -48,24 +48,15 @@ class ForagingParallelEnv(ParallelEnv):
         fuzzy_robots: Sequence[int] = (),
         formation_policy: "str | os.PathLike[str]" = "scripted",
         control_periods: int = 1,
-        robots: Optional[int] = None,
-        box_mass: Optional[float] = None,
-        box_size: Optional[float] = None,
-        boxes: Optional[int] = None,
-        max_steps: Optional[int] = None,
-        rules: Optional[str] = None,
-        engine: Optional[str] = None,
         scenario: Optional[_forage.Scenario] = None,
         render_mode: Optional[str] = None,
+        **settings: Any,
     ):
         if render_mode is not None:
             raise ValueError("ForagingParallelEnv does not render yet: use ForagingEnv(render_mode='rgb_array')")
         self.render_mode = None
-        self.scenario = _scenario_of(
-            scenario,
-            dict(config=config, robots=robots, box_mass=box_mass, box_size=box_size,
-                 boxes=boxes, max_steps=max_steps, rules=rules, engine=engine),
-        )
+        # The setting keywords (robots=, max_steps=, ...) are Scenario's, checked there.
+        self.scenario = _scenario_of(scenario, dict(config=config, **settings))
         n = self.scenario.robots
         bad = [i for i in fuzzy_robots if not (0 <= int(i) < n)]
         if bad:

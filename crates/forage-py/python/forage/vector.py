@@ -48,15 +48,9 @@ class ForagingVectorEnv(VectorEnv):
         autoreset_mode: Union[str, AutoresetMode],
         threads: int = 0,
         copy: bool = True,
-        robots: Optional[int] = None,
-        box_mass: Optional[float] = None,
-        box_size: Optional[float] = None,
-        boxes: Optional[int] = None,
-        max_steps: Optional[int] = None,
-        rules: Optional[str] = None,
-        engine: Optional[str] = None,
         scenario: Optional[_forage.Scenario] = None,
         render_mode: Optional[str] = None,
+        **settings: Any,
     ):
         if render_mode is not None:
             raise ValueError("ForagingVectorEnv does not render: use ForagingEnv(render_mode='rgb_array')")
@@ -68,11 +62,8 @@ class ForagingVectorEnv(VectorEnv):
                     f"autoreset_mode={autoreset_mode!r}: expected 'next_step', 'same_step' or 'disabled'"
                 )
             autoreset_mode = by_name[autoreset_mode]
-        self.scenario = _scenario_of(
-            scenario,
-            dict(config=config, robots=robots, box_mass=box_mass, box_size=box_size,
-                 boxes=boxes, max_steps=max_steps, rules=rules, engine=engine),
-        )
+        # The setting keywords (robots=, max_steps=, ...) are Scenario's, checked there.
+        self.scenario = _scenario_of(scenario, dict(config=config, **settings))
         self.num_envs = int(num_envs)
         self._core = _forage.VecEnv(self.scenario, self.num_envs, _MODES[autoreset_mode], threads)
         self.metadata = {"autoreset_mode": autoreset_mode, "render_modes": []}

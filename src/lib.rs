@@ -14,6 +14,7 @@ pub use forage_sim as sim;
 pub use forage_env::{config, driver, episode, setting, swarm, task};
 
 pub mod bench;
+pub mod beyond;
 pub mod cli;
 pub mod compare;
 pub mod paper;

@@ -3,6 +3,7 @@ use clap::{Parser, Subcommand};
 
 pub mod baseline;
 pub mod bench;
+pub mod beyond;
 pub mod common;
 pub mod compare;
 pub mod eval;
@@ -56,6 +57,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Sweep box mass, box size or swarm size (Tables 2–4), ours beside the paper's.
     Sweep(sweep::SweepArgs),
+    /// Run the baseline and policies over the cells beyond the paper's tables (20–100 robots, 3 kg, corners, ...).
+    Beyond(beyond::BeyondArgs),
     /// Train several variants × seeds at an equal budget and compare their shipped policies (docs/TRAINING.md).
     Study(Box<study::StudyArgs>),
     /// Run every sweep and draw every figure of the paper into one report (report/index.md).
@@ -76,6 +79,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Baseline(a) => baseline::run(a),
         Command::Render(a) => render::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Beyond(a) => beyond::run(a),
         Command::Study(a) => study::run(*a),
         Command::Paper(a) => paper::run(a),
     }

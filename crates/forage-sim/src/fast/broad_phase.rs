@@ -514,3 +514,78 @@ fn prepare_frozen(bodies: &[Body], a: u32, b: u32, f: &Frozen, st: &PairState) -
         is_static,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose;
+    use rand::{RngExt, SeedableRng};
+
+    /// The sweep finds every pair the all-pairs bounding-circle test does (and
+    /// the contacts' pairs are exactly those), at every swarm size, with
+    /// disabled bodies and bodies moved between steps.
+    #[test]
+    fn the_sweep_finds_every_pair_the_all_pairs_test_does() {
+        let cfg = WorldConfig::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for n in [1, 2, 3, 10, 40, 150] {
+            let walls = Walls { hw: 2.5, hh: 2.5 };
+            let mut bp = BroadPhase::new(&cfg, walls);
+            bp.resize(n);
+            let mut bodies: Vec<Body> = (0..n)
+                .map(|k| {
+                    let pose = Pose::new(
+                        rng.random_range(-2.4..2.4),
+                        rng.random_range(-2.4..2.4),
+                        0.3,
+                    );
+                    if k % 7 == 3 {
+                        Body::new(
+                            pose,
+                            Shape::Square(0.1),
+                            1.0,
+                            0.01,
+                            0.1 * std::f64::consts::SQRT_2,
+                        )
+                    } else {
+                        Body::new(pose, Shape::Disc(0.1), 0.65, 0.003, 0.1)
+                    }
+                })
+                .collect();
+            for step in 0..6 {
+                for (k, b) in bodies.iter_mut().enumerate() {
+                    b.enabled = (k + step) % 11 != 0;
+                    b.x = (b.x + rng.random_range(-0.15..0.15)).clamp(-2.4, 2.4);
+                    b.y = (b.y + rng.random_range(-0.15..0.15)).clamp(-2.4, 2.4);
+                }
+                bp.sweep(&bodies);
+                let mut expected = Vec::new();
+                for i in 0..n {
+                    for j in i + 1..n {
+                        let (a, b) = (&bodies[i], &bodies[j]);
+                        let reach = a.bound + MARGIN + b.bound;
+                        let (dx, dy) = (b.x - a.x, b.y - a.y);
+                        if a.enabled && b.enabled && dx * dx + dy * dy <= reach * reach {
+                            expected.push((i as u32, j as u32));
+                        }
+                    }
+                }
+                for p in &expected {
+                    assert!(
+                        bp.candidates.binary_search(p).is_ok(),
+                        "n = {n}: {p:?} missed"
+                    );
+                }
+                bp.collide(&bodies);
+                let mut found: Vec<(u32, u32)> = bp
+                    .pairs
+                    .iter()
+                    .map(|&(key, _)| ((key / (n as u64 + 4)) as u32, (key % (n as u64 + 4)) as u32))
+                    .filter(|&(_, j)| (j as usize) < n)
+                    .collect();
+                found.dedup();
+                assert_eq!(found, expected, "n = {n}, step {step}");
+            }
+        }
+    }
+}

@@ -31,15 +31,16 @@ fn scene(n: usize, engine: PhysicsEngine, steps: usize) -> Foraging {
 }
 
 /// Seconds per robot-macro-step of `steps`-step scripted episodes of `n`
-/// robots on `engine`, one per repeat (1 thread).
+/// robots on `engine`, one per repeat (1 thread). Every repeat runs the same
+/// episode, so the spread is the machine's, not the episodes'.
 fn per_robot_step(n: usize, engine: PhysicsEngine, steps: usize, repeats: usize) -> Vec<f64> {
     let template = scene(n, engine, steps);
     (0..repeats)
-        .map(|rep| {
+        .map(|_| {
             on_threads(1, || {
                 let mut env = template.clone();
                 let mut driver = ScriptedDriver::new();
-                let seed = episode_seed(SeedDomain::Train, 97, n as u64, rep as u64);
+                let seed = episode_seed(SeedDomain::Train, 97, n as u64, 0);
                 let t = Instant::now();
                 let done = run_episode(&mut env, &mut driver, seed, None).steps;
                 t.elapsed().as_secs_f64() / (done.max(1) * n) as f64
@@ -85,7 +86,7 @@ pub(super) fn bench_scaling(opts: &BenchOptions) -> Section {
         setup: format!(
             "scripted baseline, {steps} macro steps an episode from the nest (episodes that \
              deliver sooner count their own steps); 3 and 10 robots in the paper's setting, \
-             20, 50 and 100 in configs/scale/robots-N.toml; one episode a repeat"
+             20, 50 and 100 in configs/scale/robots-N.toml; the same episode every repeat"
         ),
         figures,
     }

@@ -5,11 +5,12 @@
 //!
 //! Body pairs are found by sweep and prune along x (bodies kept sorted by the
 //! low end of their bounding interval; an insertion sort, since they move little
-//! between steps), and only the pairs found keep a state, so a step costs
-//! O(n + pairs near) in time and memory rather than O(n²): with 100 robots the
-//! all-pairs loop and its n² pair slots (400 B each) cost more than the
-//! contacts. The pairs are then taken in the all-pairs loop's order, so the
-//! contacts, and every result, are bit for bit what that loop gave.
+//! between steps), and only the pairs found keep a state: O(n + pairs near) in
+//! memory where the all-pairs loop kept n² slots of 400 B (4 MB a world at 100
+//! robots, 400 MB at 1,000, each cleared every step). In instructions the two
+//! are within 3 % from 3 to 100 robots (callgrind, docs/PERFORMANCE.md). The
+//! pairs are taken in the all-pairs loop's order, so the contacts, and every
+//! result, are bit for bit what that loop gave.
 use crate::config::WorldConfig;
 use crate::geometry::wall_boxes;
 

@@ -77,11 +77,11 @@ impl Scanner {
         // Body by body over all beams: each shape's per-scan terms once. A body
         // whose bounding circle lies wholly beyond the range cannot lower a
         // reading below it, so it is skipped: one distance test instead of 13
-        // beam tests, which keeps a scan's cost nearly flat in the swarm's size
-        // (a grid would save the distance tests too; at 100 robots they are
-        // ~2 % of a scan, `forage bench`'s scaling section). The 1 µm slack
-        // covers rounding, so the readings are bit for bit those of the full
-        // loop.
+        // beam tests (the 1 µm slack covers rounding, so the readings are bit
+        // for bit those of the full loop). A swarm inside the range of every
+        // robot (100 robots in rows) still tests every body: there the scans
+        // are half the engine's instructions, and a grid walked along each beam
+        // is the next step (docs/SCALE.md).
         for (j, b) in bodies.iter().enumerate() {
             let (mx, my) = (b.x - ox, b.y - oy);
             let reach = range + b.bound + 1e-6;

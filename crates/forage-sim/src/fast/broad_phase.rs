@@ -7,8 +7,8 @@
 //! low end of their bounding interval; an insertion sort, since they move little
 //! between steps), and only the pairs found keep a state: O(n + pairs near) in
 //! memory where the all-pairs loop kept n² slots of 400 B (4 MB a world at 100
-//! robots, 400 MB at 1,000, each cleared every step). In instructions the two
-//! are within 3 % from 3 to 100 robots (callgrind, docs/PERFORMANCE.md). The
+//! robots, 400 MB at 1,000, each cleared every step); in instructions it is
+//! within 2 % of that loop at 3 robots (callgrind, docs/PERFORMANCE.md). The
 //! pairs are taken in the all-pairs loop's order, so the contacts, and every
 //! result, are bit for bit what that loop gave.
 use crate::config::WorldConfig;
@@ -31,6 +31,8 @@ const RECYCLE_DISTANCE: f64 = 0.005;
 /// ... and while neither body turned more than acos(0.98) since (rapier's bound on
 /// the world-frozen arms), in rad.
 const RECYCLE_TURN: f64 = 0.200_334_842_323_119_7;
+/// Candidates above which a counting sort orders them.
+const COUNTING_SORT_FROM: usize = 64;
 /// Wall ids follow the body ids in contact keys.
 const WALL: u32 = 1 << 15;
 /// Feature bit of a disc–square manifold generated square first (the solver's
@@ -101,6 +103,11 @@ pub(super) struct BroadPhase {
     span: Vec<(f64, f64)>,
     /// This step's candidate body pairs (i < j) from the sweep, sorted.
     candidates: Vec<(u32, u32)>,
+    /// Scratch of the counting sort that orders many candidates (O(n + pairs),
+    /// where a comparison sort was an eighth of a 100-robot step): where each
+    /// body's pairs start, and the pairs in that order.
+    first: Vec<u32>,
+    sorted: Vec<(u32, u32)>,
     /// The wall boxes' centres and the distance of their corners from them.
     wall_centre: [(f64, f64); 4],
     wall_extent: [f64; 4],
@@ -119,6 +126,8 @@ impl Clone for BroadPhase {
             order: self.order.clone(),
             span: self.span.clone(),
             candidates: with_room(&self.candidates, self.candidates.capacity()),
+            first: self.first.clone(),
+            sorted: with_room(&self.sorted, self.sorted.capacity()),
             wall_centre: self.wall_centre,
             wall_extent: self.wall_extent,
             restitution: self.restitution,
@@ -138,6 +147,8 @@ impl BroadPhase {
             order: Vec::new(),
             span: Vec::new(),
             candidates: Vec::new(),
+            first: Vec::new(),
+            sorted: Vec::new(),
             wall_centre: {
                 let w = wall_boxes(&cfg.arena);
                 [0, 1, 2, 3].map(|k| (w[k].0, w[k].1))
@@ -164,8 +175,12 @@ impl BroadPhase {
             list.reserve(pairs);
         }
         self.candidates.clear();
-        self.candidates
-            .reserve((n * n.saturating_sub(1) / 2).min(8 * n.max(16)));
+        let room = (n * n.saturating_sub(1) / 2).min(8 * n.max(16));
+        self.candidates.reserve(room);
+        self.sorted.clear();
+        self.sorted.reserve(room);
+        self.first.clear();
+        self.first.resize(n + 1, 0);
         self.order.clear();
         self.order.extend(0..n as u32);
         self.span.clear();
@@ -212,7 +227,43 @@ impl BroadPhase {
                 }
             }
         }
-        self.candidates.sort_unstable();
+        if self.candidates.len() > COUNTING_SORT_FROM {
+            self.counting_sort(bodies.len());
+        } else {
+            self.candidates.sort_unstable();
+        }
+    }
+
+    /// Sort the candidates by a counting sort on the first body, then each
+    /// body's few by the second: the order `sort_unstable` gives.
+    fn counting_sort(&mut self, n: usize) {
+        // (Sized by `resize`; kept right here too, cheaply, for safety.)
+        self.first.resize(n + 1, 0);
+        let first = &mut self.first;
+        first.iter_mut().for_each(|f| *f = 0);
+        for &(i, _) in &self.candidates {
+            first[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            first[i + 1] += first[i];
+        }
+        self.sorted.clear();
+        self.sorted.resize(self.candidates.len(), (0, 0));
+        for &(i, j) in &self.candidates {
+            let at = &mut first[i as usize];
+            self.sorted[*at as usize] = (i, j);
+            *at += 1;
+        }
+        // `first[i]` is now where body i's pairs end, i.e. where i + 1's start.
+        let mut lo = 0;
+        for &hi in &first[..n] {
+            let mine = &mut self.sorted[lo..hi as usize];
+            if mine.len() > 1 {
+                mine.sort_unstable();
+            }
+            lo = hi as usize;
+        }
+        std::mem::swap(&mut self.candidates, &mut self.sorted);
     }
 
     /// Find this step's contacts at the current poses; warm-start them from last
@@ -571,6 +622,7 @@ mod tests {
                         }
                     }
                 }
+                assert!(bp.candidates.windows(2).all(|w| w[0] < w[1]), "sorted");
                 for p in &expected {
                     assert!(
                         bp.candidates.binary_search(p).is_ok(),

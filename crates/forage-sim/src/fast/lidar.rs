@@ -7,6 +7,7 @@
 use crate::config::LidarConfig;
 
 use super::body::{Body, Shape, Walls};
+use super::grid::Grid;
 use super::trig::sin_cos;
 
 /// Beams a scan handles: the 13 that `WorldConfig::validate` requires, so the
@@ -53,6 +54,7 @@ impl Scanner {
         own: usize,
         walls: Walls,
         range: f64,
+        grid: Option<&Grid>,
         out: &mut [f64],
     ) {
         let me = &bodies[own];
@@ -67,21 +69,30 @@ impl Scanner {
             dy[k] = s * bc + c * bs;
         }
         let mut t = [0.0; MAX_BEAMS];
-        if ox.abs() < hw && oy.abs() < hh {
+        let inside = ox.abs() < hw && oy.abs() < hh;
+        if inside {
             walls_all(hw, hh, ox, oy, &dx, &dy, &mut t);
         } else {
             for k in 0..n {
                 t[k] = wall_boxes_ray(walls, ox, oy, dx[k], dy[k]);
             }
         }
+        // A crowd: walk each beam through the grid (the same tests, fewer).
+        if let (Some(grid), true) = (grid, inside) {
+            for k in 0..n {
+                grid.walk(bodies, own, (ox, oy), (dx[k], dy[k]), range, &mut t[k]);
+            }
+            for (o, t) in out[..n].iter_mut().zip(t) {
+                *o = t.min(range);
+            }
+            return;
+        }
         // Body by body over all beams: each shape's per-scan terms once. A body
         // whose bounding circle lies wholly beyond the range cannot lower a
         // reading below it, so it is skipped: one distance test instead of 13
         // beam tests (the 1 µm slack covers rounding, so the readings are bit
-        // for bit those of the full loop). A swarm inside the range of every
-        // robot (100 robots in rows) still tests every body: there the scans
-        // are half the engine's instructions, and a grid walked along each beam
-        // is the next step (docs/SCALE.md).
+        // for bit those of the full loop). A crowd inside every robot's range
+        // is walked through the grid above instead (`super::grid`).
         for (j, b) in bodies.iter().enumerate() {
             let (mx, my) = (b.x - ox, b.y - oy);
             let reach = range + b.bound + 1e-6;
@@ -114,7 +125,7 @@ fn wall_boxes_ray(walls: Walls, ox: f64, oy: f64, dx: f64, dy: f64) -> f64 {
 /// Ray against an axis-aligned box centred (cx, cy) with half extents (ex, ey):
 /// entry distance (0 from inside), or ∞.
 #[inline]
-fn aabb(
+pub(super) fn aabb(
     (cx, cy): (f64, f64),
     (ex, ey): (f64, f64),
     (ox, oy): (f64, f64),

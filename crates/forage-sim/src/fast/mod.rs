@@ -40,6 +40,7 @@
 mod body;
 mod broad_phase;
 mod contact;
+mod grid;
 mod lidar;
 mod solver;
 mod trig;
@@ -50,6 +51,7 @@ use crate::geometry::Pose;
 
 use body::{wrap, Body, Shape, Walls};
 use broad_phase::BroadPhase;
+use grid::{Grid, GRID_MIN_BODIES};
 use lidar::Scanner;
 use solver::Solver;
 use trig::sin_cos;
@@ -66,6 +68,8 @@ pub(crate) struct FastWorld {
     broad: BroadPhase,
     solver: Solver,
     scanner: Scanner,
+    /// The bodies filed by cell, for scans of a crowd; stale after any move.
+    grid: Grid,
     dt: f64,
 }
 
@@ -84,6 +88,7 @@ impl FastWorld {
             broad: BroadPhase::new(cfg, walls),
             solver: Solver::new(cfg),
             scanner: Scanner::new(&cfg.lidar),
+            grid: Grid::default(),
             dt: cfg.physics.dt,
         }
     }
@@ -93,6 +98,7 @@ impl FastWorld {
             .push(Body::new(pose, shape, mass, inertia, bound));
         let n = self.bodies.len();
         self.broad.resize(n);
+        self.grid.fresh = false;
         (n - 1) as u32
     }
 
@@ -107,6 +113,7 @@ impl FastWorld {
         b.w = 0.0;
         // The contacts of the old place do not describe the new one.
         self.broad.forget();
+        self.grid.fresh = false;
     }
 
     fn state(&self, i: u32) -> Option<BodyState> {
@@ -194,6 +201,7 @@ impl Engine for FastWorld {
 
     /// Advance one step of `dt`.
     fn step(&mut self) {
+        self.grid.fresh = false;
         for b in &mut self.bodies {
             (b.x0, b.y0, b.th0, b.qc, b.qs) = (b.x, b.y, b.th, 1.0, 0.0);
             b.touched = false;
@@ -239,7 +247,16 @@ impl Engine for FastWorld {
     fn scan_exact(&mut self, i: usize, _beams: &[f64], range: f64, out: &mut [f64]) {
         // The scanner holds the same offsets as `_beams`, precomputed as unit vectors.
         let own = self.robots[i] as usize;
-        self.scanner.scan(&self.bodies, own, self.walls, range, out);
+        let grid = if self.bodies.len() > GRID_MIN_BODIES {
+            if !self.grid.fresh {
+                self.grid.build(&self.bodies, self.walls);
+            }
+            Some(&self.grid)
+        } else {
+            None
+        };
+        self.scanner
+            .scan(&self.bodies, own, self.walls, range, grid, out);
     }
 
     fn robot_pose(&self, i: usize) -> Pose {
@@ -259,6 +276,7 @@ impl Engine for FastWorld {
     }
 
     fn remove_box(&mut self, k: usize) {
+        self.grid.fresh = false;
         let b = &mut self.bodies[self.boxes[k] as usize];
         b.enabled = false;
         b.vx = 0.0;

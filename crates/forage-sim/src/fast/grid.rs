@@ -5,10 +5,10 @@
 //! Built only for scans of worlds with more than [`GRID_MIN_BODIES`] bodies
 //! (below, the all-bodies loop is fewer instructions than walking cells), and
 //! again after every step or pose change. A beam's walk stops at the first
-//! cell that starts beyond its nearest hit so far (or the range); every body
-//! test is the one the all-bodies loop makes, so the readings are bit for bit
-//! the same (tested against it).
-use super::body::{Body, Shape, Walls};
+//! cell that starts beyond its nearest hit so far (or the range); the body
+//! tests are the scan's own (`lidar.rs`), so the readings are bit for bit the
+//! same as the all-bodies loop's (tested there).
+use super::body::{Body, Walls};
 
 /// Side of a cell (m): a few robots' diameters.
 const CELL: f64 = 0.5;
@@ -90,19 +90,17 @@ impl Grid {
         (cell(x - r - SLACK), cell(x + r + SLACK))
     }
 
-    /// Lower `t` (the beam's reading so far, from the walls) by every body but
-    /// `own` filed in the cells the beam `(dx, dy)` from `(ox, oy)` crosses,
-    /// cell by cell, until the next cell starts past `t` or `range`: no body
-    /// in it or beyond can be hit nearer.
-    #[allow(clippy::too_many_arguments)]
+    /// Lower `t` (the beam's reading so far, from the walls) by `test(j, t)`
+    /// for every body j filed in the cells the beam `(dx, dy)` from `(ox, oy)`
+    /// crosses, cell by cell, until the next cell starts past `t` or `range`:
+    /// no body in it or beyond can be hit nearer.
     pub(super) fn walk(
         &self,
-        bodies: &[Body],
-        own: usize,
         (ox, oy): (f64, f64),
         (dx, dy): (f64, f64),
         range: f64,
         t: &mut f64,
+        mut test: impl FnMut(usize, f64) -> f64,
     ) {
         let cell = |v: f64, origin: f64, n: usize| {
             (((v - origin) / CELL).floor().max(0.0) as i64).min(n as i64 - 1)
@@ -126,9 +124,7 @@ impl Grid {
         loop {
             let c = cy as usize * self.nx + cx as usize;
             for &j in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
-                if j as usize != own {
-                    *t = body_lane(&bodies[j as usize], ox, oy, dx, dy, *t);
-                }
+                *t = test(j as usize, *t);
             }
             if tx.min(ty) > t.min(range) + SLACK {
                 return;
@@ -142,106 +138,6 @@ impl Grid {
             }
             if cx < 0 || cy < 0 || cx >= self.nx as i64 || cy >= self.ny as i64 {
                 return;
-            }
-        }
-    }
-}
-
-/// The all-bodies loop's test of body `b` on one beam, from `(ox, oy)` along
-/// `(dx, dy)`: `t` lowered to the entry distance where the beam hits the
-/// body (0 from inside). The same operations, in the same order, as
-/// `lidar::body_all` does on each lane.
-#[inline]
-pub(super) fn body_lane(b: &Body, ox: f64, oy: f64, dx: f64, dy: f64, t: f64) -> f64 {
-    let (mx, my) = (ox - b.x, oy - b.y);
-    match b.shape {
-        Shape::Disc(r) => {
-            let c = mx * mx + my * my - r * r;
-            if c <= 0.0 {
-                return 0.0;
-            }
-            let p = mx * dx + my * dy;
-            let disc = p * p - c;
-            let hit = -p - disc.max(0.0).sqrt();
-            if p < 0.0 && disc >= 0.0 {
-                t.min(hit)
-            } else {
-                t
-            }
-        }
-        Shape::Square(h) => {
-            let (c, s) = (b.c, b.s);
-            let (lx, ly) = (c * mx + s * my, -s * mx + c * my);
-            let r = b.bound * (1.0 + 1e-9) + 1e-12;
-            let cb = mx * mx + my * my - r * r;
-            let p = mx * dx + my * dy;
-            if cb > 0.0 && (p >= 0.0 || p * p < cb) {
-                return t;
-            }
-            let (ldx, ldy) = (c * dx + s * dy, -s * dx + c * dy);
-            t.min(super::lidar::aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy)))
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::super::lidar::Scanner;
-    use super::super::trig::sin_cos;
-    use super::*;
-    use crate::config::LidarConfig;
-    use crate::geometry::Pose;
-    use rand::{RngExt, SeedableRng};
-
-    /// Crowds, sparse worlds, bodies overlapping the scanning robot, rotated
-    /// boxes, disabled bodies: walking the grid reads the same bits as testing
-    /// every body.
-    #[test]
-    fn a_grid_walk_reads_the_same_bits_as_the_all_bodies_loop() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let scanner = Scanner::new(&LidarConfig::default());
-        for (n, half) in [(30, 2.5), (120, 3.5), (200, 8.0), (60, 1.2)] {
-            let walls = Walls { hw: half, hh: half };
-            for _ in 0..20 {
-                let bodies: Vec<Body> = (0..n)
-                    .map(|k| {
-                        let pose = Pose::new(
-                            rng.random_range(-half + 0.1..half - 0.1),
-                            rng.random_range(-half + 0.1..half - 0.1),
-                            rng.random_range(-3.0..3.0),
-                        );
-                        let mut b = if k % 9 == 4 {
-                            let h = rng.random_range(0.05..0.6);
-                            Body::new(
-                                pose,
-                                Shape::Square(h),
-                                1.0,
-                                0.01,
-                                h * std::f64::consts::SQRT_2,
-                            )
-                        } else {
-                            Body::new(pose, Shape::Disc(0.1), 0.65, 0.003, 0.1)
-                        };
-                        (b.s, b.c) = sin_cos(b.th);
-                        b.enabled = k % 13 != 7;
-                        b
-                    })
-                    .collect();
-                let mut grid = Grid::default();
-                grid.build(&bodies, walls);
-                for own in (0..n).step_by(7) {
-                    if !matches!(bodies[own].shape, Shape::Disc(_)) {
-                        continue;
-                    }
-                    let (mut all, mut walked) = ([0.0; 13], [0.0; 13]);
-                    scanner.scan(&bodies, own, walls, 4.0, None, &mut all);
-                    scanner.scan(&bodies, own, walls, 4.0, Some(&grid), &mut walked);
-                    assert_eq!(
-                        all.map(f64::to_bits),
-                        walked.map(f64::to_bits),
-                        "n = {n}, own {own}"
-                    );
-                }
             }
         }
     }

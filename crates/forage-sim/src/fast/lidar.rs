@@ -80,7 +80,14 @@ impl Scanner {
         // A crowd: walk each beam through the grid (the same tests, fewer).
         if let (Some(grid), true) = (grid, inside) {
             for k in 0..n {
-                grid.walk(bodies, own, (ox, oy), (dx[k], dy[k]), range, &mut t[k]);
+                let (dxk, dyk) = (dx[k], dy[k]);
+                grid.walk((ox, oy), (dxk, dyk), range, &mut t[k], |j, t| {
+                    if j == own {
+                        t
+                    } else {
+                        body_lane(&bodies[j], ox, oy, dxk, dyk, t)
+                    }
+                });
             }
             for (o, t) in out[..n].iter_mut().zip(t) {
                 *o = t.min(range);
@@ -125,7 +132,7 @@ fn wall_boxes_ray(walls: Walls, ox: f64, oy: f64, dx: f64, dy: f64) -> f64 {
 /// Ray against an axis-aligned box centred (cx, cy) with half extents (ex, ey):
 /// entry distance (0 from inside), or ∞.
 #[inline]
-pub(super) fn aabb(
+fn aabb(
     (cx, cy): (f64, f64),
     (ex, ey): (f64, f64),
     (ox, oy): (f64, f64),
@@ -217,6 +224,106 @@ fn body_all<const N: usize>(
                 }
                 let (ldx, ldy) = (c * dx[k] + s * dy[k], -s * dx[k] + c * dy[k]);
                 t[k] = t[k].min(aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy)));
+            }
+        }
+    }
+}
+
+/// The all-bodies loop's test of body `b` on one beam, from `(ox, oy)` along
+/// `(dx, dy)`: `t` lowered to the entry distance where the beam hits the
+/// body (0 from inside). The same operations, in the same order, as
+/// `lidar::body_all` does on each lane.
+#[inline]
+pub(super) fn body_lane(b: &Body, ox: f64, oy: f64, dx: f64, dy: f64, t: f64) -> f64 {
+    let (mx, my) = (ox - b.x, oy - b.y);
+    match b.shape {
+        Shape::Disc(r) => {
+            let c = mx * mx + my * my - r * r;
+            if c <= 0.0 {
+                return 0.0;
+            }
+            let p = mx * dx + my * dy;
+            let disc = p * p - c;
+            let hit = -p - disc.max(0.0).sqrt();
+            if p < 0.0 && disc >= 0.0 {
+                t.min(hit)
+            } else {
+                t
+            }
+        }
+        Shape::Square(h) => {
+            let (c, s) = (b.c, b.s);
+            let (lx, ly) = (c * mx + s * my, -s * mx + c * my);
+            let r = b.bound * (1.0 + 1e-9) + 1e-12;
+            let cb = mx * mx + my * my - r * r;
+            let p = mx * dx + my * dy;
+            if cb > 0.0 && (p >= 0.0 || p * p < cb) {
+                return t;
+            }
+            let (ldx, ldy) = (c * dx + s * dy, -s * dx + c * dy);
+            t.min(aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy)))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::grid::Grid;
+    use super::super::trig::sin_cos;
+    use super::*;
+    use crate::config::LidarConfig;
+    use crate::geometry::Pose;
+    use rand::{RngExt, SeedableRng};
+
+    /// Crowds, sparse worlds, bodies overlapping the scanning robot, rotated
+    /// boxes, disabled bodies: walking the grid reads the same bits as testing
+    /// every body.
+    #[test]
+    fn a_grid_walk_reads_the_same_bits_as_the_all_bodies_loop() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let scanner = Scanner::new(&LidarConfig::default());
+        for (n, half) in [(30, 2.5), (120, 3.5), (200, 8.0), (60, 1.2)] {
+            let walls = Walls { hw: half, hh: half };
+            for _ in 0..20 {
+                let bodies: Vec<Body> = (0..n)
+                    .map(|k| {
+                        let pose = Pose::new(
+                            rng.random_range(-half + 0.1..half - 0.1),
+                            rng.random_range(-half + 0.1..half - 0.1),
+                            rng.random_range(-3.0..3.0),
+                        );
+                        let mut b = if k % 9 == 4 {
+                            let h = rng.random_range(0.05..0.6);
+                            Body::new(
+                                pose,
+                                Shape::Square(h),
+                                1.0,
+                                0.01,
+                                h * std::f64::consts::SQRT_2,
+                            )
+                        } else {
+                            Body::new(pose, Shape::Disc(0.1), 0.65, 0.003, 0.1)
+                        };
+                        (b.s, b.c) = sin_cos(b.th);
+                        b.enabled = k % 13 != 7;
+                        b
+                    })
+                    .collect();
+                let mut grid = Grid::default();
+                grid.build(&bodies, walls);
+                for own in (0..n).step_by(7) {
+                    if !matches!(bodies[own].shape, Shape::Disc(_)) {
+                        continue;
+                    }
+                    let (mut all, mut walked) = ([0.0; 13], [0.0; 13]);
+                    scanner.scan(&bodies, own, walls, 4.0, None, &mut all);
+                    scanner.scan(&bodies, own, walls, 4.0, Some(&grid), &mut walked);
+                    assert_eq!(
+                        all.map(f64::to_bits),
+                        walked.map(f64::to_bits),
+                        "n = {n}, own {own}"
+                    );
+                }
             }
         }
     }

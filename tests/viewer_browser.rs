@@ -2,8 +2,10 @@
 //! writes a trace, `forage render --from-trace --html` makes the page,
 //! headless Chromium (Debian's `chromium`) screenshots it at two steps selected
 //! by the URL hash, and the PNG's pixels must show the robots and the box where
-//! the trace says, and no robot where it no longer is. Without chromium the test
-//! says so and passes, except under CI (`CI` set), where .ci/run installs it.
+//! the trace says, and no robot where it no longer is; the readout, the legend,
+//! the keys' help and the reward strip's step marker (issue #39) are read from
+//! the page's DOM and pixels. Without chromium the tests say so and pass,
+//! except under CI (`CI` set), where .ci/run installs it.
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -14,6 +16,12 @@ use forage::render::scene::{BOX, ROBOT};
 /// the page's top-left, the arena centred with MARGIN pixels around it.
 const SIZE: f64 = 640.0;
 const MARGIN: f64 = 20.0;
+/// The reward strip under the canvas: its height, its plot's left and right
+/// insets, the step marker's colour.
+const STRIP_H: usize = 90;
+const STRIP_X0: f64 = 44.0;
+const STRIP_X1: f64 = 8.0;
+const MARK: [u8; 3] = [200, 0, 200];
 
 fn chromium() -> Option<PathBuf> {
     ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
@@ -46,7 +54,7 @@ fn screenshot(browser: &Path, dir: &Path, page: &Path, hash: &str, name: &str) -
             "--disable-gpu",
             "--hide-scrollbars",
             "--force-device-scale-factor=1",
-            "--window-size=660,820",
+            "--window-size=1000,900",
             "--virtual-time-budget=3000",
         ])
         .arg(format!("--user-data-dir={}", dir.join("profile").display()))
@@ -87,30 +95,32 @@ fn near(a: [u8; 3], b: [u8; 3]) -> bool {
         .all(|(&p, q)| (p as i32 - q as i32).abs() <= 24)
 }
 
-#[test]
-fn the_viewer_draws_robots_and_box_where_the_trace_says() {
-    let Some(browser) = chromium() else {
+/// The browser, or `None` (the test then passes with a note) off CI.
+fn browser_or_skip() -> Option<PathBuf> {
+    let b = chromium();
+    if b.is_none() {
         assert!(
             std::env::var_os("CI").is_none(),
             "chromium is missing under CI: .ci/run should have installed it"
         );
         eprintln!("SKIPPED: no /usr/bin/chromium (apt-get install chromium) — the viewer was not tested in a browser");
-        return;
-    };
-    let dir = std::env::temp_dir().join(format!("forage-viewer-{}", std::process::id()));
+    }
+    b
+}
+
+/// A fresh folder `name` with one evaluated episode's trace (`steps` long, or
+/// the full episode) and its viewer page; returns (folder, trace CSV, page).
+fn episode_page(name: &str, steps: Option<&str>) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("forage-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let traces = dir.join("traces");
-    forage(&[
-        "eval",
-        "--episodes",
-        "1",
-        "--steps",
-        "150",
-        "--trace",
-        traces.to_str().unwrap(),
-        "--json",
-    ]);
+    let mut args = vec!["eval", "--episodes", "1"];
+    if let Some(n) = steps {
+        args.extend(["--steps", n]);
+    }
+    args.extend(["--trace", traces.to_str().unwrap(), "--json"]);
+    forage(&args);
     let csv = traces.join("episode_0000.csv");
     let page = dir.join("replay.html");
     forage(&[
@@ -120,6 +130,15 @@ fn the_viewer_draws_robots_and_box_where_the_trace_says() {
         "--html",
         page.to_str().unwrap(),
     ]);
+    (dir, csv, page)
+}
+
+#[test]
+fn the_viewer_draws_robots_and_box_where_the_trace_says() {
+    let Some(browser) = browser_or_skip() else {
+        return;
+    };
+    let (dir, csv, page) = episode_page("viewer", Some("150"));
     let t = Trace::load_csv(&csv).unwrap();
     let last = t.worlds.len() - 1;
     assert!(last >= 100, "a long enough episode to move: {last} steps");
@@ -177,5 +196,135 @@ fn the_viewer_draws_robots_and_box_where_the_trace_says() {
         checked += 1;
     }
     assert!(checked > 0, "no robot moved away from its start");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The page's DOM after its script ran, at URL hash `hash`.
+fn dump_dom(browser: &Path, dir: &Path, page: &Path, hash: &str) -> String {
+    let out = Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--virtual-time-budget=3000",
+            "--dump-dom",
+        ])
+        .arg(format!("--user-data-dir={}", dir.join("profile").display()))
+        .arg(format!("file://{}#{hash}", page.display()))
+        .output()
+        .expect("chromium runs");
+    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        dom.contains("id=\"readout\""),
+        "chromium dumped no page: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dom
+}
+
+/// The text of the element with `id` (no nested tags).
+fn text_of(dom: &str, id: &str) -> String {
+    let at = dom
+        .find(&format!("id=\"{id}\""))
+        .unwrap_or_else(|| panic!("no element #{id} on the page"));
+    let open = at + dom[at..].find('>').unwrap() + 1;
+    let close = open + dom[open..].find('<').unwrap();
+    dom[open..close].to_string()
+}
+
+#[test]
+fn the_viewer_reads_out_the_episode_and_marks_the_step_on_its_reward_strip() {
+    let Some(browser) = browser_or_skip() else {
+        return;
+    };
+    let (dir, csv, page) = episode_page("viewer-readout", None);
+    let t = Trace::load_csv(&csv).unwrap();
+    let n = t.worlds.len();
+    let done_at = t
+        .worlds
+        .iter()
+        .position(|w| !w.boxes.is_empty() && w.boxes.iter().all(|b| b.delivered));
+    for k in [n / 3, n - 1] {
+        let dom = dump_dom(&browser, &dir, &page, &format!("step={k}&help=1"));
+        // Return so far: the rewards of the steps before this one.
+        let want: f64 = t.steps[..k].iter().filter_map(|s| s.reward).sum();
+        let got: f64 = text_of(&dom, "return").parse().unwrap();
+        assert!(
+            (got - want).abs() < 0.006,
+            "step {k}: return so far {got}, trace says {want}"
+        );
+        let delivered = t.worlds[k].boxes.iter().filter(|b| b.delivered).count();
+        assert_eq!(
+            text_of(&dom, "delivered"),
+            delivered.to_string(),
+            "step {k}"
+        );
+        assert_eq!(
+            text_of(&dom, "steps-left"),
+            (n - 1 - k).to_string(),
+            "step {k}"
+        );
+        let outcome = match done_at {
+            Some(d) => format!("delivered at step {d}"),
+            None => format!("not delivered in {} steps", n - 1),
+        };
+        assert_eq!(text_of(&dom, "outcome"), outcome, "step {k}");
+        // The legend names every kind of thing drawn, and one path per robot.
+        for what in [
+            "robot (",
+            "box (",
+            "nest",
+            "the U",
+            "slot",
+            "LiDAR beam",
+            "step shown",
+        ] {
+            assert!(dom.contains(what), "the legend has no entry for '{what}'");
+        }
+        for i in 0..t.worlds[0].robots.len().min(8) {
+            assert!(
+                dom.contains(&format!("path of robot {i}")),
+                "no path entry for robot {i}"
+            );
+        }
+        // help=1 opens the keys' help.
+        assert!(
+            dom.contains("<div id=\"help\">"),
+            "the help is still hidden with help=1"
+        );
+    }
+    let closed = dump_dom(&browser, &dir, &page, "step=0");
+    assert!(
+        closed.contains("<div id=\"help\" hidden"),
+        "the help opens by itself"
+    );
+    // The step marker: on the strip right under the canvas, where step k is, and
+    // nowhere far from it.
+    let column_has_mark = |img: &(usize, Vec<u8>), x: usize| {
+        (SIZE as usize + 14..SIZE as usize + STRIP_H).any(|y| {
+            let i = 3 * (y * img.0 + x);
+            near([img.1[i], img.1[i + 1], img.1[i + 2]], MARK)
+        })
+    };
+    let strip_x = |k: usize| {
+        (STRIP_X0 + k as f64 / (n - 1) as f64 * (SIZE - STRIP_X0 - STRIP_X1)).round() as usize
+    };
+    for (k, away) in [(n / 4, 3 * n / 4), (3 * n / 4, n / 4)] {
+        let img = screenshot(
+            &browser,
+            &dir,
+            &page,
+            &format!("step={k}"),
+            &format!("mark{k}.png"),
+        );
+        assert!(
+            column_has_mark(&img, strip_x(k)),
+            "no step marker at step {k}"
+        );
+        assert!(
+            !column_has_mark(&img, strip_x(away)),
+            "a step marker at step {away} while step {k} is shown"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

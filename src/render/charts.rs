@@ -235,6 +235,26 @@ pub fn render_line_chart_svg(c: &LineChart) -> Result<String> {
     svg_of((c.width, c.height), "line chart", |r| draw_line_chart(r, c))
 }
 
+/// The series a line chart's legend names (those with a name), with their index.
+fn named_series(c: &LineChart) -> impl Iterator<Item = (usize, &Series)> {
+    c.series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.name.is_empty())
+}
+
+/// Series `i`'s colour: its own, or the palette's `i`-th.
+fn series_colour(i: usize, s: &Series) -> RGBColor {
+    rgb(s.colour.unwrap_or(PALETTE[i % PALETTE.len()]))
+}
+
+/// Where a line chart's title and legend go: a strip above the plot, as for
+/// the bar charts, so the legend never covers a line or a band.
+pub fn line_layout(c: &LineChart) -> BarLayout {
+    let names: Vec<&str> = named_series(c).map(|(_, s)| s.name.as_str()).collect();
+    header_layout(c.width, c.height, false, &names)
+}
+
 /// Draw a line chart on any plotters backend.
 fn draw_line_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &LineChart) -> Result<()>
 where
@@ -268,10 +288,15 @@ where
         }
     };
     super::register_fonts();
-    let fs = (c.height as f64 / 28.0).clamp(10.0, 30.0);
+    let lay = line_layout(c);
+    let fs = lay.font;
+    let (head, body) = root.split_vertically(lay.header[3]);
+    let named: Vec<(usize, &Series)> = named_series(c).collect();
+    let names: Vec<&str> = named.iter().map(|(_, s)| s.name.as_str()).collect();
+    let colours: Vec<RGBColor> = named.iter().map(|&(i, s)| series_colour(i, s)).collect();
+    draw_header(&head, &lay, &c.title, "", &names, &colours)?;
     {
-        let mut chart = ChartBuilder::on(root)
-            .caption(&c.title, ("sans-serif", fs * 1.2))
+        let mut chart = ChartBuilder::on(&body)
             .margin(fs * 0.8)
             .x_label_area_size(fs * 2.8)
             .y_label_area_size(fs * 4.5)
@@ -279,7 +304,7 @@ where
             .map_err(pe)?;
         draw_mesh(&mut chart, &c.x_label, &c.y_label, fs)?;
         for (i, s) in c.series.iter().enumerate() {
-            let col = rgb(s.colour.unwrap_or(PALETTE[i % PALETTE.len()]));
+            let col = series_colour(i, s);
             let band: Vec<_> = s
                 .band
                 .iter()
@@ -299,30 +324,14 @@ where
                 .filter(|p| finite2(p))
                 .map(|&(x, y)| (x, y.clamp(y0, y1)))
                 .collect();
-            let name = s.name.clone();
-            let series = if pts.len() == 1 {
+            if pts.len() == 1 {
                 chart.draw_series(std::iter::once(Circle::new(pts[0], 3, col.filled())))
             } else {
                 chart.draw_series(std::iter::once(PathElement::new(pts, col.stroke_width(2))))
             }
             .map_err(pe)?;
-            if !name.is_empty() {
-                series.label(name).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
-                });
-            }
         }
         draw_markers(&mut chart, &c.markers, (x0, x1), (y0, y1), fs)?;
-        if c.series.iter().any(|s| !s.name.is_empty()) {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .label_font(("sans-serif", fs * 0.8))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(180, 180, 180))
-                .draw()
-                .map_err(pe)?;
-        }
         root.present().map_err(pe)?;
     }
     Ok(())
@@ -563,37 +572,57 @@ pub fn bar_layout(c: &BarChart) -> BarLayout {
     header_layout(c.width, c.height, !c.subtitle.is_empty(), &names)
 }
 
-/// A title strip (with an optional subtitle) and one legend row of `names`
-/// above a `width` × `height` picture's plot.
+/// A title strip (with an optional subtitle) and the legend of `names` above a
+/// `width` × `height` picture's plot: as many rows as the names need, each
+/// centred, so a long legend wraps instead of running off the picture.
 pub(crate) fn header_layout(width: u32, height: u32, subtitle: bool, names: &[&str]) -> BarLayout {
     let fs = (height as f64 / 28.0).clamp(10.0, 30.0);
     let sub_h = if subtitle { fs * 1.1 } else { 0.0 };
     let title_h = (fs * 2.2 + sub_h).round() as i32;
     let row_h = (fs * 1.6).round() as i32;
-    let header = [0, 0, width as i32, title_h + row_h];
-    // Swatch, gap, name, wide gap; the row centred. Text width is estimated
-    // at 0.45 em a character (the embedded sans font averages about that).
+    // Swatch, gap, name, wide gap. Text width is estimated at 0.45 em a
+    // character (the embedded sans font averages about that).
     let sw = (fs * 1.2).round() as i32;
     let item_w = |name: &str| {
         sw + (fs * 0.4) as i32 + (name.chars().count() as f64 * fs * 0.8 * 0.45) as i32
     };
     let gap = (fs * 1.5) as i32;
-    let total: i32 =
-        names.iter().map(|n| item_w(n)).sum::<i32>() + gap * (names.len() as i32 - 1).max(0);
-    let mut x = ((width as i32 - total) / 2).max(0);
-    let yc = title_h + row_h / 2;
+    let room = width as i32 - 2 * (fs as i32);
+    // Rows of (index, width), filled greedily left to right.
+    let mut rows: Vec<Vec<(usize, i32)>> = Vec::new();
+    let mut used = 0;
+    for (i, n) in names.iter().enumerate() {
+        let w = item_w(n);
+        match rows.last_mut() {
+            Some(row) if used + gap + w <= room => {
+                row.push((i, w));
+                used += gap + w;
+            }
+            _ => {
+                rows.push(vec![(i, w)]);
+                used = w;
+            }
+        }
+    }
     let half = (fs * 0.4).round() as i32;
-    let swatches = names
-        .iter()
-        .map(|n| {
-            let r = [x, yc - half, x + sw, yc + half];
-            x += item_w(n) + gap;
-            r
-        })
-        .collect();
+    let mut swatches = vec![[0; 4]; names.len()];
+    for (r, row) in rows.iter().enumerate() {
+        let total: i32 = row.iter().map(|&(_, w)| w).sum::<i32>() + gap * (row.len() as i32 - 1);
+        let mut x = ((width as i32 - total) / 2).max(0);
+        let yc = title_h + r as i32 * row_h + row_h / 2;
+        for &(i, w) in row {
+            swatches[i] = [x, yc - half, x + sw, yc + half];
+            x += w + gap;
+        }
+    }
     BarLayout {
         font: fs,
-        header,
+        header: [
+            0,
+            0,
+            width as i32,
+            title_h + rows.len().max(1) as i32 * row_h,
+        ],
         swatches,
     }
 }

@@ -287,3 +287,66 @@ fn training_legend_never_covers_data() {
         );
     }
 }
+
+/// A line chart's legend sits in the strip above the plot, as the bar chart's:
+/// a series' colour appears there only in its swatch, even where the lines run
+/// along the plot's corners; names too long for one row wrap, inside the picture.
+#[test]
+fn line_legend_never_covers_data_and_wraps() {
+    let xs: Vec<f64> = (0..40).map(|i| i as f64).collect();
+    let series: Vec<Series> = (0..5)
+        .map(|k| {
+            let pts = xs.iter().map(|&x| (x, if k % 2 == 0 { 1.0 } else { 0.0 }));
+            Series::new(
+                format!("a long series name, number {k}, (10 seeds)"),
+                pts.collect(),
+            )
+        })
+        .collect();
+    let c = LineChart {
+        title: "Success rate against simulated macro steps".into(),
+        series,
+        y_range: Some((0.0, 1.0)),
+        ..LineChart::default()
+    };
+    let img = render_line_chart(&c).unwrap();
+    look("lines_legend.png", &img.encode_png().unwrap());
+    let lay = line_layout(&c);
+    let rows: std::collections::BTreeSet<i32> = lay.swatches.iter().map(|s| s[1]).collect();
+    assert!(
+        rows.len() >= 2,
+        "five long names in one row: {:?}",
+        lay.swatches
+    );
+    for (a, sa) in lay.swatches.iter().enumerate() {
+        assert!(
+            sa[0] >= 0 && sa[2] <= c.width as i32,
+            "swatch {a} outside: {sa:?}"
+        );
+        assert!(sa[3] < lay.header[3], "swatch {a} below the strip");
+        for sb in &lay.swatches[a + 1..] {
+            let apart = sa[2] < sb[0] || sb[2] < sa[0] || sa[3] < sb[1] || sb[3] < sa[1];
+            assert!(apart, "swatches overlap: {sa:?} {sb:?}");
+        }
+    }
+    let w = c.width as usize;
+    for (j, sw) in lay.swatches.iter().enumerate() {
+        let (mut inside, mut leaks) = (0, 0);
+        for (k, p) in img.data.chunks_exact(3).enumerate() {
+            if *p != PALETTE[j] {
+                continue;
+            }
+            let (x, y) = ((k % w) as i32, (k / w) as i32);
+            if x >= sw[0] && x <= sw[2] && y >= sw[1] && y <= sw[3] {
+                inside += 1;
+            } else if y < lay.header[3] {
+                leaks += 1;
+            }
+        }
+        assert!(inside > 50, "swatch {j}: {inside} px");
+        assert_eq!(
+            leaks, 0,
+            "series {j}'s colour in the legend strip outside its swatch"
+        );
+    }
+}

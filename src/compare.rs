@@ -370,8 +370,8 @@ pub fn run_compare(a: &CompareOptions) -> anyhow::Result<String> {
         }
         plot(a, &algos)?;
         let table = table(a, &algos, &results);
-        crate::policy::write_atomic(&a.out.join("summary.md"), table.as_bytes())?;
-        crate::policy::write_atomic(
+        crate::files::write_atomic(&a.out.join("summary.md"), table.as_bytes())?;
+        crate::files::write_atomic(
             &a.out.join("summary.json"),
             serde_json::to_string_pretty(&results)?.as_bytes(),
         )?;

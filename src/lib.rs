@@ -17,6 +17,7 @@ pub mod bench;
 pub mod beyond;
 pub mod cli;
 pub mod compare;
+pub mod files;
 pub mod paper;
 pub mod progress;
 pub mod render;

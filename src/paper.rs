@@ -235,7 +235,7 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
     }
     let json_path = sweep_dir.join("sweeps.json");
     let all: Vec<&SweepRow> = sweeps.iter().flat_map(|(_, r)| r).collect();
-    crate::policy::write_atomic(&json_path, serde_json::to_string_pretty(&all)?.as_bytes())?;
+    crate::files::write_atomic(&json_path, serde_json::to_string_pretty(&all)?.as_bytes())?;
     files.push(json_path);
 
     // Stage 4: the figures.
@@ -410,7 +410,7 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
     let wall = t_all.elapsed().as_secs_f64();
     let index = out.join("index.md");
     let md = index_markdown(o, &who, &sweeps, &figs, &notes, &stages, wall, &out);
-    crate::policy::write_atomic(&index, md.as_bytes())?;
+    crate::files::write_atomic(&index, md.as_bytes())?;
     files.push(index.clone());
     Ok(PaperReport {
         index,

@@ -143,8 +143,7 @@ where
                     {
                         let i = ci * chunk + j;
                         let p = trace_path(d, i);
-                        crate::policy::write_atomic(&p, t.to_csv(i).as_bytes())
-                            .with_context(|| format!("writing {}", p.display()))?;
+                        crate::files::write_atomic(&p, t.to_csv(i).as_bytes())?;
                         all.push(s);
                     }
                 }

@@ -422,8 +422,7 @@ pub fn csv_text(rows: &[SweepRow]) -> String {
 
 /// Write the rows as CSV, atomically.
 pub fn write_csv(path: &Path, rows: &[SweepRow]) -> anyhow::Result<()> {
-    crate::policy::write_atomic(path, csv_text(rows).as_bytes())
-        .with_context(|| format!("writing {}", path.display()))
+    crate::files::write_atomic(path, csv_text(rows).as_bytes())
 }
 
 /// Draw success % per value, ours beside the paper's, as a grouped bar chart PNG.

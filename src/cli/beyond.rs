@@ -85,8 +85,7 @@ pub fn run(a: BeyondArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create folder {}", a.out.display()))?;
     let md_path = a.out.join("beyond.md");
-    crate::policy::write_atomic(&md_path, md.as_bytes())
-        .with_context(|| format!("writing {}", md_path.display()))?;
+    crate::files::write_atomic(&md_path, md.as_bytes())?;
     let json = serde_json::json!({
         "inputs": {
             "command": "beyond",
@@ -102,8 +101,7 @@ pub fn run(a: BeyondArgs) -> anyhow::Result<()> {
         "cells": results,
     });
     let json_path = a.out.join("beyond.json");
-    crate::policy::write_atomic(&json_path, serde_json::to_string_pretty(&json)?.as_bytes())
-        .with_context(|| format!("writing {}", json_path.display()))?;
+    crate::files::write_atomic(&json_path, serde_json::to_string_pretty(&json)?.as_bytes())?;
     println!("{head}\n");
     print!("{table}");
     println!();

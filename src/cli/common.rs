@@ -154,8 +154,7 @@ impl EpisodesCsvArg {
     /// Write the CSV atomically if a path was given.
     pub fn write(&self, stats: &[crate::task::EpisodeStats]) -> anyhow::Result<()> {
         if let Some(p) = &self.episodes_csv {
-            crate::policy::write_atomic(p, crate::episode::episodes_csv(stats).as_bytes())
-                .with_context(|| format!("writing {}", p.display()))?;
+            crate::files::write_atomic(p, crate::episode::episodes_csv(stats).as_bytes())?;
         }
         Ok(())
     }

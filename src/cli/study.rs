@@ -219,8 +219,8 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
     );
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create `{}`", a.out.display()))?;
-    crate::policy::write_atomic(&a.out.join("summary.md"), text.as_bytes())?;
-    crate::policy::write_atomic(
+    crate::files::write_atomic(&a.out.join("summary.md"), text.as_bytes())?;
+    crate::files::write_atomic(
         &a.out.join("summary.json"),
         serde_json::to_string_pretty(&outcomes)?.as_bytes(),
     )?;

@@ -237,18 +237,39 @@ pub struct PpoArgs {
 
 /// Run `forage train`.
 pub fn run(a: TrainArgs) -> anyhow::Result<()> {
-    if let Runs::Ppo = a.algo.runs {
-        return run_ppo(a);
-    }
-    let cfg = a.setting.training_config()?;
-    let opts = es_options(&a)?;
-    let default_sessions = if a.preset == Some(Preset::Paper) {
-        PAPER_SESSIONS
+    let out = a.out.clone();
+    let result = if let Runs::Ppo = a.algo.runs {
+        run_ppo(a)
     } else {
-        1
+        let cfg = a.setting.training_config()?;
+        let opts = es_options(&a)?;
+        let default_sessions = if a.preset == Some(Preset::Paper) {
+            PAPER_SESSIONS
+        } else {
+            1
+        };
+        let sessions = a.sessions.unwrap_or(default_sessions);
+        with_team(|team| run_es(team, &a, &cfg, &opts, sessions))
     };
-    let sessions = a.sessions.unwrap_or(default_sessions);
-    with_team(|team| run_es(team, &a, &cfg, &opts, sessions))
+    // A run stopped by its disk or its folder (full, read-only) has kept its
+    // last checkpoint: say how to go on once the cause is removed.
+    result.map_err(|e| match resumable_after(&e, &out) {
+        true => e.context(format!(
+            "run folder {0} (its last checkpoint is kept: once the cause is fixed, \
+             `forage train --resume --out {0}` with the same options continues it)",
+            out.display()
+        )),
+        false => e,
+    })
+}
+
+/// Whether `e` is an OS error (a full disk, a read-only or vanished folder) of
+/// a run whose folder holds a checkpoint. The strategies' typed errors carry
+/// the OS error in their text, not as a source, so the text is what is read:
+/// Rust prints every OS error as "... (os error N)".
+fn resumable_after(e: &anyhow::Error, out: &Path) -> bool {
+    let os = e.chain().any(|c| c.to_string().contains("(os error "));
+    os && out.join("checkpoint.json").exists()
 }
 
 /// `forage train` with an evolution strategy, on the ranks of `team` (rank 0 prints).

@@ -144,10 +144,5 @@ pub fn viewer_html(trace: &Trace, title: &str) -> anyhow::Result<String> {
 pub fn save_viewer(trace: &Trace, path: &Path, title: &str) -> anyhow::Result<()> {
     let html = viewer_html(trace, title)?;
     // Like the pictures' --out folder, a missing folder for the page is made.
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create folder {}", dir.display()))?;
-    }
-    crate::policy::write_atomic(path, html.as_bytes())
-        .with_context(|| format!("writing {}", path.display()))
+    crate::files::write_atomic(path, html.as_bytes())
 }

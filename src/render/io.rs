@@ -21,7 +21,7 @@ impl PngImage for RgbImage {
         write_atomic(path, &self.encode_png()?)
     }
 }
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Encode raw 8-bit pixels (`Rgb` or `Rgba`) as PNG.
 pub fn encode_png(width: u32, height: u32, color: png::ColorType, data: &[u8]) -> Result<Vec<u8>> {
@@ -51,19 +51,7 @@ pub fn encode_png(width: u32, height: u32, color: png::ColorType, data: &[u8]) -
     Ok(out)
 }
 
-/// Write `bytes` to `path` atomically ([`crate::policy::write_atomic`]: a
-/// temporary file in the same folder, flushed, then renamed over the target),
-/// creating missing parent folders; errors name the file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create folder {}", dir.display()))?;
-    crate::policy::write_atomic(path, bytes)
-        .with_context(|| format!("cannot write {}", path.display()))
-}
+pub use crate::files::write_atomic;
 
 #[cfg(test)]
 mod tests;

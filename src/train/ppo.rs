@@ -30,9 +30,10 @@ use super::score::success_and_return;
 use crate::config::Config;
 use crate::driver::MlpDriver;
 use crate::episode::{episode_seed, run_many, SeedDomain};
+use crate::files::write_atomic;
 use crate::learn::ppo::{Ppo, PpoConfig, PpoState, UpdateStats};
 use crate::learn::{Env, Step};
-use crate::policy::{write_atomic, PolicyFile};
+use crate::policy::PolicyFile;
 use crate::task::foraging::Foraging;
 
 /// PPO training options (stored in the run folder as `train.json`).

@@ -6,7 +6,7 @@ use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 
 use crate::config::Config;
-pub use crate::policy::write_atomic;
+pub use crate::files::write_atomic;
 
 /// The commit the binary was built from (embedded by `build.rs`; "unknown"
 /// outside a git checkout), so a policy records the code that trained it, not
@@ -89,7 +89,6 @@ pub fn wall_seconds(t0: std::time::Instant) -> f64 {
 /// Write rows as a CSV file (header from the field names), atomically.
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> anyhow::Result<()> {
     write_atomic(path, forage_env::csv_fields::to_csv(rows).as_bytes())
-        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Read a CSV file of rows (columns found by the header's names; extra columns

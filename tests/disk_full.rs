@@ -153,3 +153,104 @@ fn a_full_disk_and_a_read_only_folder_name_the_file_and_resume_to_the_same_bytes
     drop(disk);
     let _ = std::fs::remove_dir_all(&at);
 }
+
+/// Every command that writes files, pointed at a read-only disk, fails with a
+/// message naming the file or folder it could not write (and no panic).
+#[test]
+fn every_writing_command_names_what_it_could_not_write() {
+    let at = std::env::temp_dir().join(format!("forage-ro-{}", std::process::id()));
+    let Some(disk) = Tmpfs::mount(&at, "1m") else {
+        eprintln!(
+            "SKIPPED: cannot mount a tmpfs here (needs root) — the read-only test did not run"
+        );
+        return;
+    };
+    std::fs::create_dir_all(at.join("x")).unwrap();
+    disk.remount("ro");
+    let x = at.join("x");
+    let p = |name: &str| x.join(name).display().to_string();
+    let commands: Vec<Vec<String>> = vec![
+        vec![
+            "render".into(),
+            "--steps".into(),
+            "5".into(),
+            "--out".into(),
+            p("render"),
+        ],
+        vec![
+            "render".into(),
+            "--steps".into(),
+            "5".into(),
+            "--html".into(),
+            p("r.html"),
+        ],
+        vec![
+            "eval".into(),
+            "--episodes".into(),
+            "1".into(),
+            "--steps".into(),
+            "5".into(),
+            "--trace".into(),
+            p("traces"),
+        ],
+        vec![
+            "eval".into(),
+            "--episodes".into(),
+            "1".into(),
+            "--steps".into(),
+            "5".into(),
+            "--episodes-csv".into(),
+            p("e.csv"),
+        ],
+        vec!["export".into(), "--onnx".into(), p("p.onnx")],
+        vec!["export".into(), "--safetensors".into(), p("p.safetensors")],
+        vec![
+            "sweep".into(),
+            "--param".into(),
+            "robots".into(),
+            "--policy".into(),
+            "policies/paper.json".into(),
+            "--episodes".into(),
+            "1".into(),
+            "--steps".into(),
+            "5".into(),
+            "--out".into(),
+            p("sweep"),
+        ],
+        vec![
+            "paper".into(),
+            "--episodes".into(),
+            "1".into(),
+            "--out".into(),
+            p("report"),
+        ],
+        vec![
+            "fuzzy".into(),
+            "plot".into(),
+            "--rules".into(),
+            "rules/paper.fll".into(),
+            "--out".into(),
+            p("fig1"),
+        ],
+        vec!["sim".into(), "--out".into(), p("sim")],
+    ];
+    for args in &commands {
+        let o = Command::new(env!("CARGO_BIN_EXE_forage"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("forage runs");
+        let e = stderr(&o);
+        assert!(
+            !o.status.success(),
+            "forage {args:?} wrote to a read-only disk"
+        );
+        assert!(!e.contains("panicked"), "forage {args:?}: a panic: {e}");
+        assert!(
+            e.contains(&format!("{}/", x.display())) && e.contains("os error 30"),
+            "forage {args:?}: the message names no file or folder it could not write: {e}"
+        );
+    }
+    drop(disk);
+    let _ = std::fs::remove_dir_all(&at);
+}

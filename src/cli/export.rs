@@ -2,7 +2,6 @@
 //! graph and the weights as safetensors (layout: docs/POLICY.md).
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Args;
 
 use crate::driver::load_policy_or_shipped;
@@ -39,9 +38,8 @@ pub fn run(a: ExportArgs) -> anyhow::Result<()> {
         }
     );
     if let Some(p) = &a.onnx {
-        policy
-            .save_onnx(p)
-            .with_context(|| format!("exporting to {}", p.display()))?;
+        // The policy's write errors name the file already.
+        policy.save_onnx(p)?;
         println!(
             "wrote        {} (ONNX IR {ONNX_IR_VERSION}, opset {ONNX_OPSET}, float32: {ONNX_INPUT} [batch, {}] -> {ONNX_OUTPUT} [batch, {}])",
             p.display(),
@@ -50,9 +48,7 @@ pub fn run(a: ExportArgs) -> anyhow::Result<()> {
         );
     }
     if let Some(p) = &a.safetensors {
-        policy
-            .save_safetensors(p)
-            .with_context(|| format!("exporting to {}", p.display()))?;
+        policy.save_safetensors(p)?;
         println!(
             "wrote        {} (safetensors, float64: layers.<l>.weight [out, in], layers.<l>.bias [out])",
             p.display()

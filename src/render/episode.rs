@@ -16,14 +16,19 @@ pub fn save_episode(
     snapshots: usize,
     gif: bool,
 ) -> anyhow::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
+    use anyhow::Context;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create folder {}", dir.display()))?;
     // Snapshots of an earlier, longer or shorter episode in the same folder would
     // be mistaken for this one's.
-    for e in std::fs::read_dir(dir)?.flatten() {
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("cannot read folder {}", dir.display()))?;
+    for e in entries.flatten() {
         let name = e.file_name();
         let name = name.to_string_lossy();
         if name.starts_with("snapshot_") && name.ends_with(".png") {
-            std::fs::remove_file(e.path())?;
+            std::fs::remove_file(e.path())
+                .with_context(|| format!("cannot remove {}", e.path().display()))?;
         }
     }
     let last = trace.worlds.len().saturating_sub(1);

@@ -156,6 +156,9 @@ pub fn check_resumable(
             out.display()
         );
     }
+    // A kill inside an atomic write left its temporary file: the resumed run
+    // rewrites that file whole, so the half of it goes.
+    crate::policy::remove_stale_temporaries(out);
     Ok(())
 }
 

@@ -117,6 +117,9 @@ pub fn train_sessions_on(
     if team.is_root() {
         std::fs::create_dir_all(out)
             .with_context(|| format!("cannot create `{}`", out.display()))?;
+        if resume {
+            crate::policy::remove_stale_temporaries(out);
+        }
     }
     for k in 1..=sessions {
         run_session(team, cfg, opts, k, out, resume, obs)?;

@@ -460,6 +460,31 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// Delete the temporary files (`.NAME.tmpPID`) that [`write_atomic`] (and
+/// writers following its scheme) left in `dir` when their process was killed
+/// mid-write: those of processes no longer running (on Linux, no `/proc/PID`;
+/// elsewhere, any but this process's). Returns how many were deleted.
+pub fn remove_stale_temporaries(dir: &Path) -> usize {
+    let me = std::process::id();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut n = 0;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let pid = name
+            .strip_prefix('.')
+            .and_then(|r| r.rsplit_once(".tmp"))
+            .and_then(|(_, p)| p.parse::<u32>().ok());
+        let Some(pid) = pid else { continue };
+        let alive = pid == me || Path::new(&format!("/proc/{pid}")).exists();
+        if !alive && std::fs::remove_file(e.path()).is_ok() {
+            n += 1;
+        }
+    }
+    n
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -652,5 +677,23 @@ mod tests {
         let e = load_text("garbage", "{ not json");
         assert!(matches!(e, PolicyError::Json { .. }));
         assert!(e.to_string().contains("bad.json"), "{e}");
+    }
+
+    #[test]
+    fn only_dead_processes_temporaries_are_removed() {
+        let d = tmpdir("stale");
+        // Above Linux's largest pid (2^22), so never a running process.
+        let dead = d.join(".best.json.tmp999999999");
+        let ours = d.join(format!(".log.csv.tmp{}", std::process::id()));
+        let kept = d.join("best.json");
+        let hidden = d.join(".notes");
+        for p in [&dead, &ours, &kept, &hidden] {
+            std::fs::write(p, "x").unwrap();
+        }
+        assert_eq!(remove_stale_temporaries(&d), 1);
+        assert!(!dead.exists());
+        assert!(ours.exists() && kept.exists() && hidden.exists());
+        assert_eq!(remove_stale_temporaries(&d.join("missing")), 0);
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }

@@ -9,8 +9,8 @@ pub mod onnx;
 mod tensors;
 
 pub use file::{
-    write_atomic, Architecture, ObsNorm, PolicyError, PolicyFile, OBSERVATION_KEY, POLICY_FORMAT,
-    POLICY_VERSION,
+    remove_stale_temporaries, write_atomic, Architecture, ObsNorm, PolicyError, PolicyFile,
+    OBSERVATION_KEY, POLICY_FORMAT, POLICY_VERSION,
 };
 pub use mlp::{Activation, BatchWorkspace, Mlp, MlpError, PackedMlp, Scratch, DEFAULT_SIZES};
 pub use onnx::{ONNX_INPUT, ONNX_IR_VERSION, ONNX_OPSET, ONNX_OUTPUT};

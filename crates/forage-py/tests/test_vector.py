@@ -37,9 +37,10 @@ def test_make_vec_with_the_vector_entry_point():
     assert isinstance(v, ForagingVectorEnv) and v.num_envs == 3
 
 
-def test_autoreset_mode_must_be_explicit():
-    with pytest.raises(TypeError):
-        ForagingVectorEnv(2)
+def test_autoreset_mode_defaults_to_gymnasiums_next_step():
+    v = ForagingVectorEnv(2, max_steps=3)
+    assert v.autoreset_mode == AutoresetMode.NEXT_STEP
+    assert v.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     with pytest.raises(ValueError, match="autoreset_mode"):
         ForagingVectorEnv(2, autoreset_mode="sometimes")
 

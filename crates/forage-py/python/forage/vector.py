@@ -28,9 +28,9 @@ class ForagingVectorEnv(VectorEnv):
     and later episodes follow :func:`forage.next_episode_seed` — so this env equals
     N separate ``ForagingEnv``\\ s step for step.
 
-    ``autoreset_mode`` must be given (Gymnasium 1.x changed the default):
-    ``"next_step"`` (the step after an episode ends returns its reset observation,
-    reward 0, and ignores the action), ``"same_step"`` (the ending step resets and puts
+    ``autoreset_mode`` is ``"next_step"`` unless given, as in Gymnasium's own vector
+    envs (the step after an episode ends returns its reset observation,
+    reward 0, and ignores the action), or ``"same_step"`` (the ending step resets and puts
     the last observation in ``info["final_obs"]``) or ``"disabled"`` (reset finished
     envs with ``reset(options={"reset_mask": mask})``); an ``AutoresetMode`` works too.
 
@@ -45,7 +45,7 @@ class ForagingVectorEnv(VectorEnv):
         num_envs: int,
         config: ConfigArg = None,
         *,
-        autoreset_mode: Union[str, AutoresetMode],
+        autoreset_mode: Union[str, AutoresetMode] = AutoresetMode.NEXT_STEP,
         threads: int = 0,
         copy: bool = True,
         scenario: Optional[_forage.Scenario] = None,

@@ -24,6 +24,7 @@ fn errors_name_the_file_and_field() {
         ("[swarm.formation]\nleash = 0.0\n", "swarm.formation.leash"),
         ("[task]\nunknown_key = 1\n", "unknown_key"),
         ("[swarm]\nrobots = \"three\"\n", "robots"),
+        ("[swarm]\ncontroller = \"neural\"\n", "controller"),
         ("[world.boxes]\nmass = -1.0\n", "mass"),
         ("[task]\nrotation_obs = \"sideways\"\n", "rotation_obs"),
         ("[task]\nwall_margin = 3.0\n", "task.wall_margin"),

@@ -16,7 +16,9 @@ pub fn run(a: BaselineArgs) -> anyhow::Result<()> {
     let cfg = a.episodes.setting.config()?;
     let mut header =
         vec!["scripted baseline  (hand-written formation driver, no learning)".to_string()];
-    if cfg.world.physics.engine != forage_sim::PhysicsEngine::default() {
+    if cfg.world.physics.engine != forage_sim::PhysicsEngine::default()
+        || cfg.swarm.controller != crate::swarm::LowerLayer::default()
+    {
         header.push(super::eval::setting_line(&cfg));
     }
     evaluate(

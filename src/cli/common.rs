@@ -31,6 +31,10 @@ pub struct SettingArgs {
     /// Override the rule base (FLL file).
     #[arg(long)]
     pub rules: Option<PathBuf>,
+    /// Override what drives each robot to its slot (`swarm.controller`): fuzzy
+    /// (the rules, the paper's) or go-to-point (a plain law, no obstacle avoidance).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
     /// Override the world engine (`world.physics.engine`): rapier (the reference)
     /// or fast (forage-sim's own engine for this scene, same model).
     #[arg(long, value_enum)]
@@ -82,6 +86,24 @@ impl From<EngineArg> for forage_sim::PhysicsEngine {
     }
 }
 
+/// `--controller` values.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerArg {
+    /// The TSK rule base on the LiDAR zones and the slot (the paper's).
+    Fuzzy,
+    /// A plain go-to-point law on the slot, blind to the LiDAR.
+    GoToPoint,
+}
+
+impl From<ControllerArg> for crate::swarm::LowerLayer {
+    fn from(c: ControllerArg) -> crate::swarm::LowerLayer {
+        match c {
+            ControllerArg::Fuzzy => crate::swarm::LowerLayer::Fuzzy,
+            ControllerArg::GoToPoint => crate::swarm::LowerLayer::GoToPoint,
+        }
+    }
+}
+
 impl SettingArgs {
     /// The config file (or defaults) with the overrides applied and validated.
     pub fn config(&self) -> anyhow::Result<Config> {
@@ -91,6 +113,9 @@ impl SettingArgs {
         }
         if let Some(e) = self.engine {
             c.world.physics.engine = e.into();
+        }
+        if let Some(l) = self.controller {
+            c.swarm.controller = l.into();
         }
         Ok(self.overrides().apply(&c, "--")?)
     }
@@ -175,6 +200,7 @@ pub(crate) fn inputs_json(
         "policy": policy,
         "config": setting.config.as_ref().map(|p| p.display().to_string()),
         "rules": cfg.swarm.rules,
+        "controller": cfg.swarm.controller.name(),
         "robots": cfg.swarm.robots,
         "box_size_m": cfg.world.boxes.size,
         "box_mass_kg": cfg.world.boxes.mass,

@@ -156,12 +156,14 @@ pub fn print_summary(s: &Summary, wall: f64) {
     println!("wall time          {wall:.1} s");
 }
 
-/// The `setting` line of eval's and baseline's reports (the engine only when it
-/// is not the default, so the default report reads as before).
+/// The `setting` line of eval's and baseline's reports (the engine and the
+/// lower layer only when they are not the default, so the default report reads
+/// as before).
 pub(crate) fn setting_line(cfg: &crate::config::Config) -> String {
     let engine = cfg.world.physics.engine;
+    let layer = cfg.swarm.controller;
     format!(
-        "setting            {} robots, box {} m / {} kg, {} box(es), {} steps{}",
+        "setting            {} robots, box {} m / {} kg, {} box(es), {} steps{}{}",
         cfg.swarm.robots,
         cfg.world.boxes.size,
         cfg.world.boxes.mass,
@@ -171,6 +173,11 @@ pub(crate) fn setting_line(cfg: &crate::config::Config) -> String {
             String::new()
         } else {
             format!(", {} engine", engine.name())
+        },
+        if layer == crate::swarm::LowerLayer::default() {
+            String::new()
+        } else {
+            format!(", {} robots (no fuzzy rules)", layer.name())
         }
     )
 }

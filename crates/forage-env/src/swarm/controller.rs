@@ -1,6 +1,8 @@
 //! The microscopic controller: one fuzzy rule base bound to a robot's sensors and
 //! wheels. Inputs are the LiDAR zones (left, front, right) and the distance and
 //! bearing of the robot's target; outputs are (vtrans, vrot).
+use serde::{Deserialize, Serialize};
+
 use crate::error::EnvError;
 
 use super::zones::Zones;
@@ -107,5 +109,85 @@ impl Controller {
             }
         };
         (out(self.output_idx[0]), out(self.output_idx[1]))
+    }
+}
+
+/// `[swarm] controller`: what drives each robot to its slot under the formation.
+/// The policy, the formation and the reward are the same for both; only the
+/// microscopic layer changes, which isolates the fuzzy rules' own contribution
+/// (issue #35).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LowerLayer {
+    /// The paper's: the TSK rule base (`swarm.rules`) on the LiDAR zones and the
+    /// slot's distance and bearing, avoiding obstacles (the hybrid controller).
+    #[default]
+    Fuzzy,
+    /// A plain go-to-point law on the slot's distance and bearing, blind to the
+    /// LiDAR (no obstacle avoidance): [`go_to_point`].
+    GoToPoint,
+}
+
+impl LowerLayer {
+    /// The config / flag name.
+    pub fn name(self) -> &'static str {
+        match self {
+            LowerLayer::Fuzzy => "fuzzy",
+            LowerLayer::GoToPoint => "go-to-point",
+        }
+    }
+}
+
+/// The go-to-point law's limits: the paper rule base's output ranges
+/// (`vtrans` 0..0.3 m/s, `vrot` ±1.5 rad/s), so both layers command the same
+/// speeds at most.
+pub const GO_TO_POINT_VMAX: f64 = 0.3;
+/// See [`GO_TO_POINT_VMAX`].
+pub const GO_TO_POINT_WMAX: f64 = 1.5;
+/// Within this distance (m) of its slot the robot slows in proportion.
+pub const GO_TO_POINT_SLOW: f64 = 0.3;
+
+/// (vtrans m/s, vrot rad/s) toward a target at `dist` (m) and bearing `ang`
+/// (rad): turn toward it at 2 rad/s per rad of bearing, drive at full speed
+/// scaled by how well the robot faces it (none beyond ±90°), slowing within
+/// [`GO_TO_POINT_SLOW`] of it. Never reverses, as the rule base never does.
+pub fn go_to_point(dist: f64, ang: f64) -> (f64, f64) {
+    let vr = (2.0 * ang).clamp(-GO_TO_POINT_WMAX, GO_TO_POINT_WMAX);
+    let vt = GO_TO_POINT_VMAX * (dist / GO_TO_POINT_SLOW).min(1.0) * ang.cos().max(0.0);
+    (vt, vr)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn go_to_point_turns_toward_the_target_never_reverses_and_stops_on_it() {
+        for ang in [-3.0, -1.0, -0.2, 0.0, 0.2, 1.0, 3.0] {
+            for dist in [0.0, 0.1, 0.3, 2.0] {
+                let (vt, vr) = go_to_point(dist, ang);
+                assert!((0.0..=GO_TO_POINT_VMAX).contains(&vt), "{dist} {ang}: {vt}");
+                assert!(vr.abs() <= GO_TO_POINT_WMAX);
+                assert!(vr == 0.0 || vr.signum() == ang.signum(), "turns away");
+                if ang.abs() >= std::f64::consts::FRAC_PI_2 || dist == 0.0 {
+                    assert_eq!(vt, 0.0, "{dist} {ang}: drives while facing away or on it");
+                }
+            }
+        }
+        assert_eq!(go_to_point(2.0, 0.0), (GO_TO_POINT_VMAX, 0.0));
+        assert!(go_to_point(0.15, 0.0).0 < GO_TO_POINT_VMAX);
+    }
+
+    #[test]
+    fn the_lower_layer_reads_from_config_by_name() {
+        #[derive(Deserialize)]
+        struct T {
+            controller: LowerLayer,
+        }
+        let t: T = toml::from_str("controller = \"go-to-point\"").unwrap();
+        assert_eq!(t.controller, LowerLayer::GoToPoint);
+        assert_eq!(LowerLayer::GoToPoint.name(), "go-to-point");
+        assert_eq!(LowerLayer::default(), LowerLayer::Fuzzy);
+        assert!(toml::from_str::<T>("controller = \"neural\"").is_err());
     }
 }

@@ -6,7 +6,7 @@ pub mod controller;
 pub mod formation;
 pub mod zones;
 
-pub use controller::Controller;
+pub use controller::{go_to_point, Controller, LowerLayer};
 pub use formation::{wrap_angle, Formation, FormationConfig, Targets};
 pub use zones::{zones, Zones};
 
@@ -21,6 +21,9 @@ pub struct SwarmConfig {
     pub robots: usize,
     /// Rule base file (FLL); empty = the shipped `rules/paper.fll`.
     pub rules: String,
+    /// What drives each robot to its slot: the fuzzy rules (the paper's) or a
+    /// plain go-to-point law.
+    pub controller: LowerLayer,
     /// Rate of LiDAR sensing + fuzzy control (Hz); rounded to a whole number of physics steps.
     pub control_hz: f64,
     /// The formation's shape and limits.
@@ -120,6 +123,7 @@ impl Default for SwarmConfig {
         SwarmConfig {
             robots: 3,
             rules: String::new(),
+            controller: LowerLayer::Fuzzy,
             control_hz: 15.0,
             formation: FormationConfig::default(),
             unstick: Unstick::default(),
@@ -187,6 +191,7 @@ pub struct Swarm {
     /// The virtual formation.
     pub formation: Formation,
     controller: Controller,
+    law: LowerLayer,
     /// The last LiDAR scan of every robot, robot after robot (`beams` values each).
     scans: Vec<f64>,
     beams: usize,
@@ -221,6 +226,7 @@ impl Swarm {
             robots,
             formation,
             controller,
+            law: LowerLayer::Fuzzy,
             control_every,
             dt: physics_dt,
             tick: 0,
@@ -234,6 +240,12 @@ impl Swarm {
     /// The same swarm, backing out of jams as `unstick` says (off by default).
     pub fn with_unstick(mut self, unstick: Unstick) -> Swarm {
         self.unstick = unstick;
+        self
+    }
+
+    /// The same swarm, its robots driven to their slots by `law`.
+    pub fn with_law(mut self, law: LowerLayer) -> Swarm {
+        self.law = law;
         self
     }
 
@@ -279,7 +291,10 @@ impl Swarm {
             let z = zones(scan);
             let pose = world.robot_pose(r);
             let (dist, ang) = range_bearing(pose, t[i]);
-            let (vt, vr) = self.controller.command(z, dist, ang);
+            let (vt, vr) = match self.law {
+                LowerLayer::Fuzzy => self.controller.command(z, dist, ang),
+                LowerLayer::GoToPoint => go_to_point(dist, ang),
+            };
             let (vt, vr) = self.unjam(i, pose, vt, vr, ang);
             world.set_command(r, vt, vr);
         }

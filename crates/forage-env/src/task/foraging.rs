@@ -247,7 +247,8 @@ impl Foraging {
             prepared.dt(),
             beams,
         )
-        .with_unstick(swarm.unstick);
+        .with_unstick(swarm.unstick)
+        .with_law(swarm.controller);
         let physics_per_macro = (task.macro_step / prepared.dt()).round().max(1.0) as usize;
         Foraging {
             task: task.clone(),

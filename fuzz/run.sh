@@ -7,8 +7,10 @@
 #   KEEP=1 fuzz/run.sh 600          # ... and minimise each corpus into fuzz/kept/
 #
 # Every run starts from the seeds and from the minimised corpus kept in the
-# repository (fuzz/kept/<target>/, made by KEEP=1 runs), so CI's short run
-# begins where the long runs stopped; corpus/ is the (ignored) working copy.
+# repository (fuzz/kept/<target>.tar.gz, made by KEEP=1 runs; one compressed
+# archive a target, as a thousand small files would crowd the history), so
+# CI's short run begins where the long runs stopped; corpus/ is the (ignored)
+# working copy.
 # Works on the stable toolchain: cargo-fuzz passes -Z flags to rustc, which
 # stable accepts with RUSTC_BOOTSTRAP=1 (measured: rustc 1.95, cargo-fuzz 0.13).
 # No sanitizer (-s none: the crates are safe Rust, and ASan needs nightly's
@@ -30,7 +32,7 @@ cp ../configs/paper.toml corpus/config_toml/paper.toml
 cp seeds/policy_json/small.json corpus/policy_json/small.json
 cp seeds/trace_csv/short.csv corpus/trace_csv/short.csv
 for t in $targets; do
-    if [ -d "kept/$t" ]; then cp kept/"$t"/* "corpus/$t/" 2>/dev/null || true; fi
+    if [ -f "kept/$t.tar.gz" ]; then tar -xzf "kept/$t.tar.gz" -C "corpus/$t"; fi
 done
 mkdir -p logs
 for t in $targets; do
@@ -49,7 +51,11 @@ for t in $targets; do
         # The smallest set of inputs with the same coverage, kept in the repository.
         cargo fuzz cmin -O -a -s none "$t" "corpus/$t" -- -max_len=16384 -timeout=10 \
             -rss_limit_mb=2048 >"logs/$t.cmin.log" 2>&1
-        rm -rf "kept/$t" && mkdir -p "kept/$t" && cp corpus/"$t"/* "kept/$t/"
-        echo "kept $(ls "kept/$t" | wc -l) inputs ($(du -sh "kept/$t" | cut -f1)) in fuzz/kept/$t"
+        # Reproducible bytes: sorted names, no times or owners in the archive.
+        mkdir -p kept
+        tar --sort=name --mtime=@0 --owner=0 --group=0 --numeric-owner \
+            -C "corpus/$t" -cf - . | gzip -9n > "kept/$t.tar.gz.tmp"
+        mv "kept/$t.tar.gz.tmp" "kept/$t.tar.gz"
+        echo "kept $(ls "corpus/$t" | wc -l) inputs in fuzz/kept/$t.tar.gz ($(du -h "kept/$t.tar.gz" | cut -f1))"
     fi
 done

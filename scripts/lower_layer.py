@@ -10,7 +10,8 @@ episodes, rapier. Writes OUT/lower-layer.md and OUT/lower-layer.json.
 No policy was retrained for the go-to-point layer: this measures what taking
 the rules away does to a driver made for them, not the best a driver could do
 over go-to-point robots (that comparison, at equal training budgets, is the
-rest of #35).
+rest of #35). scripts/lower_layer_contacts.py counts how often the robots
+touch each other, the walls and the box on the same episodes.
 """
 import argparse
 import json

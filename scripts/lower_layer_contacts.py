@@ -20,11 +20,10 @@ import json
 import math
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 
-from lower_layer import DRIVERS, LAYERS
+from lower_layer import DRIVERS, LAYERS, run
 
 CELLS = [
     ("paper setting: 3 robots, 0.2 m, 1 kg", []),
@@ -86,12 +85,9 @@ def main():
                 for layer in LAYERS:
                     d = os.path.join(tmp, "tr")
                     shutil.rmtree(d, ignore_errors=True)
-                    args = [a.forage, "-q", *dargs, *cargs, "--controller", layer,
-                            "--episodes", str(a.episodes), "--seed", str(a.seed), "--trace", d, "--json"]
-                    out = subprocess.run(args, capture_output=True, text=True)
-                    if out.returncode != 0:
-                        sys.exit(f"{' '.join(args)}: {out.stderr.strip()}")
-                    success = json.loads(out.stdout)["success_rate"]
+                    args = [*dargs, *cargs, "--controller", layer, "--episodes",
+                            str(a.episodes), "--seed", str(a.seed), "--trace", d]
+                    success = run(a.forage, args)["success_rate"]
                     tot = [0, 0, 0, 0]
                     for p in sorted(glob.glob(os.path.join(d, "episode_*.csv"))):
                         tot = [t + c for t, c in zip(tot, contacts(p))]

@@ -168,72 +168,50 @@ fn every_writing_command_names_what_it_could_not_write() {
     std::fs::create_dir_all(at.join("x")).unwrap();
     disk.remount("ro");
     let x = at.join("x");
-    let p = |name: &str| x.join(name).display().to_string();
-    let commands: Vec<Vec<String>> = vec![
-        vec![
-            "render".into(),
-            "--steps".into(),
-            "5".into(),
-            "--out".into(),
-            p("render"),
-        ],
-        vec![
-            "render".into(),
-            "--steps".into(),
-            "5".into(),
-            "--html".into(),
-            p("r.html"),
-        ],
-        vec![
-            "eval".into(),
-            "--episodes".into(),
-            "1".into(),
-            "--steps".into(),
-            "5".into(),
-            "--trace".into(),
-            p("traces"),
-        ],
-        vec![
-            "eval".into(),
-            "--episodes".into(),
-            "1".into(),
-            "--steps".into(),
-            "5".into(),
-            "--episodes-csv".into(),
-            p("e.csv"),
-        ],
-        vec!["export".into(), "--onnx".into(), p("p.onnx")],
-        vec!["export".into(), "--safetensors".into(), p("p.safetensors")],
-        vec![
-            "sweep".into(),
-            "--param".into(),
-            "robots".into(),
-            "--policy".into(),
-            "policies/paper.json".into(),
-            "--episodes".into(),
-            "1".into(),
-            "--steps".into(),
-            "5".into(),
-            "--out".into(),
-            p("sweep"),
-        ],
-        vec![
-            "paper".into(),
-            "--episodes".into(),
-            "1".into(),
-            "--out".into(),
-            p("report"),
-        ],
-        vec![
-            "fuzzy".into(),
-            "plot".into(),
-            "--rules".into(),
-            "rules/paper.fll".into(),
-            "--out".into(),
-            p("fig1"),
-        ],
-        vec!["sim".into(), "--out".into(), p("sim")],
+    // Each command's flags, then the file or folder it writes (inside `x`).
+    let writes: [(&[&str], &str); 10] = [
+        (&["render", "--steps", "5", "--out"], "render"),
+        (&["render", "--steps", "5", "--html"], "r.html"),
+        (
+            &["eval", "--episodes", "1", "--steps", "5", "--trace"],
+            "traces",
+        ),
+        (
+            &["eval", "--episodes", "1", "--steps", "5", "--episodes-csv"],
+            "e.csv",
+        ),
+        (&["export", "--onnx"], "p.onnx"),
+        (&["export", "--safetensors"], "p.safetensors"),
+        (
+            &[
+                "sweep",
+                "--param",
+                "robots",
+                "--policy",
+                "policies/paper.json",
+                "--episodes",
+                "1",
+                "--steps",
+                "5",
+                "--out",
+            ],
+            "sweep",
+        ),
+        (&["paper", "--episodes", "1", "--out"], "report"),
+        (
+            &["fuzzy", "plot", "--rules", "rules/paper.fll", "--out"],
+            "fig1",
+        ),
+        (&["sim", "--out"], "sim"),
     ];
+    let commands: Vec<Vec<String>> = writes
+        .iter()
+        .map(|&(flags, file)| {
+            let mut a: Vec<String> = flags.iter().map(|f| f.to_string()).collect();
+            a.push(x.join(file).display().to_string());
+            a
+        })
+        .collect();
     for args in &commands {
         let o = Command::new(env!("CARGO_BIN_EXE_forage"))
             .args(args)

@@ -15,6 +15,32 @@ fn count_colour(img: &RgbImage, c: [u8; 3]) -> usize {
     img.data.chunks_exact(3).filter(|p| **p == c).count()
 }
 
+/// Pixels of colour `c` in `img` (width `w`): inside swatch `sw`, elsewhere in
+/// the header strip (rows above `header_bottom`), and below it.
+fn colour_where(
+    img: &RgbImage,
+    c: [u8; 3],
+    sw: [i32; 4],
+    header_bottom: i32,
+) -> (usize, usize, usize) {
+    let w = img.width as usize;
+    let (mut inside, mut header, mut below) = (0, 0, 0);
+    for (k, p) in img.data.chunks_exact(3).enumerate() {
+        if *p != c {
+            continue;
+        }
+        let (x, y) = ((k % w) as i32, (k / w) as i32);
+        if x >= sw[0] && x <= sw[2] && y >= sw[1] && y <= sw[3] {
+            inside += 1;
+        } else if y < header_bottom {
+            header += 1;
+        } else {
+            below += 1;
+        }
+    }
+    (inside, header, below)
+}
+
 #[test]
 fn training_curve_png() {
     let dir = std::env::temp_dir().join(format!("forage-charts-{}", std::process::id()));
@@ -181,23 +207,8 @@ fn bar_legend_never_covers_data() {
     let img = render_grouped_bar_chart(&c).unwrap();
     look("bars_full.png", &img.encode_png().unwrap());
     let lay = bar_layout(&c);
-    let w = c.width as usize;
-    for (j, sw) in lay.swatches.iter().enumerate() {
-        let (mut inside, mut outside_in_header, mut below) = (0, 0, 0);
-        for (k, p) in img.data.chunks_exact(3).enumerate() {
-            if *p != PALETTE[j] {
-                continue;
-            }
-            let (x, y) = ((k % w) as i32, (k / w) as i32);
-            let in_sw = x >= sw[0] && x <= sw[2] && y >= sw[1] && y <= sw[3];
-            if in_sw {
-                inside += 1;
-            } else if y < lay.header[3] {
-                outside_in_header += 1;
-            } else {
-                below += 1;
-            }
-        }
+    for (j, &sw) in lay.swatches.iter().enumerate() {
+        let (inside, outside_in_header, below) = colour_where(&img, PALETTE[j], sw, lay.header[3]);
         assert!(inside > 50, "swatch {j}: {inside} px");
         assert_eq!(
             outside_in_header, 0,
@@ -265,21 +276,8 @@ fn training_legend_never_covers_data() {
     let img = training::render_training(&fig).unwrap();
     look("training_full.png", &img.encode_png().unwrap());
     let (_, lay) = training::layout(&fig);
-    let w = fig.width as usize;
-    for (j, sw) in lay.swatches.iter().enumerate() {
-        let mut leaks = 0;
-        let mut inside = 0;
-        for (k, p) in img.data.chunks_exact(3).enumerate() {
-            if *p != PALETTE[j] {
-                continue;
-            }
-            let (x, y) = ((k % w) as i32, (k / w) as i32);
-            if x >= sw[0] && x <= sw[2] && y >= sw[1] && y <= sw[3] {
-                inside += 1;
-            } else if y < lay.header[3] {
-                leaks += 1;
-            }
-        }
+    for (j, &sw) in lay.swatches.iter().enumerate() {
+        let (inside, leaks, _) = colour_where(&img, PALETTE[j], sw, lay.header[3]);
         assert!(inside > 50, "swatch {j}: {inside}");
         assert_eq!(
             leaks, 0,
@@ -329,20 +327,8 @@ fn line_legend_never_covers_data_and_wraps() {
             assert!(apart, "swatches overlap: {sa:?} {sb:?}");
         }
     }
-    let w = c.width as usize;
-    for (j, sw) in lay.swatches.iter().enumerate() {
-        let (mut inside, mut leaks) = (0, 0);
-        for (k, p) in img.data.chunks_exact(3).enumerate() {
-            if *p != PALETTE[j] {
-                continue;
-            }
-            let (x, y) = ((k % w) as i32, (k / w) as i32);
-            if x >= sw[0] && x <= sw[2] && y >= sw[1] && y <= sw[3] {
-                inside += 1;
-            } else if y < lay.header[3] {
-                leaks += 1;
-            }
-        }
+    for (j, &sw) in lay.swatches.iter().enumerate() {
+        let (inside, leaks, _) = colour_where(&img, PALETTE[j], sw, lay.header[3]);
         assert!(inside > 50, "swatch {j}: {inside} px");
         assert_eq!(
             leaks, 0,

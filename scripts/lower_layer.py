@@ -10,8 +10,10 @@ episodes, rapier. Writes OUT/lower-layer.md and OUT/lower-layer.json.
 No policy was retrained for the go-to-point layer: this measures what taking
 the rules away does to a driver made for them, not the best a driver could do
 over go-to-point robots (that comparison, at equal training budgets, is the
-rest of #35). scripts/lower_layer_contacts.py counts how often the robots
-touch each other, the walls and the box on the same episodes.
+rest of #35). The second table is the same episodes' safety measures from
+`forage eval --json` (contacts between robots and with the walls, counted and
+timed every physics step; the closest approach to a wall; the peak commanded
+speed within 20 cm of an obstacle).
 """
 import argparse
 import json
@@ -80,6 +82,22 @@ def main():
         f, g = r["fuzzy"], r["go-to-point"]
         st = lambda x: "—" if x["mean_success_steps"] is None else f"{x['mean_success_steps']:.0f}"
         md.append(f"| {r['cell']} | {r['driver']} | {pct(f)} | {st(f)} | {pct(g)} | {st(g)} |")
+    md += [
+        "",
+        "Safety, per episode (`safety` in the JSON; docs/TRACE.md says how each is measured): "
+        "robot–robot and robot–wall contacts begun and seconds in contact, the closest any robot "
+        "came to a wall, the peak commanded speed near an obstacle (all episodes' worst).",
+        "",
+        "| cell | driver | layer | robot–robot | s | robot–wall | s | closest to a wall | peak speed near |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        for layer in LAYERS:
+            z = r[layer]["safety"]
+            gap = "—" if z["min_wall_gap_m"] is None else f"{100 * max(z['min_wall_gap_m'], 0):.1f} cm"
+            md.append(f"| {r['cell']} | {r['driver']} | {layer} | {z['robot_contacts']:.1f} | "
+                      f"{z['robot_contact_s']:.1f} | {z['wall_contacts']:.1f} | {z['wall_contact_s']:.1f} | "
+                      f"{gap} | {z['peak_speed_near_mps']:.2f} m/s |")
     with open(os.path.join(a.out, "lower-layer.md.tmp"), "w") as fh:
         fh.write("\n".join(md) + "\n")
     os.replace(os.path.join(a.out, "lower-layer.md.tmp"), os.path.join(a.out, "lower-layer.md"))

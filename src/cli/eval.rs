@@ -153,6 +153,24 @@ pub fn print_summary(s: &Summary, wall: f64) {
         touch,
         pct(b.first_touch_far)
     );
+    let z = &s.safety;
+    println!(
+        "contacts           robot–robot {:.1} per episode ({:.1} s), robot–wall {:.1} ({:.1} s)",
+        z.robot_contacts, z.robot_contact_s, z.wall_contacts, z.wall_contact_s
+    );
+    // A body's overlap with the wall (< 0.1 mm) prints as 0, not -0.0; the JSON keeps it.
+    let cm = |v: Option<f64>| {
+        v.map_or("—".to_string(), |v| {
+            format!("{:.1} cm", (100.0 * v).max(0.0))
+        })
+    };
+    println!(
+        "near obstacles     closest to a wall {} (mean {}); peak speed {:.2} m/s (mean {:.2})",
+        cm(z.min_wall_gap_m),
+        cm(z.mean_min_wall_gap_m),
+        z.peak_speed_near_mps,
+        z.mean_peak_speed_near_mps
+    );
     println!("wall time          {wall:.1} s");
 }
 

@@ -8,6 +8,7 @@ use super::team::{share, Solo, Team};
 use crate::driver::MlpDriver;
 use crate::episode::run_episode;
 use crate::policy::Mlp;
+use crate::swarm::Safety;
 use crate::task::Behaviour;
 use crate::task::EpisodeStats;
 
@@ -102,8 +103,8 @@ pub fn score_each_on(
     Ok(out)
 }
 
-/// Words of one episode's result on the wire (136 bytes).
-pub const STATS_WORDS: usize = 17;
+/// Words of one episode's result on the wire (184 bytes).
+pub const STATS_WORDS: usize = 23;
 
 /// An episode's result as words, bit for bit.
 fn encode(s: &EpisodeStats) -> [u64; STATS_WORDS] {
@@ -118,6 +119,7 @@ fn encode(s: &EpisodeStats) -> [u64; STATS_WORDS] {
         case_steps: c,
         reached_box,
         behaviour: b,
+        safety: z,
     } = *s;
     [
         seed,
@@ -137,6 +139,12 @@ fn encode(s: &EpisodeStats) -> [u64; STATS_WORDS] {
         b.approach_moves as u64,
         b.withheld_steps as u64,
         b.first_touch_deg.map_or(u64::MAX, f64::to_bits),
+        z.robot_contacts as u64,
+        z.robot_contact_s.to_bits(),
+        z.wall_contacts as u64,
+        z.wall_contact_s.to_bits(),
+        z.min_wall_gap_m.map_or(u64::MAX, f64::to_bits),
+        z.peak_speed_near_mps.to_bits(),
     ]
 }
 
@@ -158,6 +166,14 @@ fn decode(w: &[u64]) -> EpisodeStats {
             approach_moves: w[14] as usize,
             withheld_steps: w[15] as usize,
             first_touch_deg: (w[16] != u64::MAX).then(|| f64::from_bits(w[16])),
+        },
+        safety: Safety {
+            robot_contacts: w[17] as usize,
+            robot_contact_s: f64::from_bits(w[18]),
+            wall_contacts: w[19] as usize,
+            wall_contact_s: f64::from_bits(w[20]),
+            min_wall_gap_m: (w[21] != u64::MAX).then(|| f64::from_bits(w[21])),
+            peak_speed_near_mps: f64::from_bits(w[22]),
         },
     }
 }
@@ -197,6 +213,14 @@ mod tests {
                 withheld_steps: 2,
                 first_touch_deg: Some(179.25),
             },
+            safety: Safety {
+                robot_contacts: 7,
+                robot_contact_s: 1.0 / 3.0,
+                wall_contacts: 2,
+                wall_contact_s: 0.25,
+                min_wall_gap_m: Some(-0.001),
+                peak_speed_near_mps: 0.149,
+            },
         };
         assert_eq!(decode(&encode(&s)), s);
         let t = EpisodeStats {
@@ -205,6 +229,10 @@ mod tests {
             behaviour: Behaviour {
                 first_touch_deg: None,
                 ..s.behaviour
+            },
+            safety: Safety {
+                min_wall_gap_m: None,
+                ..s.safety
             },
             ..s.clone()
         };

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::driver::Driver;
 use crate::scenario::{Recorder, Scenario};
+use crate::swarm::SafetySummary;
 use crate::task::Behaviour;
 use crate::task::EpisodeStats;
 
@@ -204,6 +205,9 @@ pub struct Summary {
     /// What the formation did (shares of the episodes' summed counts).
     #[serde(default)]
     pub behaviour: BehaviourShares,
+    /// Contacts and speeds near obstacles, per episode and at worst.
+    #[serde(default)]
+    pub safety: SafetySummary,
 }
 
 /// [`Behaviour`] summed over episodes, as shares; null where the denominator is 0.
@@ -264,6 +268,8 @@ struct SummaryJson {
     reward_cases: CaseShares,
     #[serde(default)]
     behaviour: BehaviourShares,
+    #[serde(default)]
+    safety: SafetySummary,
 }
 
 impl From<Summary> for SummaryJson {
@@ -281,6 +287,7 @@ impl From<Summary> for SummaryJson {
             reached_box_rate: s.reached_box_rate,
             reward_cases: s.reward_cases,
             behaviour: s.behaviour,
+            safety: s.safety,
         }
     }
 }
@@ -300,6 +307,7 @@ impl From<SummaryJson> for Summary {
             reached_box_rate: j.reached_box_rate,
             reward_cases: j.reward_cases,
             behaviour: j.behaviour,
+            safety: j.safety,
         }
     }
 }
@@ -412,12 +420,13 @@ impl Summary {
             },
             reward_cases: CaseShares::of(stats),
             behaviour: BehaviourShares::of(stats),
+            safety: SafetySummary::of(stats.iter().map(|s| &s.safety)),
         }
     }
 }
 
 /// The header of [`episodes_csv`].
-pub const EPISODES_CSV_HEADER: &str = "episode,seed,success,delivered,steps,final_distance_cm,return,reached_box_step,approach_steps,push_steps,other_steps,clipped_steps,in_u_steps,in_u_homeward_steps,approach_moves,withheld_steps,first_touch_deg";
+pub const EPISODES_CSV_HEADER: &str = "episode,seed,success,delivered,steps,final_distance_cm,return,reached_box_step,approach_steps,push_steps,other_steps,clipped_steps,in_u_steps,in_u_homeward_steps,approach_moves,withheld_steps,first_touch_deg,robot_contacts,robot_contact_s,wall_contacts,wall_contact_s,min_wall_gap_m,peak_speed_near_mps";
 
 /// One row of the per-episode CSV (`forage eval --episodes-csv`).
 #[derive(Serialize)]
@@ -442,6 +451,16 @@ struct EpisodeRow {
     withheld_steps: usize,
     #[serde(serialize_with = "crate::csv_fields::display_opt")]
     first_touch_deg: Option<f64>,
+    robot_contacts: usize,
+    #[serde(serialize_with = "crate::csv_fields::display")]
+    robot_contact_s: f64,
+    wall_contacts: usize,
+    #[serde(serialize_with = "crate::csv_fields::display")]
+    wall_contact_s: f64,
+    #[serde(serialize_with = "crate::csv_fields::display_opt")]
+    min_wall_gap_m: Option<f64>,
+    #[serde(serialize_with = "crate::csv_fields::display")]
+    peak_speed_near_mps: f64,
 }
 
 /// One CSV row per episode (in the given order), for looking at failures one by one.
@@ -467,6 +486,12 @@ pub fn episodes_csv(stats: &[EpisodeStats]) -> String {
             approach_moves: e.behaviour.approach_moves,
             withheld_steps: e.behaviour.withheld_steps,
             first_touch_deg: e.behaviour.first_touch_deg,
+            robot_contacts: e.safety.robot_contacts,
+            robot_contact_s: e.safety.robot_contact_s,
+            wall_contacts: e.safety.wall_contacts,
+            wall_contact_s: e.safety.wall_contact_s,
+            min_wall_gap_m: e.safety.min_wall_gap_m,
+            peak_speed_near_mps: e.safety.peak_speed_near_mps,
         })
         .collect();
     crate::csv_fields::to_csv(&rows)

@@ -111,6 +111,13 @@ pub(crate) fn stats_dict<'py>(py: Python<'py>, s: &EpisodeStats) -> PyResult<Bou
     // NaN, not None, where the swarm never reached the box: vector envs stack
     // these into float arrays.
     d.set_item("first_touch_deg", b.first_touch_deg.unwrap_or(f64::NAN))?;
+    let z = &s.safety;
+    d.set_item("robot_contacts", z.robot_contacts)?;
+    d.set_item("robot_contact_s", z.robot_contact_s)?;
+    d.set_item("wall_contacts", z.wall_contacts)?;
+    d.set_item("wall_contact_s", z.wall_contact_s)?;
+    d.set_item("min_wall_gap_m", z.min_wall_gap_m.unwrap_or(f64::NAN))?;
+    d.set_item("peak_speed_near_mps", z.peak_speed_near_mps)?;
     Ok(d)
 }
 

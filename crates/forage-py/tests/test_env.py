@@ -61,6 +61,11 @@ def test_episode_truncates_with_stats_in_info():
     assert 0 <= s["in_u_homeward_steps"] <= s["in_u_steps"] <= 7
     assert s["withheld_steps"] <= s["approach_moves"] <= 7
     assert (s["reached_box_step"] == -1) == math.isnan(s["first_touch_deg"])
+    # The safety measures are there; robots leaving the nest side by side may
+    # touch, but never for longer than the episode's pairs could.
+    assert s["robot_contacts"] >= 0 and 0.0 <= s["robot_contact_s"] <= 7 * 3
+    assert s["wall_contacts"] >= 0 and 0.0 <= s["wall_contact_s"] <= 7 * 3
+    assert s["min_wall_gap_m"] > 0.0 and s["peak_speed_near_mps"] >= 0.0
     with pytest.raises(forage.ForageError, match="after the episode ended"):
         env.step(np.zeros(3))
 

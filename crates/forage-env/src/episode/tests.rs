@@ -50,7 +50,11 @@ fn episodes_csv_has_one_row_per_episode() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], EPISODES_CSV_HEADER);
     assert_eq!(lines.len(), 3);
-    assert_eq!(lines[2], "1,0,false,0,700,125,0,,0,0,0,0,0,0,0,0,");
+    // The safety columns: no contacts, no wall gap measured, no speed near anything.
+    assert_eq!(
+        lines[2],
+        "1,0,false,0,700,125,0,,0,0,0,0,0,0,0,0,,0,0,0,0,,0"
+    );
 }
 
 #[test]
@@ -113,11 +117,37 @@ fn trace_csv_round_trips_exactly() {
     assert_eq!(lines.len(), t.worlds.len() + 1);
     let header: Vec<&str> = lines[0].split(',').collect();
     assert_eq!(header.len(), t.csv_header().len());
-    // 26 fixed, 3 robots x 6, 3 slots x 2, 1 box x 5, 13 beam angles, 3 x 13 scans.
-    assert_eq!(header.len(), 26 + 18 + 6 + 5 + 13 + 39);
+    // 26 fixed, 6 safety, 3 robots x 6, 3 slots x 2, 1 box x 5, 13 beam angles, 3 x 13 scans.
+    assert_eq!(header.len(), 26 + 6 + 18 + 6 + 5 + 13 + 39);
     assert!(lines[1].starts_with("3,"), "episode column: {}", lines[1]);
     let back = Trace::from_csv(&text, "t.csv").unwrap();
     assert_eq!(back, t);
+    // The safety measures so far only grow, and the last row's are the episode's.
+    let z: Vec<_> = t.steps.iter().map(|s| s.safety).collect();
+    assert!(z
+        .windows(2)
+        .all(|w| w[1].robot_contacts >= w[0].robot_contacts
+            && w[1].robot_contact_s >= w[0].robot_contact_s
+            && w[1].peak_speed_near_mps >= w[0].peak_speed_near_mps));
+    assert_eq!(z.last().copied(), Some(env_stats_safety(&env)));
+    // A trace written before the safety columns reads as no contacts.
+    let old: String = text
+        .lines()
+        .map(|l| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            f.drain(26..32);
+            f.join(",") + "\n"
+        })
+        .collect();
+    let back = Trace::from_csv(&old, "old.csv").unwrap();
+    assert!(back.steps.iter().all(|s| s.safety == Default::default()));
+    assert_eq!(back.worlds, t.worlds);
+}
+
+/// The safety measures of the traced episode, run again untraced.
+fn env_stats_safety(env: &crate::task::Foraging) -> crate::swarm::Safety {
+    let d = crate::driver::ScriptedDriver::new();
+    crate::episode::run_many(env, &d, &eval_seeds(1, 1))[0].safety
 }
 
 #[test]

@@ -8,6 +8,7 @@ use crate::csv_fields::{table_to_csv, Cell};
 use crate::error::EnvError;
 use crate::scenario::Recorder;
 use crate::sim::{BoxShot, Pose, RobotShot, Snapshot};
+use crate::swarm::Safety;
 use crate::task::foraging::{Foraging, RewardCase, ACT_DIM, OBS_DIM, TERMS};
 
 /// The formation at one macro step, for pictures.
@@ -42,6 +43,9 @@ pub struct StepShot {
     /// Every robot's last LiDAR scan (m per beam; empty at the first instant,
     /// before any robot has scanned).
     pub lidar: Vec<Vec<f64>>,
+    /// The episode's safety measures up to this instant.
+    #[serde(default)]
+    pub safety: Safety,
 }
 
 /// What an episode looked like, one entry per macro step (plus the start).
@@ -106,6 +110,7 @@ impl Trace {
                     .map(|i| env.swarm.last_scan(i).to_vec())
                     .collect()
             },
+            safety: env.swarm.safety(),
         });
     }
 
@@ -137,6 +142,7 @@ impl Trace {
     pub fn csv_header(&self) -> Vec<String> {
         let (n, m, b) = self.dims();
         let mut h = fixed_columns();
+        h.extend(SAFETY_COLUMNS.iter().map(|c| c.to_string()));
         for i in 0..n {
             for c in ROBOT_COLUMNS {
                 h.push(format!("robot{i}_{c}"));
@@ -210,6 +216,15 @@ impl Trace {
                     s.and_then(|s| s.case)
                         .map_or(Cell::Empty, |c| Cell::Text(c.name())),
                 );
+                let z = s.map(|s| s.safety).unwrap_or_default();
+                r.extend([
+                    Cell::Int(z.robot_contacts as u64),
+                    Cell::Num(z.robot_contact_s),
+                    Cell::Int(z.wall_contacts as u64),
+                    Cell::Num(z.wall_contact_s),
+                    opt(z.min_wall_gap_m),
+                    Cell::Num(z.peak_speed_near_mps),
+                ]);
                 for i in 0..n {
                     let rb = &w.robots[i];
                     let wh = s.and_then(|s| s.wheels.get(i));
@@ -400,6 +415,26 @@ impl Trace {
                 })
                 .collect::<Result<Option<Vec<_>>, _>>()?
                 .unwrap_or_default();
+            // Traces written before the safety columns read as no contacts.
+            let has = |c: &str| index.contains_key(c);
+            let or0 = |c: &str| -> Result<f64, EnvError> {
+                Ok(if has(c) { opt(c)?.unwrap_or(0.0) } else { 0.0 })
+            };
+            let count = |c: &str| -> Result<usize, EnvError> {
+                Ok(if has(c) { int(c)? as usize } else { 0 })
+            };
+            let safety = Safety {
+                robot_contacts: count("robot_contacts")?,
+                robot_contact_s: or0("robot_contact_s")?,
+                wall_contacts: count("wall_contacts")?,
+                wall_contact_s: or0("wall_contact_s")?,
+                min_wall_gap_m: if has("min_wall_gap_m") {
+                    opt("min_wall_gap_m")?
+                } else {
+                    None
+                },
+                peak_speed_near_mps: or0("peak_speed_near_mps")?,
+            };
             t.steps.push(StepShot {
                 obs,
                 action,
@@ -407,6 +442,7 @@ impl Trace {
                 case,
                 wheels,
                 lidar,
+                safety,
             });
         }
         if t.worlds.is_empty() {
@@ -481,6 +517,17 @@ const BEFORE_OBS: [&str; 15] = [
 
 /// The fixed columns after the observation's: the action, reward and case.
 const AFTER_OBS: [&str; 5] = ["act_trans", "act_rot", "act_scale", "reward", "case"];
+
+/// The safety measures so far ([`Safety`]'s fields), after the fixed columns;
+/// optional when reading (older traces have none).
+const SAFETY_COLUMNS: [&str; 6] = [
+    "robot_contacts",
+    "robot_contact_s",
+    "wall_contacts",
+    "wall_contact_s",
+    "min_wall_gap_m",
+    "peak_speed_near_mps",
+];
 
 /// Per-robot columns `robot{i}_…`.
 const ROBOT_COLUMNS: [&str; 6] = ["x", "y", "theta", "vl", "vr", "slot"];

@@ -4,10 +4,12 @@ use serde::{Deserialize, Serialize};
 
 pub mod controller;
 pub mod formation;
+pub mod safety;
 pub mod zones;
 
 pub use controller::{go_to_point, Controller, LowerLayer};
 pub use formation::{wrap_angle, Formation, FormationConfig, Targets};
+pub use safety::{Safety, SafetySummary, SafetyWatch};
 pub use zones::{zones, Zones};
 
 use crate::error::EnvError;
@@ -205,6 +207,8 @@ pub struct Swarm {
     targets: Targets,
     /// Robot positions of the current control period (a buffer, not state).
     pos: Vec<(f64, f64)>,
+    /// The episode's contacts and near-obstacle speeds, sampled every control period.
+    safety: SafetyWatch,
 }
 
 impl Swarm {
@@ -234,6 +238,7 @@ impl Swarm {
             jams: vec![Jam::default(); n],
             targets: Targets::new(),
             pos: Vec::with_capacity(n),
+            safety: SafetyWatch::default(),
         }
     }
 
@@ -362,6 +367,9 @@ impl Swarm {
             }
             self.tick += 1;
             world.step();
+            if self.tick.is_multiple_of(self.control_every) {
+                self.safety.sample(world, &self.robots, period);
+            }
         }
     }
 
@@ -371,9 +379,15 @@ impl Swarm {
         &self.scans[i * self.beams..(i + 1) * self.beams]
     }
 
-    /// Reset the control phase (at episode start).
+    /// The safety measures since the last [`Swarm::reset_clock`].
+    pub fn safety(&self) -> Safety {
+        self.safety.totals()
+    }
+
+    /// Reset the control phase and the safety measures (at episode start).
     pub fn reset_clock(&mut self) {
         self.tick = 0;
         self.jams.fill(Jam::default());
+        self.safety.reset();
     }
 }

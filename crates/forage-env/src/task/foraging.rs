@@ -16,7 +16,7 @@ use crate::learn::{Env, Step};
 use crate::observation::ObsTerm;
 use crate::scenario::{Done, Scenario};
 use crate::sim::{BoxId, Pose, World, WorldConfig};
-use crate::swarm::{range_bearing, wrap_angle, Controller, Swarm, SwarmConfig};
+use crate::swarm::{range_bearing, wrap_angle, Controller, Safety, Swarm, SwarmConfig};
 
 mod config;
 mod observation;
@@ -52,6 +52,9 @@ pub struct EpisodeStats {
     /// What the formation did, step by step (issue #17's behaviour measures).
     #[serde(default)]
     pub behaviour: Behaviour,
+    /// Contacts and speeds near obstacles (issue #35's safety measures).
+    #[serde(default)]
+    pub safety: Safety,
 }
 
 /// Per-episode counts of what the formation did: whether the policy's outputs
@@ -625,6 +628,7 @@ impl Foraging {
             case_steps: self.case_steps,
             reached_box: self.reached_box,
             behaviour: self.behaviour,
+            safety: self.swarm.safety(),
         }
     }
 }

@@ -156,7 +156,9 @@ class ForagingEnv(gym.Env):
     the ``--episodes-csv`` columns (success, delivered, steps, final_distance_cm,
     return, reached_box_step (-1 if never), ..., the behaviour counts: clipped_steps,
     in_u_steps, in_u_homeward_steps, approach_moves, withheld_steps, first_touch_deg
-    (NaN if never at the box)).
+    (NaN if never at the box), and the safety measures: robot_contacts,
+    robot_contact_s, wall_contacts, wall_contact_s, min_wall_gap_m,
+    peak_speed_near_mps).
 
     Args:
         config: a TOML path, a dict of the same tables, or None (the paper's setting).

@@ -298,7 +298,10 @@ fn result_of(
     let eval = |f: &str| -> anyhow::Result<Summary> {
         // Before its first validation an evolution strategy's run has no best.json yet.
         let f = if dir.join(f).exists() { f } else { "mean.json" };
-        let d = MlpDriver::load(&dir.join(f))?; // the error names the file
+        let path = dir.join(f);
+        let d = MlpDriver::load(&path)?; // the error names the file
+        let (law, beams) = (template.swarm.law(), template.world.n_beams());
+        d.check_layer(law, beams, &path.display().to_string())?;
         Ok(Summary::of(&run_many(template, &d, &seeds)))
     };
     Ok(RunResult {

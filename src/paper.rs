@@ -201,6 +201,7 @@ pub fn run_paper(o: &PaperOptions) -> anyhow::Result<PaperReport> {
             (AnyDriver::policy(&p)?, p.display().to_string(), Some(p))
         }
     };
+    driver.check_layer(cfg, &who)?;
     // Pictures name the policy by its file name only: a long path would not fit.
     let short = policy_path
         .as_deref()

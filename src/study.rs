@@ -77,7 +77,10 @@ pub fn outcome(template: &Foraging, run: &StudyRun, seeds: &[u64]) -> anyhow::Re
         .iter()
         .find(|r| r.3 >= TARGET)
         .map(|&(it, steps, wall, _)| (it, steps, wall));
-    let d = MlpDriver::load(&run.dir.join("best.json"))?; // the error names the file
+    let path = run.dir.join("best.json");
+    let d = MlpDriver::load(&path)?; // the error names the file
+    let (law, beams) = (template.swarm.law(), template.world.n_beams());
+    d.check_layer(law, beams, &path.display().to_string())?;
     Ok(RunOutcome {
         variant: run.variant.clone(),
         seed: run.seed,

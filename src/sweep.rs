@@ -233,9 +233,31 @@ impl AnyDriver {
     pub fn baseline() -> AnyDriver {
         AnyDriver::Scripted(ScriptedDriver::new())
     }
+
+    /// Refuse a lower layer this driver cannot run over (an end-to-end policy
+    /// needs the end-to-end layer and nothing else does; see
+    /// [`MlpDriver::check_layer`]); `label` names the driver.
+    pub fn check_layer(&self, cfg: &crate::config::Config, label: &str) -> anyhow::Result<()> {
+        let layer = cfg.swarm.controller;
+        match self {
+            AnyDriver::Mlp(d) => d.check_layer(layer, cfg.world.lidar.angles_deg.len(), label)?,
+            AnyDriver::Scripted(_) if layer == crate::swarm::LowerLayer::EndToEnd => {
+                anyhow::bail!(
+                    "{label}: the scripted baseline moves the formation; it cannot run end to end"
+                )
+            }
+            AnyDriver::Scripted(_) => {}
+        }
+        Ok(())
+    }
 }
 
 impl Driver for AnyDriver {
+    fn attach(&self, env: &mut Foraging) {
+        if let AnyDriver::Mlp(d) = self {
+            Driver::<Foraging>::attach(d.as_ref(), env);
+        }
+    }
     fn reset(&mut self) {
         match self {
             AnyDriver::Mlp(d) => d.reset(),

@@ -130,7 +130,7 @@ fn resume_and_thread_count_give_the_same_run() {
     assert_eq!(params(&a.join("best.json")), params(&b.join("best.json")));
     assert_eq!(params(&a.join("mean.json")), params(&b.join("mean.json")));
     // The mean moved: training did something.
-    let l = forage::policy::Mlp::new(&o.sizes());
+    let l = forage::policy::Mlp::new(&o.sizes(forage::driver::policy_io(&c)));
     assert_ne!(params(&a.join("mean.json")).len(), 0);
     assert_eq!(params(&a.join("mean.json")).len(), l.n_params());
     // The folder: config, options, log with a header and one row per iteration, a curve.

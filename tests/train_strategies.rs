@@ -110,9 +110,13 @@ fn every_strategy_resumes_exactly_whatever_the_thread_count() {
             .unwrap()
             .mlp()
             .unwrap();
-        assert_eq!(net.activations(), o.network().activations(), "{name}");
+        assert_eq!(
+            net.activations(),
+            o.network(forage::driver::policy_io(&c)).activations(),
+            "{name}"
+        );
         let start = {
-            let mut m = o.network();
+            let mut m = o.network(forage::driver::policy_io(&c));
             m.init(o.seed);
             m.flat().to_vec()
         };

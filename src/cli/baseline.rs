@@ -14,6 +14,12 @@ pub struct BaselineArgs {
 /// Run `forage baseline`.
 pub fn run(a: BaselineArgs) -> anyhow::Result<()> {
     let cfg = a.episodes.setting.config()?;
+    if cfg.swarm.controller == crate::swarm::LowerLayer::EndToEnd {
+        anyhow::bail!(
+            "--controller end-to-end: the scripted baseline moves the formation, which \
+             end-to-end robots do not follow (use fuzzy or go-to-point)"
+        );
+    }
     let mut header =
         vec!["scripted baseline  (hand-written formation driver, no learning)".to_string()];
     if cfg.world.physics.engine != forage_sim::PhysicsEngine::default()

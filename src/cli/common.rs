@@ -31,8 +31,9 @@ pub struct SettingArgs {
     /// Override the rule base (FLL file).
     #[arg(long)]
     pub rules: Option<PathBuf>,
-    /// Override what drives each robot to its slot (`swarm.controller`): fuzzy
-    /// (the rules, the paper's) or go-to-point (a plain law, no obstacle avoidance).
+    /// Override what drives each robot (`swarm.controller`): fuzzy (the rules,
+    /// the paper's), go-to-point (a plain law to the slot, no obstacle
+    /// avoidance) or end-to-end (no formation: one shared network per robot).
     #[arg(long, value_enum)]
     pub controller: Option<ControllerArg>,
     /// Override the world engine (`world.physics.engine`): rapier (the reference)
@@ -93,6 +94,8 @@ pub enum ControllerArg {
     Fuzzy,
     /// A plain go-to-point law on the slot, blind to the LiDAR.
     GoToPoint,
+    /// One shared network per robot, sensing to wheels; no formation, no rules.
+    EndToEnd,
 }
 
 impl From<ControllerArg> for crate::swarm::LowerLayer {
@@ -100,6 +103,7 @@ impl From<ControllerArg> for crate::swarm::LowerLayer {
         match c {
             ControllerArg::Fuzzy => crate::swarm::LowerLayer::Fuzzy,
             ControllerArg::GoToPoint => crate::swarm::LowerLayer::GoToPoint,
+            ControllerArg::EndToEnd => crate::swarm::LowerLayer::EndToEnd,
         }
     }
 }

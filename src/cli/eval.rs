@@ -192,10 +192,11 @@ pub(crate) fn setting_line(cfg: &crate::config::Config) -> String {
         } else {
             format!(", {} engine", engine.name())
         },
-        if layer == crate::swarm::LowerLayer::default() {
-            String::new()
-        } else {
-            format!(", {} robots (no fuzzy rules)", layer.name())
+        match layer {
+            crate::swarm::LowerLayer::Fuzzy => String::new(),
+            crate::swarm::LowerLayer::GoToPoint => ", go-to-point robots (no fuzzy rules)".into(),
+            crate::swarm::LowerLayer::EndToEnd =>
+                ", end-to-end robots (no formation, no fuzzy rules)".into(),
         }
     )
 }
@@ -205,6 +206,11 @@ pub fn run(mut a: EvalArgs) -> anyhow::Result<()> {
     let cfg = a.episodes.setting.config()?;
     let (file, name) = load_policy_or_shipped(a.policy.as_deref())?;
     let driver = MlpDriver::from_file(&file)?;
+    driver.check_layer(
+        cfg.swarm.controller,
+        cfg.world.lidar.angles_deg.len(),
+        &name,
+    )?;
     let header = [format!("policy             {name}"), setting_line(&cfg)];
     a.episodes.policy = Some(name);
     evaluate(&a.episodes, &cfg, &driver, "eval", &header)

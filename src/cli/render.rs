@@ -83,7 +83,16 @@ fn record(a: &RenderArgs) -> anyhow::Result<(Trace, String)> {
     let cfg = a.setting.config()?;
     let mut env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
     let (mut driver, title): (Box<dyn Driver>, String) = match &a.policy {
-        Some(p) => (Box::new(MlpDriver::load(p)?), p.display().to_string()),
+        Some(p) => {
+            let d = MlpDriver::load(p)?;
+            let label = p.display().to_string();
+            d.check_layer(
+                cfg.swarm.controller,
+                cfg.world.lidar.angles_deg.len(),
+                &label,
+            )?;
+            (Box::new(d), label)
+        }
         None => (Box::new(ScriptedDriver::new()), "scripted baseline".into()),
     };
     let seed = *eval_seeds(a.seed, a.episode + 1).last().expect("n ≥ 1");

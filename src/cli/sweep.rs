@@ -57,6 +57,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
         Some(p) => (AnyDriver::policy(p)?, p.display().to_string()),
         None => (AnyDriver::baseline(), "scripted baseline".to_string()),
     };
+    driver.check_layer(&base, &who)?;
     let pb = progress(
         (values.len() * a.run.episodes) as u64,
         &format!("sweep {}", a.param.name()),

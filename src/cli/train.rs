@@ -534,7 +534,8 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
     };
     // A population that scales with the network (SNES's) is the one of the
     // network these flags train, not the paper's.
-    let n = crate::policy::Mlp::count_params(&o.sizes());
+    let io = crate::driver::policy_io(&a.setting.training_config()?);
+    let n = crate::policy::Mlp::count_params(&o.sizes(io));
     o.popsize = match (a.popsize, paper) {
         (Some(p), _) => p,
         (None, true) => d.popsize,
@@ -568,6 +569,15 @@ fn run_ppo(a: TrainArgs) -> anyhow::Result<()> {
         anyhow::bail!("--cma is CMA-ES's covariance, not PPO's");
     }
     let cfg = a.setting.training_config()?;
+    if cfg.swarm.controller == crate::swarm::LowerLayer::EndToEnd {
+        // Per-robot agents with shared weights need a multi-agent rollout that
+        // forage's PPO does not have yet (issue #35): say so rather than train
+        // the formation over robots that ignore it.
+        anyhow::bail!(
+            "--controller end-to-end trains with the evolution strategies (es, cmaes, snes, pgpe, …); \
+             PPO over per-robot agents is not built yet"
+        );
+    }
     let p = &a.ppo;
     let d = PpoTrainOptions::default();
     let iterations = a.iterations.unwrap_or(DEFAULT_ITERATIONS);

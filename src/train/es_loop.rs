@@ -76,7 +76,7 @@ pub fn train_on(
     let Runs::AskTell { new, load, .. } = opts.algorithm().runs else {
         bail!("{} is not an evolution strategy", opts.label());
     };
-    let net = opts.network();
+    let net = opts.network(crate::driver::policy_io(cfg));
     let prog_path = run.path("checkpoint.json");
     let (mut es, mut prog) = if resume && prog_path.exists() {
         match resumed(team, cfg, opts, &run, load)? {
@@ -341,8 +341,9 @@ fn fresh(
             serde_json::to_string_pretty(opts)?.as_bytes(),
         )?;
     }
-    let net = opts.network();
-    let sizes = opts.sizes();
+    let io = crate::driver::policy_io(cfg);
+    let net = opts.network(io);
+    let sizes = opts.sizes(io);
     let mut mlp = net.clone();
     mlp.init(opts.seed);
     if let Some(path) = &opts.init {

@@ -294,24 +294,25 @@ impl TrainOptions {
     /// CMA-ES's textbook population for this network: 4 + ⌊3 ln n⌋ (29 at
     /// the paper's n = 4,803; the default is 8, docs/TRAINING.md says why).
     pub fn textbook_cma_popsize(&self) -> usize {
-        let n = Mlp::count_params(&self.sizes()) as f64;
+        let n = Mlp::count_params(&self.sizes((OBS_DIM, ACT_DIM))) as f64;
         4 + (3.0 * n.ln()).floor() as usize
     }
 
     /// The network a run trains, its parameters not yet set: tanh hidden
-    /// layers, the output layer's activation from `output_activation`.
-    pub fn network(&self) -> Mlp {
-        let sizes = self.sizes();
+    /// layers, the output layer's activation from `output_activation`; `io`
+    /// is its (inputs, outputs), [`crate::driver::policy_io`] of the config.
+    pub fn network(&self, io: (usize, usize)) -> Mlp {
+        let sizes = self.sizes(io);
         let mut acts = vec![Activation::Tanh; sizes.len() - 1];
         acts[sizes.len() - 2] = self.output_activation;
         Mlp::with_activations(&sizes, &acts).expect("layer widths are checked when parsed")
     }
 
-    /// Layer sizes of the network.
-    pub fn sizes(&self) -> Vec<usize> {
-        let mut s = vec![OBS_DIM];
+    /// Layer sizes of the network with (inputs, outputs) `io`.
+    pub fn sizes(&self, io: (usize, usize)) -> Vec<usize> {
+        let mut s = vec![io.0];
         s.extend(&self.hidden);
-        s.push(ACT_DIM);
+        s.push(io.1);
         s
     }
 }
@@ -337,7 +338,10 @@ pub fn policy_file(
         "train_options": opts,
         "config": cfg,
         // The terms the network reads, checked when it is loaded into a scenario.
-        "observation": crate::task::foraging::observation_record(),
+        "observation": crate::driver::observation_record_for(cfg),
+        // What the network drives: the formation (over fuzzy or go-to-point
+        // robots) or, end to end, every robot's wheels.
+        "controller": cfg.swarm.controller.name(),
     });
     PolicyFile::new(&mlp, None, meta)
 }

@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use super::randomize::EnvSource;
 use super::team::{share, Solo, Team};
-use crate::driver::MlpDriver;
+use crate::driver::training_driver;
 use crate::episode::run_episode;
 use crate::policy::Mlp;
 use crate::swarm::Safety;
@@ -66,9 +66,9 @@ pub fn score_each_on(
         .map(|&(c, e)| {
             let mut mlp = net.clone();
             mlp.set_flat(&candidates[c]);
-            let mut driver = MlpDriver::new(mlp, None).expect("sizes match the task");
             let seed = seeds[c][e];
             let mut env = envs.env(seed);
+            let mut driver = training_driver(env.swarm.law(), mlp, env.world.n_beams());
             run_episode(&mut env, &mut driver, seed, None)
         })
         .collect();

@@ -341,7 +341,7 @@ fn select(
     out: &Path,
 ) -> anyhow::Result<SessionsOutcome> {
     let envs = EnvSource::new(cfg, opts.randomize.as_ref())?;
-    let net = opts.network();
+    let net = opts.network(crate::driver::policy_io(cfg));
     let winners = session_winners(team, sessions, out)?;
     let params: Vec<Vec<f64>> = winners.iter().map(|w| w.params.clone()).collect();
     let seeds: Vec<u64> = (0..opts.final_episodes as u64)

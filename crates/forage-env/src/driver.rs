@@ -5,12 +5,18 @@
 use crate::error::EnvError;
 use crate::observation::{self, ObsTerm};
 use crate::policy::{Mlp, ObsNorm, PackedMlp, PolicyFile, Scratch};
+use crate::scenario::Scenario;
+use crate::swarm::end_to_end::{robot_obs_dim, robot_obs_names, ROBOT_ACT_DIM, ROBOT_TERMS};
+use crate::swarm::{LowerLayer, RobotNet};
 use crate::task::foraging::{Foraging, ACT_DIM, OBS_DIM, TERMS};
 
 pub use crate::task::foraging::ScriptedDriver;
 
 /// Something that drives scenario `S` (by default the foraging task).
 pub trait Driver<S = Foraging> {
+    /// Called at every episode start, before the scenario is reset: a driver
+    /// that is a robot-level network installs it ([`Scenario::set_robot_net`]).
+    fn attach(&self, _env: &mut S) {}
     /// Called at every episode start.
     fn reset(&mut self) {}
     /// The action for the current observation (`env` is there for drivers that
@@ -31,7 +37,14 @@ pub struct MlpDriver {
     pub obs_norm: Option<ObsNorm>,
     /// The normalised observation (the network's input size).
     buf: Vec<f64>,
+    /// An end-to-end policy: the network every robot runs (installed in the
+    /// scenario at each episode start); the formation's action is then 0.
+    robot: Option<RobotNet>,
 }
+
+/// The `metadata.controller` value of an end-to-end policy file; files
+/// without it drive the formation.
+pub const END_TO_END: &str = "end-to-end";
 
 impl MlpDriver {
     /// Wrap a network for the foraging task (input [`OBS_DIM`], output [`ACT_DIM`]).
@@ -60,7 +73,65 @@ impl MlpDriver {
             mlp,
             obs_norm,
             buf: vec![0.0; obs_dim],
+            robot: None,
         })
+    }
+
+    /// An end-to-end driver: `mlp` drives every robot's wheels from its own
+    /// sensing (robots with `beams` LiDAR beams; see `swarm/end_to_end.rs`).
+    pub fn end_to_end(
+        mlp: Mlp,
+        obs_norm: Option<ObsNorm>,
+        beams: usize,
+    ) -> Result<MlpDriver, EnvError> {
+        let robot = RobotNet::new(&mlp, obs_norm.clone(), beams)?;
+        Ok(MlpDriver {
+            packed: PackedMlp::new(&mlp),
+            scratch: Scratch::new(&mlp),
+            buf: vec![0.0; mlp.input_dim()],
+            mlp,
+            obs_norm,
+            robot: Some(robot),
+        })
+    }
+
+    /// The lower layer this policy needs: end-to-end for a robot network; a
+    /// formation policy runs over either of the others.
+    pub fn is_end_to_end(&self) -> bool {
+        self.robot.is_some()
+    }
+
+    /// Refuse to run this policy over the wrong lower layer (`layer`, robots
+    /// with `beams` beams); `label` names the policy in the error.
+    pub fn check_layer(
+        &self,
+        layer: LowerLayer,
+        beams: usize,
+        label: &str,
+    ) -> Result<(), EnvError> {
+        let e2e = layer == LowerLayer::EndToEnd;
+        if self.is_end_to_end() && !e2e {
+            return Err(EnvError::Invalid(format!(
+                "{label}: the policy drives robots end to end; run it with --controller end-to-end \
+                 (`[swarm] controller = \"end-to-end\"`), not over the {} layer",
+                layer.name()
+            )));
+        }
+        if !self.is_end_to_end() && e2e {
+            return Err(EnvError::Invalid(format!(
+                "{label}: the policy moves the formation (hybrid); the end-to-end layer needs a \
+                 policy trained with --controller end-to-end"
+            )));
+        }
+        if e2e && self.mlp.input_dim() != robot_obs_dim(beams) {
+            return Err(EnvError::Invalid(format!(
+                "{label}: the end-to-end network reads {} inputs; robots with {beams} LiDAR \
+                 beams give {}",
+                self.mlp.input_dim(),
+                robot_obs_dim(beams)
+            )));
+        }
+        Ok(())
     }
 
     /// The network.
@@ -77,6 +148,18 @@ impl MlpDriver {
     /// file's observation record must be the task's terms (see
     /// [`observation::check_policy`]).
     pub fn from_file(f: &PolicyFile) -> Result<MlpDriver, EnvError> {
+        if is_end_to_end_file(f) {
+            let mlp = f.mlp()?;
+            let beams = mlp.input_dim().saturating_sub(ROBOT_TERMS.len());
+            check_names(f, &robot_obs_names(beams))?;
+            if mlp.output_dim() != ROBOT_ACT_DIM {
+                return Err(EnvError::Invalid(format!(
+                    "end-to-end policy network is {:?}: expected {ROBOT_ACT_DIM} outputs (left, right wheel)",
+                    mlp.sizes()
+                )));
+            }
+            return MlpDriver::end_to_end(mlp, f.obs_norm.clone(), beams);
+        }
         MlpDriver::for_terms(f, TERMS, ACT_DIM, "the foraging task")
     }
 
@@ -118,8 +201,11 @@ pub fn load_policy_or_shipped(
         }
     };
     // Every caller drives the foraging task with it: refuse other terms here,
-    // with the file named.
-    observation::check_policy(&f, TERMS).map_err(|e| e.context(&label))?;
+    // with the file named (an end-to-end file records the robots' terms,
+    // checked when its driver is made).
+    if !is_end_to_end_file(&f) {
+        observation::check_policy(&f, TERMS).map_err(|e| e.context(&label))?;
+    }
     Ok((f, label))
 }
 
@@ -143,8 +229,70 @@ impl MlpDriver {
     }
 }
 
-impl<S> Driver<S> for MlpDriver {
+impl<S: Scenario> Driver<S> for MlpDriver {
+    fn attach(&self, env: &mut S) {
+        if self.robot.is_some() {
+            env.set_robot_net(self.robot.clone());
+        }
+    }
+
     fn act(&mut self, _env: &S, obs: &[f64], action: &mut [f64]) {
+        if self.robot.is_some() {
+            // The robots drive themselves; the formation stays put.
+            action.fill(0.0);
+            return;
+        }
         self.action(obs, action);
     }
+}
+
+/// A policy's (inputs, outputs) for this config: the formation's observation
+/// and action, or a robot's under the end-to-end layer.
+pub fn policy_io(cfg: &crate::config::Config) -> (usize, usize) {
+    match cfg.swarm.controller {
+        LowerLayer::EndToEnd => (
+            robot_obs_dim(cfg.world.lidar.angles_deg.len()),
+            ROBOT_ACT_DIM,
+        ),
+        _ => (OBS_DIM, ACT_DIM),
+    }
+}
+
+/// What a policy trained on this config records as `metadata.observation`.
+pub fn observation_record_for(cfg: &crate::config::Config) -> serde_json::Value {
+    match cfg.swarm.controller {
+        LowerLayer::EndToEnd => {
+            serde_json::json!(robot_obs_names(cfg.world.lidar.angles_deg.len()))
+        }
+        _ => crate::task::foraging::observation_record(),
+    }
+}
+
+/// The driver of a network being trained on this config (parameters set):
+/// end-to-end or a formation policy.
+pub fn training_driver(cfg_layer: LowerLayer, mlp: Mlp, beams: usize) -> MlpDriver {
+    match cfg_layer {
+        LowerLayer::EndToEnd => MlpDriver::end_to_end(mlp, None, beams),
+        _ => MlpDriver::new(mlp, None),
+    }
+    .expect("the trainer sizes the network for its config")
+}
+
+/// Whether a policy file is an end-to-end robot network (`metadata.controller`).
+pub fn is_end_to_end_file(f: &PolicyFile) -> bool {
+    f.metadata["controller"].as_str() == Some(END_TO_END)
+}
+
+/// An end-to-end file's recorded observation must be the robot's entries.
+fn check_names(f: &PolicyFile, want: &[String]) -> Result<(), EnvError> {
+    let got = observation::policy_terms(f)?;
+    if got == want {
+        return Ok(());
+    }
+    Err(EnvError::Invalid(format!(
+        "the end-to-end policy was trained on the robot observation [{}] but these robots \
+         observe [{}]: retrain it for them",
+        got.join(", "),
+        want.join(", ")
+    )))
 }

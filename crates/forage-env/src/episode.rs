@@ -66,6 +66,7 @@ pub fn run_episode<S: Scenario>(
 ) -> S::Info {
     let mut obs = vec![0.0; env.obs_dim()];
     let mut act = vec![0.0; env.act_dim()];
+    driver.attach(env);
     env.reset(seed);
     env.observe(&mut obs);
     driver.reset();

@@ -73,6 +73,10 @@ pub trait Scenario: Sized + 'static {
         observation::bounds(self.terms(), self)
     }
 
+    /// Give the scenario's robots a shared network to drive them end to end
+    /// (issue #35); a scenario without robot-level control ignores it.
+    fn set_robot_net(&mut self, _net: Option<crate::swarm::RobotNet>) {}
+
     /// One decision step: act, then score it and say whether the episode ended.
     fn step(&mut self, action: &[f64]) -> Step {
         self.act(action);

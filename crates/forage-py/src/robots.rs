@@ -102,9 +102,13 @@ impl RobotEnv {
         let driver = match formation_policy {
             "scripted" => FormationDriver::Scripted(ScriptedDriver::new()),
             "still" => FormationDriver::Still,
-            path => FormationDriver::Learned(Box::new(
-                MlpDriver::load(std::path::Path::new(path)).map_err(err)?,
-            )),
+            path => {
+                let d = MlpDriver::load(std::path::Path::new(path)).map_err(err)?;
+                // The formation driver moves the U: an end-to-end file is refused by name.
+                d.check_layer(cfg.swarm.controller, cfg.world.lidar.angles_deg.len(), path)
+                    .map_err(err)?;
+                FormationDriver::Learned(Box::new(d))
+            }
         };
         let agents = (0..n).filter(|&i| !fuzzy[i]).collect();
         let scan = vec![0.0; cfg.world.lidar.angles_deg.len()];

@@ -112,10 +112,10 @@ impl Controller {
     }
 }
 
-/// `[swarm] controller`: what drives each robot to its slot under the formation.
-/// The policy, the formation and the reward are the same for both; only the
-/// microscopic layer changes, which isolates the fuzzy rules' own contribution
-/// (issue #35).
+/// `[swarm] controller`: what drives each robot. Under the first two the
+/// policy moves the formation and only the microscopic layer changes, which
+/// isolates the fuzzy rules' own contribution; the third has no formation
+/// (issue #35). The reward, equation (7), is the same for all.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LowerLayer {
@@ -126,6 +126,9 @@ pub enum LowerLayer {
     /// A plain go-to-point law on the slot's distance and bearing, blind to the
     /// LiDAR (no obstacle avoidance): [`go_to_point`].
     GoToPoint,
+    /// No formation and no rules: every robot's wheels from one shared network
+    /// on its own sensing (`swarm/end_to_end.rs`); the policy file is that network.
+    EndToEnd,
 }
 
 impl LowerLayer {
@@ -134,6 +137,7 @@ impl LowerLayer {
         match self {
             LowerLayer::Fuzzy => "fuzzy",
             LowerLayer::GoToPoint => "go-to-point",
+            LowerLayer::EndToEnd => "end-to-end",
         }
     }
 }

@@ -3,17 +3,19 @@
 use serde::{Deserialize, Serialize};
 
 pub mod controller;
+pub mod end_to_end;
 pub mod formation;
 pub mod safety;
 pub mod zones;
 
 pub use controller::{go_to_point, Controller, LowerLayer};
+pub use end_to_end::{RobotNet, RobotScale, RobotSense};
 pub use formation::{wrap_angle, Formation, FormationConfig, Targets};
 pub use safety::{Safety, SafetySummary, SafetyWatch};
 pub use zones::{zones, Zones};
 
 use crate::error::EnvError;
-use crate::sim::{Pose, RobotId, World};
+use crate::sim::{BoxId, Pose, RobotId, World};
 
 /// The `[swarm]` config table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -209,6 +211,10 @@ pub struct Swarm {
     pos: Vec<(f64, f64)>,
     /// The episode's contacts and near-obstacle speeds, sampled every control period.
     safety: SafetyWatch,
+    /// The shared robot network of the end-to-end layer (none: robots stand).
+    robot_net: Option<RobotNet>,
+    /// What end-to-end robots sense: the current box (none: all home) and the nest.
+    goal: (Option<BoxId>, (f64, f64)),
 }
 
 impl Swarm {
@@ -239,6 +245,8 @@ impl Swarm {
             targets: Targets::new(),
             pos: Vec::with_capacity(n),
             safety: SafetyWatch::default(),
+            robot_net: None,
+            goal: (None, (0.0, 0.0)),
         }
     }
 
@@ -252,6 +260,27 @@ impl Swarm {
     pub fn with_law(mut self, law: LowerLayer) -> Swarm {
         self.law = law;
         self
+    }
+
+    /// The lower layer driving the robots.
+    pub fn law(&self) -> LowerLayer {
+        self.law
+    }
+
+    /// Give end-to-end robots their shared network (the policy under evaluation).
+    pub fn set_robot_net(&mut self, net: Option<RobotNet>) {
+        self.robot_net = net;
+    }
+
+    /// Whether a robot network is installed.
+    pub fn has_robot_net(&self) -> bool {
+        self.robot_net.is_some()
+    }
+
+    /// Where end-to-end robots sense the box (none once every box is home: they
+    /// sense the nest instead) and the nest centre.
+    pub fn set_goal(&mut self, current_box: Option<BoxId>, nest: (f64, f64)) {
+        self.goal = (current_box, nest);
     }
 
     /// Physics steps per control period (sensing + fuzzy control).
@@ -293,12 +322,39 @@ impl Swarm {
             }
             let scan = &mut self.scans[i * self.beams..(i + 1) * self.beams];
             world.scan(r, scan);
-            let z = zones(scan);
             let pose = world.robot_pose(r);
+            if self.law == LowerLayer::EndToEnd {
+                let (vl, vr) = match self.robot_net.as_mut() {
+                    Some(net) => {
+                        let nest = self.goal.1;
+                        let target = self.goal.0.map_or(nest, |b| {
+                            let p = world.box_pose(b);
+                            (p.x, p.y)
+                        });
+                        let c = world.config();
+                        let k = RobotScale {
+                            range_max: c.lidar.range_max,
+                            arena: c.arena.width.max(c.arena.height),
+                            max_wheel_speed: c.robot.max_wheel_speed,
+                        };
+                        let sense = RobotSense {
+                            to_box: range_bearing(pose, target),
+                            to_nest: range_bearing(pose, nest),
+                            wheels: world.wheel_speeds(r),
+                        };
+                        net.wheels(scan, &sense, &k)
+                    }
+                    None => (0.0, 0.0),
+                };
+                world.set_wheel_speeds(r, vl, vr);
+                continue;
+            }
+            let z = zones(scan);
             let (dist, ang) = range_bearing(pose, t[i]);
-            let (vt, vr) = match self.law {
-                LowerLayer::Fuzzy => self.controller.command(z, dist, ang),
-                LowerLayer::GoToPoint => go_to_point(dist, ang),
+            let (vt, vr) = if self.law == LowerLayer::Fuzzy {
+                self.controller.command(z, dist, ang)
+            } else {
+                go_to_point(dist, ang)
             };
             let (vt, vr) = self.unjam(i, pose, vt, vr, ang);
             world.set_command(r, vt, vr);

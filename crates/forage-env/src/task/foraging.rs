@@ -523,6 +523,7 @@ impl Foraging {
         }
         let positions = self.swarm.positions(&self.world);
         self.swarm.formation.reassign(&positions);
+        self.swarm.set_goal(Some(b), self.goal());
         let half = {
             let c = self.world.config();
             (c.arena.width / 2.0, c.arena.height / 2.0)
@@ -675,6 +676,10 @@ impl Scenario for Foraging {
 
     fn info(&self) -> EpisodeStats {
         self.stats()
+    }
+
+    fn set_robot_net(&mut self, net: Option<crate::swarm::RobotNet>) {
+        self.swarm.set_robot_net(net);
     }
 
     fn observe(&self, obs: &mut [f64]) {

@@ -1,0 +1,173 @@
+//! The three lower layers of issue #35 from the command line: a policy trained
+//! end to end records its controller, runs where it belongs, and is refused by
+//! name where it does not; the formation's drivers are refused under it.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn forage(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_forage"))
+        .args(args)
+        .arg("-q")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run forage")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = forage(args);
+    assert!(
+        out.status.success(),
+        "forage {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn fails(args: &[&str]) -> String {
+    let out = forage(args);
+    assert!(!out.status.success(), "forage {args:?} succeeded");
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("forage-arch-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// A two-iteration end-to-end run on short episodes: its best.json.
+fn train_end_to_end(dir: &Path) -> PathBuf {
+    let d = dir.to_str().unwrap();
+    ok(&[
+        "train",
+        "--controller",
+        "end-to-end",
+        "--engine",
+        "fast",
+        "--steps",
+        "20",
+        "--iterations",
+        "2",
+        "--episodes",
+        "2",
+        "--hidden",
+        "8",
+        "--validate-every",
+        "2",
+        "--validate-episodes",
+        "2",
+        "--finalists",
+        "1",
+        "--final-episodes",
+        "2",
+        "--out",
+        d,
+    ]);
+    dir.join("best.json")
+}
+
+#[test]
+fn an_end_to_end_policy_runs_end_to_end_and_nowhere_else() {
+    let dir = tmp("e2e");
+    let best = train_end_to_end(&dir);
+    let p = best.to_str().unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&best).unwrap()).unwrap();
+    assert_eq!(v["metadata"]["controller"], "end-to-end");
+    // A robot's network: 13 beams + box, nest and wheels in, two wheels out.
+    assert_eq!(v["arch"]["sizes"], serde_json::json!([19, 8, 2]));
+    let names = v["metadata"]["observation"].as_array().unwrap();
+    assert_eq!(names.len(), 19);
+    assert_eq!(names[0], "lidar0");
+    assert_eq!(names[18], "wheel_right");
+
+    let out = ok(&[
+        "eval",
+        "--policy",
+        p,
+        "--controller",
+        "end-to-end",
+        "--episodes",
+        "3",
+        "--steps",
+        "30",
+    ]);
+    assert!(out.contains("end-to-end robots"), "{out}");
+    assert!(out.contains("contacts "), "{out}");
+    // The robots moved: a network's wheels are not all zero, and its
+    // episodes' safety figures come from robots that drove.
+    let json = ok(&[
+        "eval",
+        "--policy",
+        p,
+        "--controller",
+        "end-to-end",
+        "--episodes",
+        "3",
+        "--steps",
+        "30",
+        "--json",
+    ]);
+    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(j["inputs"]["controller"], "end-to-end", "{json}");
+    assert!(j["safety"]["min_wall_gap_m"].is_number(), "{json}");
+
+    // Over the formation's layers it is refused, naming the file and the fix.
+    for layer in [None, Some("fuzzy"), Some("go-to-point")] {
+        let mut args = vec!["eval", "--policy", p, "--episodes", "1"];
+        if let Some(l) = layer {
+            args.extend(["--controller", l]);
+        }
+        let e = fails(&args);
+        assert!(
+            e.contains(p) && e.contains("--controller end-to-end"),
+            "{e}"
+        );
+    }
+    let e = fails(&[
+        "render",
+        "--policy",
+        p,
+        "--out",
+        dir.join("x.png").to_str().unwrap(),
+    ]);
+    assert!(e.contains(p), "{e}");
+    let e = fails(&[
+        "sweep",
+        "--param",
+        "robots",
+        "--values",
+        "3",
+        "--policy",
+        p,
+        "--episodes",
+        "1",
+    ]);
+    assert!(e.contains(p), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_formation_drivers_are_refused_end_to_end() {
+    let e = fails(&["eval", "--controller", "end-to-end", "--episodes", "1"]);
+    assert!(
+        e.contains("policies/paper.json") && e.contains("hybrid"),
+        "{e}"
+    );
+    let e = fails(&["baseline", "--controller", "end-to-end", "--episodes", "1"]);
+    assert!(e.contains("scripted baseline"), "{e}");
+    let e = fails(&[
+        "train",
+        "--algo",
+        "ppo",
+        "--controller",
+        "end-to-end",
+        "--iterations",
+        "1",
+        "--out",
+        tmp("ppo").to_str().unwrap(),
+    ]);
+    assert!(e.contains("PPO"), "{e}");
+}

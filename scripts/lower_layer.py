@@ -55,9 +55,14 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default="lower-layer")
     ap.add_argument("--forage", default=os.environ.get("FORAGE_BIN", "target/release/forage"))
+    ap.add_argument("--report-only", action="store_true",
+                    help="run nothing: rewrite OUT/lower-layer.md from OUT/lower-layer.json")
     a = ap.parse_args()
     rows = []
-    for cell, cargs in CELLS:
+    if a.report_only:
+        with open(os.path.join(a.out, "lower-layer.json")) as fh:
+            rows = json.load(fh)["rows"]
+    for cell, cargs in [] if a.report_only else CELLS:
         for driver, dargs in DRIVERS:
             res = {}
             for layer in LAYERS:
@@ -85,8 +90,9 @@ def main():
     md += [
         "",
         "Safety, per episode (`safety` in the JSON; docs/TRACE.md says how each is measured): "
-        "robot–robot and robot–wall contacts begun and seconds in contact, the closest any robot "
-        "came to a wall, the peak commanded speed near an obstacle (all episodes' worst).",
+        "robot–robot and robot–wall contacts begun and seconds in contact (pair- and robot-seconds), "
+        "the closest a robot came to a wall (the mean over episodes of each episode's closest), the "
+        "peak commanded speed within 20 cm of an obstacle (all episodes' highest).",
         "",
         "| cell | driver | layer | robot–robot | s | robot–wall | s | closest to a wall | peak speed near |",
         "|---|---|---|---:|---:|---:|---:|---:|---:|",
@@ -94,7 +100,8 @@ def main():
     for r in rows:
         for layer in LAYERS:
             z = r[layer]["safety"]
-            gap = "—" if z["min_wall_gap_m"] is None else f"{100 * max(z['min_wall_gap_m'], 0):.1f} cm"
+            g = z["mean_min_wall_gap_m"]
+            gap = "—" if g is None else f"{100 * max(g, 0):.1f} cm"
             md.append(f"| {r['cell']} | {r['driver']} | {layer} | {z['robot_contacts']:.1f} | "
                       f"{z['robot_contact_s']:.1f} | {z['wall_contacts']:.1f} | {z['wall_contact_s']:.1f} | "
                       f"{gap} | {z['peak_speed_near_mps']:.2f} m/s |")

@@ -120,11 +120,11 @@ pub fn table(
     );
     let _ = writeln!(
         s,
-        "| variant | runs | held-out success: median | worst | best | runs ≥ 80 % | reached 80 % on validation | macro steps to 80 % (median) | wall s to 80 % (median) | wall s per run (median) | steps of a success | outputs clipped | box in the U | first touch |"
+        "| variant | runs | held-out success: median | worst | best | runs ≥ 80 % | reached 80 % on validation | macro steps to 80 % (median) | wall s to 80 % (median) | wall s per run (median) | steps of a success | outputs clipped | box in the U | first touch | robot–robot contacts / episode | robot–wall contacts / episode |"
     );
     let _ = writeln!(
         s,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     let pct = |v: Option<f64>| v.map_or("—".into(), |v| format!("{:.1} %", 100.0 * v));
     for (name, _) in variants {
@@ -142,7 +142,7 @@ pub fn table(
         let reached = r.iter().filter(|o| o.first_target.is_some()).count();
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {} | {} | {at_target} / {} | {reached} / {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {name} | {} | {} | {} | {} | {at_target} / {} | {reached} / {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.len(),
             pct(median(&mut succ)),
             pct(Some(worst)),
@@ -160,11 +160,15 @@ pub fn table(
             pct(median(&mut col(&|o| Some(o.held_out.behaviour.box_in_u)))),
             median(&mut col(&|o| o.held_out.behaviour.first_touch_mean_deg))
                 .map_or("—".into(), |v| format!("{v:.0}°")),
+            median(&mut col(&|o| Some(o.held_out.safety.robot_contacts)))
+                .map_or("—".into(), |v| format!("{v:.1}")),
+            median(&mut col(&|o| Some(o.held_out.safety.wall_contacts)))
+                .map_or("—".into(), |v| format!("{v:.1}")),
         );
     }
     let _ = writeln!(
         s,
-        "\nMedians over the variant's runs; behaviour columns are each run's held-out shares (docs/TRAINING.md says what they measure).\n\nPer run:\n"
+        "\nMedians over the variant's runs; behaviour columns are each run's held-out shares (docs/TRAINING.md says what they measure); contacts are begun per held-out episode (docs/TRACE.md).\n\nPer run:\n"
     );
     let _ = writeln!(
         s,

@@ -95,3 +95,18 @@ def test_step_without_agents_and_bad_step_lengths_raise():
     assert len(ForagingParallelEnv(max_steps=1, control_periods=10).reset(seed=0)[0]) == 3
     with pytest.raises(forage.ForageError, match="too long an episode"):
         ForagingParallelEnv(max_steps=1e30)
+
+
+def test_end_to_end_makes_every_robot_an_agent_with_no_formation():
+    env = forage.ForagingParallelEnv(controller="end-to-end", robots=4, max_steps=3)
+    assert env.possible_agents == [f"robot_{i}" for i in range(4)]
+    obs, _ = env.reset(seed=3)
+    f0 = env._core.state()["formation"]
+    # Nobody drives: the robots stand, and the formation is not moved either.
+    for _ in range(3):
+        env.step({a: np.zeros(2) for a in env.agents})
+    assert env._core.state()["formation"] == f0
+    with pytest.raises(ValueError, match="fuzzy_robots must be empty"):
+        forage.ForagingParallelEnv(controller="end-to-end", fuzzy_robots=[0])
+    with pytest.raises(ValueError, match="expected 'hybrid' or 'end-to-end'"):
+        forage.ForagingParallelEnv(controller="neural")

@@ -30,6 +30,11 @@ class ForagingParallelEnv(ParallelEnv):
     ``formation_policy`` moves: ``"scripted"`` (forage's baseline driver), ``"still"``,
     or a policy file such as ``"policies/paper.json"``.
 
+    ``controller="end-to-end"`` is issue #35's end-to-end setting for MARL: every
+    robot an agent (no ``fuzzy_robots``) and no formation to chase
+    (``formation_policy="still"``), so the robots' own actions are the whole
+    controller. ``controller="hybrid"`` (the default) is as described above.
+
     One step is ``control_periods`` periods of the controllers' rate (1 = 1/15 s);
     an episode lasts as many seconds as the paper's (700 macro steps of 2/3 s).
     Every agent gets the same reward: equation (7) over that step. ``terminations``
@@ -47,6 +52,7 @@ class ForagingParallelEnv(ParallelEnv):
         *,
         fuzzy_robots: Sequence[int] = (),
         formation_policy: "str | os.PathLike[str]" = "scripted",
+        controller: str = "hybrid",
         control_periods: int = 1,
         scenario: Optional[_forage.Scenario] = None,
         render_mode: Optional[str] = None,
@@ -55,6 +61,14 @@ class ForagingParallelEnv(ParallelEnv):
         if render_mode is not None:
             raise ValueError("ForagingParallelEnv does not render yet: use ForagingEnv(render_mode='rgb_array')")
         self.render_mode = None
+        if controller == "end-to-end":
+            if fuzzy_robots:
+                raise ValueError("controller='end-to-end': every robot is an agent, so fuzzy_robots must be empty")
+            formation_policy = "still"
+        elif controller != "hybrid":
+            raise ValueError(f"controller={controller!r}: expected 'hybrid' or 'end-to-end'")
+        #: "hybrid" or "end-to-end".
+        self.controller = controller
         # The setting keywords (robots=, max_steps=, ...) are Scenario's, checked there.
         self.scenario = _scenario_of(scenario, dict(config=config, **settings))
         n = self.scenario.robots

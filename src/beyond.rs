@@ -180,10 +180,17 @@ pub fn run_cells(
     let mut out = Vec::new();
     let chunk = 4 * rayon::current_num_threads().max(1);
     for (row, (cell, cfg)) in CELLS.iter().zip(&cfgs).enumerate() {
-        let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
         let n = episodes_for(cfg.swarm.robots, episodes, large);
         let seeds = row_seeds(seed, row, n);
         for (name, driver) in drivers {
+            // Each driver over its own lower layer: an end-to-end policy's
+            // robots run its network, every other driver's the cell's rules.
+            let mut cfg = cfg.clone();
+            if driver.is_end_to_end() {
+                cfg.swarm.controller = crate::swarm::LowerLayer::EndToEnd;
+            }
+            driver.check_layer(&cfg, name)?;
+            let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
             let mut stats = Vec::with_capacity(n);
             for c in seeds.chunks(chunk) {
                 stats.extend(run_many(&env, driver, c));

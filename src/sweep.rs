@@ -234,6 +234,11 @@ impl AnyDriver {
         AnyDriver::Scripted(ScriptedDriver::new())
     }
 
+    /// Whether this is an end-to-end policy (it drives the robots, not the U).
+    pub fn is_end_to_end(&self) -> bool {
+        matches!(self, AnyDriver::Mlp(d) if d.is_end_to_end())
+    }
+
     /// Refuse a lower layer this driver cannot run over (an end-to-end policy
     /// needs the end-to-end layer and nothing else does; see
     /// [`MlpDriver::check_layer`]); `label` names the driver.

@@ -1,8 +1,7 @@
 //! Policies: forage's JSON policy file, its network, and a flat parameter vector
 //! that Python code can train and save for `forage eval`.
-use forage_env::driver::MlpDriver;
+use forage_env::driver::{is_end_to_end_file, MlpDriver};
 use forage_env::policy::{Activation, Mlp, PolicyFile};
-use forage_env::task::foraging::{ACT_DIM, OBS_DIM};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
@@ -17,8 +16,12 @@ pub struct Policy {
 
 impl Policy {
     fn from_file(file: PolicyFile) -> PyResult<Policy> {
-        let mlp = file.mlp().map_err(err)?;
-        let driver = MlpDriver::new(mlp, file.obs_norm.clone()).map_err(err)?;
+        let driver = if is_end_to_end_file(&file) {
+            // A robot's network: observations of one robot in, its wheels out.
+            MlpDriver::from_file(&file).map_err(err)?
+        } else {
+            MlpDriver::new(file.mlp().map_err(err)?, file.obs_norm.clone()).map_err(err)?
+        };
         Ok(Policy { file, driver })
     }
 
@@ -167,30 +170,36 @@ impl Policy {
         self.file.metadata.to_string()
     }
 
-    /// Actions (n, 3) for observations (n, 6), exactly as `forage eval` computes them.
+    /// Actions (n, 3) for observations (n, 6), exactly as `forage eval` computes
+    /// them; for an end-to-end policy, wheel commands (n, 2) in [−1, 1] before
+    /// clipping for robot observations (n, 19).
     fn act_batch<'py>(
         &self,
         py: Python<'py>,
         obs: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let shape = obs.shape().to_vec();
+        let (obs_dim, act_dim) = (
+            self.driver.mlp().input_dim(),
+            self.driver.mlp().output_dim(),
+        );
         let rows = match shape[..] {
-            [r, OBS_DIM] => r,
+            [r, d] if d == obs_dim => r,
             _ => {
                 return Err(err(format!(
-                    "observations have shape {shape:?}: expected (n, {OBS_DIM})"
+                    "observations have shape {shape:?}: expected (n, {obs_dim})"
                 )))
             }
         };
         let x = obs.as_slice().map_err(err)?;
         let mut d = self.driver.clone();
         let out = py.detach(|| {
-            let mut out = vec![0.0; rows * ACT_DIM];
-            for (xi, yi) in x.chunks(OBS_DIM).zip(out.chunks_mut(ACT_DIM)) {
+            let mut out = vec![0.0; rows * act_dim];
+            for (xi, yi) in x.chunks(obs_dim).zip(out.chunks_mut(act_dim)) {
                 d.action(xi, yi);
             }
             out
         });
-        PyArray1::from_vec(py, out).reshape([rows, ACT_DIM])
+        PyArray1::from_vec(py, out).reshape([rows, act_dim])
     }
 }

@@ -25,6 +25,7 @@ from gymnasium import spaces
 from . import _forage
 from ._forage import ForageError, eval_seeds, next_episode_seed
 from .policy import Policy
+from ._train import train
 
 __all__ = [
     "ForagingEnv",
@@ -34,6 +35,7 @@ __all__ = [
     "Scenario",
     "eval_seeds",
     "next_episode_seed",
+    "train",
     "REWARD_CASES",
 ]
 

@@ -75,7 +75,9 @@ class Policy:
         return json.loads(self._core.metadata_json)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Actions for one observation (6,) → (3,) or a batch (n, 6) → (n, 3)."""
+        """Actions for one observation (6,) → (3,) or a batch (n, 6) → (n, 3); an
+        end-to-end policy (``metadata["controller"] == "end-to-end"``) maps one
+        robot's observation (19,) to its wheel commands (2,) in [−1, 1] (before clipping)."""
         x = np.ascontiguousarray(obs, dtype=np.float64)
         if x.ndim == 1:
             return self._core.act_batch(x.reshape(1, -1))[0]

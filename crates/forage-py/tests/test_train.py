@@ -42,3 +42,34 @@ def test_a_missing_binary_says_how_to_get_one(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(FileNotFoundError, match="cargo install"):
         forage.train(tmp_path / "run", progress=False)
+
+
+def test_ctrl_c_leaves_a_run_that_resumes_to_the_same_policy(tmp_path, forage_bin):
+    """Ctrl-C in a terminal signals the whole foreground group: Python and the trainer."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    opts = dict(TINY, iterations=400, validate_every=20)
+    code = (
+        "import forage, sys\n"
+        f"forage.train(sys.argv[1], binary={forage_bin!r}, progress=False, **{opts!r})\n"
+    )
+    run = tmp_path / "run"
+    child = subprocess.Popen([sys.executable, "-c", code, str(run)], stderr=subprocess.PIPE,
+                             text=True, start_new_session=True)
+    deadline = time.time() + 60
+    while not (run / "checkpoint.json").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.3)
+    os.killpg(child.pid, signal.SIGINT)
+    _, err = child.communicate(timeout=60)
+    if child.returncode == 0:
+        pytest.skip("the run finished before the interrupt: the machine is faster than this test assumes")
+    assert "KeyboardInterrupt" in err and "resume=True" in err, err
+    assert not (run / "best.json").exists() or (run / "checkpoint.json").exists()
+    resumed = forage.train(run, binary=forage_bin, progress=False, resume=True, **opts)
+    whole = forage.train(tmp_path / "whole", binary=forage_bin, progress=False, **opts)
+    assert np.array_equal(resumed.params, whole.params)

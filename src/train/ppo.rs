@@ -207,6 +207,8 @@ fn policy_file(
         "config": cfg,
         // The terms the network reads, checked when it is loaded into a scenario.
         "observation": crate::task::foraging::observation_record(),
+        // What the network drives: the formation, over fuzzy or go-to-point robots.
+        "controller": cfg.swarm.controller.name(),
     });
     ppo.policy_file(meta)
 }

@@ -5,6 +5,7 @@ use std::path::Path;
 use forage_env::config::Config;
 use forage_env::setting::{Overrides, Setting};
 use forage_env::sim::PhysicsEngine;
+use forage_env::swarm::LowerLayer;
 use forage_env::task::Foraging;
 use pyo3::prelude::*;
 
@@ -68,6 +69,7 @@ fn build(
     config_json: Option<&str>,
     rules: Option<&str>,
     engine: Option<&str>,
+    controller: Option<&str>,
     settings: [(Setting, Option<f64>); 5],
 ) -> Result<(Config, Foraging), forage_env::EnvError> {
     let mut cfg = match (config_path, config_json) {
@@ -90,6 +92,15 @@ fn build(
                     ))
                 })?;
     }
+    if let Some(c) = controller {
+        cfg.swarm.controller =
+            serde_json::from_value::<LowerLayer>(serde_json::Value::String(c.to_string()))
+                .map_err(|_| {
+                    forage_env::EnvError::Invalid(format!(
+                        "controller = {c:?}: expected \"fuzzy\", \"go-to-point\" or \"end-to-end\""
+                    ))
+                })?;
+    }
     let mut o = Overrides::default();
     for (s, v) in settings {
         if let Some(v) = v {
@@ -105,13 +116,14 @@ fn build(
 impl Scenario {
     /// Build and check a scenario (see `forage.ForagingEnv` for the arguments).
     #[new]
-    #[pyo3(signature = (config_path=None, config_json=None, *, rules=None, engine=None, robots=None, box_mass=None, box_size=None, boxes=None, max_steps=None))]
+    #[pyo3(signature = (config_path=None, config_json=None, *, rules=None, engine=None, controller=None, robots=None, box_mass=None, box_size=None, boxes=None, max_steps=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         config_path: Option<&str>,
         config_json: Option<&str>,
         rules: Option<&str>,
         engine: Option<&str>,
+        controller: Option<&str>,
         robots: Option<f64>,
         box_mass: Option<f64>,
         box_size: Option<f64>,
@@ -125,8 +137,15 @@ impl Scenario {
             (Setting::Boxes, boxes),
             (Setting::Steps, max_steps),
         ];
-        let (cfg, template) =
-            build(config_path, config_json, rules, engine, settings).map_err(err)?;
+        let (cfg, template) = build(
+            config_path,
+            config_json,
+            rules,
+            engine,
+            controller,
+            settings,
+        )
+        .map_err(err)?;
         Ok(Scenario { cfg, template })
     }
 
@@ -170,6 +189,12 @@ impl Scenario {
     #[getter]
     fn max_steps(&self) -> usize {
         self.cfg.task.max_steps
+    }
+
+    /// What drives each robot (`swarm.controller`): "fuzzy", "go-to-point" or "end-to-end".
+    #[getter]
+    fn controller(&self) -> &'static str {
+        self.cfg.swarm.controller.name()
     }
 
     /// LiDAR beams per robot.

@@ -274,3 +274,15 @@ def test_bad_calls_raise_exceptions_not_panics(name):
     with pytest.raises(Exception) as e:
         BAD_CALLS[name]()
     assert type(e.value).__name__ != "PanicException"
+
+
+def test_the_lower_layer_is_a_keyword():
+    env = forage.ForagingEnv(controller="go-to-point", max_steps=3)
+    assert env.scenario.controller == "go-to-point"
+    assert forage.ForagingEnv().scenario.controller == "fuzzy"
+    env.reset(seed=1)
+    env.step(np.array([1.0, 0.0, 0.0]))
+    with pytest.raises(forage.ForageError, match="controller = \"neural\""):
+        forage.ForagingEnv(controller="neural")
+    with pytest.raises(ValueError, match="ForagingParallelEnv"):
+        forage.ForagingEnv(controller="end-to-end")

@@ -50,6 +50,7 @@ def Scenario(
     *,
     rules: Optional[str] = None,
     engine: Optional[str] = None,
+    controller: Optional[str] = None,
     robots: Optional[int] = None,
     box_mass: Optional[float] = None,
     box_size: Optional[float] = None,
@@ -59,7 +60,8 @@ def Scenario(
     """A checked scenario: ``config`` (a TOML path such as ``"configs/paper.toml"``, a
     dict of the same tables, or None for the paper's defaults) with the overrides of
     ``forage eval``'s flags (``--robots``, ``--box-mass``, ``--box-size``, ``--boxes``,
-    ``--steps``, ``--rules``, ``--engine``). Raises :class:`ForageError` naming the
+    ``--steps``, ``--rules``, ``--engine``, ``--controller``: ``"fuzzy"``,
+    ``"go-to-point"`` or ``"end-to-end"``). Raises :class:`ForageError` naming the
     field on an unknown key or an impossible value."""
     path = json_text = None
     if isinstance(config, dict):
@@ -74,6 +76,7 @@ def Scenario(
         json_text,
         rules=None if rules is None else os.fspath(rules),
         engine=engine,
+        controller=controller,
         robots=robots,
         box_mass=box_mass,
         box_size=box_size,
@@ -164,8 +167,10 @@ class ForagingEnv(gym.Env):
 
     Args:
         config: a TOML path, a dict of the same tables, or None (the paper's setting).
-        robots, box_mass, box_size, boxes, max_steps, rules, engine: overrides, as
-            ``forage eval``'s flags.
+        robots, box_mass, box_size, boxes, max_steps, rules, engine, controller:
+            overrides, as ``forage eval``'s flags (``controller="go-to-point"``: the
+            formation over robots without the fuzzy rules; end-to-end robots are
+            ``ForagingParallelEnv(controller="end-to-end")``'s agents).
         render_mode: None or ``"rgb_array"`` (frames drawn by forage's renderer).
         render_width: frame width in pixels.
         scenario: an already built :func:`Scenario` instead of the above.
@@ -184,6 +189,7 @@ class ForagingEnv(gym.Env):
         max_steps: Optional[int] = None,
         rules: Optional[str] = None,
         engine: Optional[str] = None,
+        controller: Optional[str] = None,
         render_mode: Optional[str] = None,
         render_width: int = 500,
         scenario: Optional[_forage.Scenario] = None,
@@ -193,8 +199,14 @@ class ForagingEnv(gym.Env):
         self.scenario = _scenario_of(
             scenario,
             dict(config=config, robots=robots, box_mass=box_mass, box_size=box_size,
-                 boxes=boxes, max_steps=max_steps, rules=rules, engine=engine),
+                 boxes=boxes, max_steps=max_steps, rules=rules, engine=engine,
+                 controller=controller),
         )
+        if self.scenario.controller == "end-to-end":
+            raise ValueError(
+                "ForagingEnv moves the formation, which end-to-end robots do not follow: "
+                "use ForagingParallelEnv(controller='end-to-end'), one agent per robot"
+            )
         self.observation_space = _observation_space(self.scenario)
         self.action_space = _action_space(self.scenario)
         self.render_mode = render_mode

@@ -22,12 +22,16 @@ class Scenario:
         *,
         rules: Optional[str] = None,
         engine: Optional[str] = None,
+        controller: Optional[str] = None,
         robots: Optional[float] = None,
         box_mass: Optional[float] = None,
         box_size: Optional[float] = None,
         boxes: Optional[float] = None,
         max_steps: Optional[float] = None,
     ) -> None: ...
+    @property
+    def controller(self) -> str:
+        """What drives each robot: "fuzzy", "go-to-point" or "end-to-end"."""
     def to_toml(self) -> str:
         """The whole config as TOML."""
     @property

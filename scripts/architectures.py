@@ -63,8 +63,12 @@ def main():
     ap.add_argument("--episodes", type=int, default=1000, help="held-out episodes at the paper's setting")
     ap.add_argument("--sweep-episodes", type=int, default=100)
     ap.add_argument("--forage", default=os.environ.get("FORAGE_BIN", "target/release/forage"))
+    ap.add_argument("--report-only", action="store_true",
+                    help="train nothing: measure the runs that have finished (forage study --report-only)")
     a = ap.parse_args()
     study = ["study", "--seeds", a.seeds, "--budget", str(a.budget), "--out", a.runs]
+    if a.report_only:
+        study.append("--report-only")
     for name, flags in LAYERS:
         study += ["--variant", f"{name}={flags}"]
     print("step 1: forage " + " ".join(study), file=sys.stderr)
@@ -87,6 +91,9 @@ def main():
                   for p in SWEEPS}
         pic = os.path.join(a.out, name)
         forage(a.forage, "render", "--policy", policy, *layer, "--out", pic, "--no-gif")
+        for f in os.listdir(pic):  # the episode picture is kept, not its snapshots
+            if f.startswith("snapshot_"):
+                os.remove(os.path.join(pic, f))
         rows.append({"layer": name, "seed": r["seed"], "policy": policy, "study": r,
                      "paper_setting": paper, "sweeps": sweeps})
     for f in ("curve.png", "summary.md"):

@@ -139,15 +139,21 @@ struct View {
     oy: f64,
 }
 
+/// Pixel coordinates are kept within this many pixels of the picture: tiny-skia
+/// panics on paths reaching 10¹⁷ px (a trace's robot far outside the arena,
+/// found by the `trace_csv` fuzzer), and nothing that far off shows anyway.
+const PX_LIMIT: f64 = 1e5;
+
 impl View {
     fn px(&self, (x, y): Point) -> (f32, f32) {
+        let lim = |v: f64| v.clamp(-PX_LIMIT, PX_LIMIT) as f32;
         (
-            ((x - self.ox) * self.scale) as f32,
-            ((self.oy - y) * self.scale) as f32,
+            lim((x - self.ox) * self.scale),
+            lim((self.oy - y) * self.scale),
         )
     }
     fn len(&self, l: f64) -> f32 {
-        (l * self.scale) as f32
+        (l * self.scale).clamp(-PX_LIMIT, PX_LIMIT) as f32
     }
 }
 

@@ -245,7 +245,7 @@ impl AnyDriver {
     pub fn check_layer(&self, cfg: &crate::config::Config, label: &str) -> anyhow::Result<()> {
         let layer = cfg.swarm.controller;
         match self {
-            AnyDriver::Mlp(d) => d.check_layer(layer, cfg.world.lidar.angles_deg.len(), label)?,
+            AnyDriver::Mlp(d) => d.check_config(cfg, label)?,
             AnyDriver::Scripted(_) if layer == crate::swarm::LowerLayer::EndToEnd => {
                 anyhow::bail!(
                     "{label}: the scripted baseline moves the formation; it cannot run end to end"

@@ -83,7 +83,7 @@ fn an_end_to_end_policy_runs_end_to_end_and_nowhere_else() {
     assert_eq!(names[0], "lidar0");
     assert_eq!(names[18], "wheel_right");
 
-    let out = ok(&[
+    let eval = [
         "eval",
         "--policy",
         p,
@@ -93,23 +93,12 @@ fn an_end_to_end_policy_runs_end_to_end_and_nowhere_else() {
         "3",
         "--steps",
         "30",
-    ]);
+    ];
+    let out = ok(&eval);
     assert!(out.contains("end-to-end robots"), "{out}");
     assert!(out.contains("contacts "), "{out}");
-    // The robots moved: a network's wheels are not all zero, and its
-    // episodes' safety figures come from robots that drove.
-    let json = ok(&[
-        "eval",
-        "--policy",
-        p,
-        "--controller",
-        "end-to-end",
-        "--episodes",
-        "3",
-        "--steps",
-        "30",
-        "--json",
-    ]);
+    // The JSON names the layer and carries the safety figures of its episodes.
+    let json = ok(&[&eval[..], &["--json"]].concat());
     let j: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(j["inputs"]["controller"], "end-to-end", "{json}");
     assert!(j["safety"]["min_wall_gap_m"].is_number(), "{json}");

@@ -206,11 +206,7 @@ pub fn run(mut a: EvalArgs) -> anyhow::Result<()> {
     let cfg = a.episodes.setting.config()?;
     let (file, name) = load_policy_or_shipped(a.policy.as_deref())?;
     let driver = MlpDriver::from_file(&file)?;
-    driver.check_layer(
-        cfg.swarm.controller,
-        cfg.world.lidar.angles_deg.len(),
-        &name,
-    )?;
+    driver.check_config(&cfg, &name)?;
     let header = [format!("policy             {name}"), setting_line(&cfg)];
     a.episodes.policy = Some(name);
     evaluate(&a.episodes, &cfg, &driver, "eval", &header)

@@ -86,11 +86,7 @@ fn record(a: &RenderArgs) -> anyhow::Result<(Trace, String)> {
         Some(p) => {
             let d = MlpDriver::load(p)?;
             let label = p.display().to_string();
-            d.check_layer(
-                cfg.swarm.controller,
-                cfg.world.lidar.angles_deg.len(),
-                &label,
-            )?;
+            d.check_config(&cfg, &label)?;
             (Box::new(d), label)
         }
         None => (Box::new(ScriptedDriver::new()), "scripted baseline".into()),

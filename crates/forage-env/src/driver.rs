@@ -101,6 +101,15 @@ impl MlpDriver {
         self.robot.is_some()
     }
 
+    /// [`MlpDriver::check_layer`] for the lower layer and robots of `cfg`.
+    pub fn check_config(&self, cfg: &crate::config::Config, label: &str) -> Result<(), EnvError> {
+        self.check_layer(
+            cfg.swarm.controller,
+            cfg.world.lidar.angles_deg.len(),
+            label,
+        )
+    }
+
     /// Refuse to run this policy over the wrong lower layer (`layer`, robots
     /// with `beams` beams); `label` names the policy in the error.
     pub fn check_layer(

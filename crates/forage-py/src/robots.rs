@@ -105,8 +105,7 @@ impl RobotEnv {
             path => {
                 let d = MlpDriver::load(std::path::Path::new(path)).map_err(err)?;
                 // The formation driver moves the U: an end-to-end file is refused by name.
-                d.check_layer(cfg.swarm.controller, cfg.world.lidar.angles_deg.len(), path)
-                    .map_err(err)?;
+                d.check_config(cfg, path).map_err(err)?;
                 FormationDriver::Learned(Box::new(d))
             }
         };

@@ -60,6 +60,18 @@ pub struct RobotScale {
     pub max_wheel_speed: f64,
 }
 
+impl RobotScale {
+    /// The scales of `world`'s robots, LiDAR and arena.
+    pub fn of(world: &crate::sim::World) -> RobotScale {
+        let c = world.config();
+        RobotScale {
+            range_max: c.lidar.range_max,
+            arena: c.arena.width.max(c.arena.height),
+            max_wheel_speed: c.robot.max_wheel_speed,
+        }
+    }
+}
+
 /// One shared robot network with its per-swarm buffers; cloning shares the
 /// weights (an `Arc`) and copies the buffers.
 #[derive(Clone, Debug)]

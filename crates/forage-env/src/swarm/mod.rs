@@ -272,11 +272,6 @@ impl Swarm {
         self.robot_net = net;
     }
 
-    /// Whether a robot network is installed.
-    pub fn has_robot_net(&self) -> bool {
-        self.robot_net.is_some()
-    }
-
     /// Where end-to-end robots sense the box (none once every box is home: they
     /// sense the nest instead) and the nest centre.
     pub fn set_goal(&mut self, current_box: Option<BoxId>, nest: (f64, f64)) {
@@ -311,6 +306,16 @@ impl Swarm {
         // Taken out for the loop, which needs `self` for the jam watch.
         let mut targets = std::mem::take(&mut self.targets);
         let t = targets.of(&self.formation);
+        // What end-to-end robots aim at and how they scale it: the same for
+        // every robot of this control period.
+        let aim = (self.law == LowerLayer::EndToEnd).then(|| {
+            let nest = self.goal.1;
+            let target = self.goal.0.map_or(nest, |b| {
+                let p = world.box_pose(b);
+                (p.x, p.y)
+            });
+            (target, nest, RobotScale::of(world))
+        });
         // A range over the robots, not over `t`: robots driven by `commands`
         // need no target, and the loop body borrows `self`.
         #[allow(clippy::needless_range_loop)]
@@ -323,20 +328,9 @@ impl Swarm {
             let scan = &mut self.scans[i * self.beams..(i + 1) * self.beams];
             world.scan(r, scan);
             let pose = world.robot_pose(r);
-            if self.law == LowerLayer::EndToEnd {
+            if let Some((target, nest, k)) = aim {
                 let (vl, vr) = match self.robot_net.as_mut() {
                     Some(net) => {
-                        let nest = self.goal.1;
-                        let target = self.goal.0.map_or(nest, |b| {
-                            let p = world.box_pose(b);
-                            (p.x, p.y)
-                        });
-                        let c = world.config();
-                        let k = RobotScale {
-                            range_max: c.lidar.range_max,
-                            arena: c.arena.width.max(c.arena.height),
-                            max_wheel_speed: c.robot.max_wheel_speed,
-                        };
                         let sense = RobotSense {
                             to_box: range_bearing(pose, target),
                             to_nest: range_bearing(pose, nest),

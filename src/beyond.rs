@@ -184,11 +184,9 @@ pub fn run_cells(
         let seeds = row_seeds(seed, row, n);
         for (name, driver) in drivers {
             // Each driver over its own lower layer: an end-to-end policy's
-            // robots run its network, every other driver's the cell's rules.
-            let mut cfg = cfg.clone();
-            if driver.is_end_to_end() {
-                cfg.swarm.controller = crate::swarm::LowerLayer::EndToEnd;
-            }
+            // robots run its network, the occlusion rule's their own slots,
+            // every other driver's the cell's rules and the U.
+            let cfg = driver.layer_of(cfg);
             driver.check_layer(&cfg, name)?;
             let env = Foraging::new(&cfg.world, &cfg.swarm, &cfg.task)?;
             let mut stats = Vec::with_capacity(n);

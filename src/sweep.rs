@@ -218,6 +218,9 @@ pub enum AnyDriver {
     Mlp(Box<MlpDriver>),
     /// The scripted baseline.
     Scripted(ScriptedDriver),
+    /// The occlusion rule: the scripted baseline over `swarm.slots =
+    /// "occlusion"` (each robot's own slot; the formation stays still).
+    Occlusion(ScriptedDriver),
 }
 
 impl AnyDriver {
@@ -234,6 +237,24 @@ impl AnyDriver {
         AnyDriver::Scripted(ScriptedDriver::new())
     }
 
+    /// The occlusion rule (see [`AnyDriver::Occlusion`]).
+    pub fn occlusion() -> AnyDriver {
+        AnyDriver::Occlusion(ScriptedDriver::new())
+    }
+
+    /// `cfg` as this driver runs it: an end-to-end policy over end-to-end
+    /// robots, the occlusion rule over occlusion slots, others as given.
+    pub fn layer_of(&self, cfg: &crate::config::Config) -> crate::config::Config {
+        let mut cfg = cfg.clone();
+        if self.is_end_to_end() {
+            cfg.swarm.controller = crate::swarm::LowerLayer::EndToEnd;
+        }
+        if matches!(self, AnyDriver::Occlusion(_)) {
+            cfg.swarm.slots = crate::swarm::SlotRule::Occlusion;
+        }
+        cfg
+    }
+
     /// Whether this is an end-to-end policy (it drives the robots, not the U).
     pub fn is_end_to_end(&self) -> bool {
         matches!(self, AnyDriver::Mlp(d) if d.is_end_to_end())
@@ -246,12 +267,14 @@ impl AnyDriver {
         let layer = cfg.swarm.controller;
         match self {
             AnyDriver::Mlp(d) => d.check_config(cfg, label)?,
-            AnyDriver::Scripted(_) if layer == crate::swarm::LowerLayer::EndToEnd => {
+            AnyDriver::Scripted(_) | AnyDriver::Occlusion(_)
+                if layer == crate::swarm::LowerLayer::EndToEnd =>
+            {
                 anyhow::bail!(
                     "{label}: the scripted baseline moves the formation; it cannot run end to end"
                 )
             }
-            AnyDriver::Scripted(_) => {}
+            AnyDriver::Scripted(_) | AnyDriver::Occlusion(_) => {}
         }
         Ok(())
     }
@@ -266,13 +289,13 @@ impl Driver for AnyDriver {
     fn reset(&mut self) {
         match self {
             AnyDriver::Mlp(d) => d.reset(),
-            AnyDriver::Scripted(d) => d.reset(),
+            AnyDriver::Scripted(d) | AnyDriver::Occlusion(d) => d.reset(),
         }
     }
     fn act(&mut self, env: &Foraging, obs: &[f64], action: &mut [f64]) {
         match self {
             AnyDriver::Mlp(d) => d.act(env, obs, action),
-            AnyDriver::Scripted(d) => d.act(env, obs, action),
+            AnyDriver::Scripted(d) | AnyDriver::Occlusion(d) => d.act(env, obs, action),
         }
     }
 }

@@ -1,7 +1,8 @@
 //! The three lower layers of issue #35 from the command line: a policy trained
 //! end to end records its controller, runs where it belongs, and is refused by
 //! name where it does not; the formation's drivers are refused under it;
-//! PPO trains its robots as agents.
+//! PPO trains its robots as agents; occlusion-rule robots (issue #33) take
+//! no formation policy.
 #[path = "common/cli.rs"]
 mod cli;
 
@@ -138,6 +139,45 @@ fn the_formation_drivers_are_refused_end_to_end() {
     );
     let e = fails(&["baseline", "--controller", "end-to-end", "--episodes", "1"]);
     assert!(e.contains("scripted baseline"), "{e}");
+}
+
+#[test]
+fn occlusion_slots_run_the_baseline_and_refuse_formation_policies_and_training() {
+    let out = ok(&[
+        "baseline",
+        "--slots",
+        "occlusion",
+        "--engine",
+        "fast",
+        "--episodes",
+        "2",
+    ]);
+    assert!(
+        out.contains("occlusion rule") && out.contains("occlusion-rule slots"),
+        "{out}"
+    );
+    let e = fails(&["eval", "--slots", "occlusion", "--episodes", "1"]);
+    assert!(
+        e.contains("policies/paper.json") && e.contains("swarm.slots"),
+        "{e}"
+    );
+    let dir = tmp("occlusion-train");
+    let e = fails(&[
+        "train",
+        "--slots",
+        "occlusion",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(e.contains("no policy to train"), "{e}");
+    let e = fails(&[
+        "baseline",
+        "--slots",
+        "occlusion",
+        "--controller",
+        "end-to-end",
+    ]);
+    assert!(e.contains("swarm.slots") && e.contains("end-to-end"), "{e}");
 }
 
 /// PPO over end-to-end robots (IPPO, every robot an agent) for `iterations`

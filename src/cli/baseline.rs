@@ -20,10 +20,15 @@ pub fn run(a: BaselineArgs) -> anyhow::Result<()> {
              end-to-end robots do not follow (use fuzzy or go-to-point)"
         );
     }
-    let mut header =
-        vec!["scripted baseline  (hand-written formation driver, no learning)".to_string()];
+    let mut header = vec![if cfg.swarm.slots.is_formation() {
+        "scripted baseline  (hand-written formation driver, no learning)"
+    } else {
+        "occlusion rule     (each robot pushes while the box hides the nest, else goes round; no formation, no learning)"
+    }
+    .to_string()];
     if cfg.world.physics.engine != forage_sim::PhysicsEngine::default()
         || cfg.swarm.controller != crate::swarm::LowerLayer::default()
+        || !cfg.swarm.slots.is_formation()
     {
         header.push(super::eval::setting_line(&cfg));
     }

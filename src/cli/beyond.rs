@@ -20,6 +20,10 @@ pub struct BeyondArgs {
     /// Also (or, without --policy, only) the scripted baseline.
     #[arg(long)]
     pub baseline: bool,
+    /// Also the occlusion rule (the scripted baseline over `swarm.slots =
+    /// "occlusion"`: push while the box hides the nest, else go round; docs/SCALE.md).
+    #[arg(long)]
+    pub occlusion: bool,
     /// Episodes per cell.
     #[arg(long, default_value_t = 100)]
     pub episodes: usize,
@@ -52,8 +56,11 @@ pub fn run(a: BeyondArgs) -> anyhow::Result<()> {
             .map_or(p.display().to_string(), |n| n.to_string_lossy().to_string());
         drivers.push((name, AnyDriver::policy(p)?));
     }
-    if a.baseline || a.policy.is_empty() {
+    if a.baseline || (a.policy.is_empty() && !a.occlusion) {
         drivers.push(("scripted baseline".to_string(), AnyDriver::baseline()));
+    }
+    if a.occlusion {
+        drivers.push(("occlusion rule".to_string(), AnyDriver::occlusion()));
     }
     let total = total_episodes(drivers.len(), a.episodes, a.episodes_large)?;
     let pb = progress(total, "beyond");
@@ -90,7 +97,8 @@ pub fn run(a: BeyondArgs) -> anyhow::Result<()> {
         "inputs": {
             "command": "beyond",
             "policies": a.policy,
-            "baseline": a.baseline || a.policy.is_empty(),
+            "baseline": a.baseline || (a.policy.is_empty() && !a.occlusion),
+            "occlusion": a.occlusion,
             "episodes": a.episodes,
             "episodes_large": a.episodes_large,
             "seed": a.seed,

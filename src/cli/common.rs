@@ -36,6 +36,11 @@ pub struct SettingArgs {
     /// avoidance) or end-to-end (no formation: one shared network per robot).
     #[arg(long, value_enum)]
     pub controller: Option<ControllerArg>,
+    /// Override where each robot's slot comes from (`swarm.slots`): the U
+    /// formation (the paper's) or the occlusion rule (push while the box hides
+    /// the nest, else go round it; no formation, docs/SCALE.md).
+    #[arg(long, value_enum)]
+    pub slots: Option<SlotsArg>,
     /// Override the world engine (`world.physics.engine`): rapier (the reference)
     /// or fast (forage-sim's own engine for this scene, same model).
     #[arg(long, value_enum)]
@@ -113,6 +118,24 @@ impl From<ControllerArg> for crate::swarm::LowerLayer {
     }
 }
 
+/// `--slots` values.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SlotsArg {
+    /// The U formation, moved by the policy or the scripted driver.
+    Formation,
+    /// Each robot's own, by the occlusion rule (Chen et al. 2015).
+    Occlusion,
+}
+
+impl From<SlotsArg> for crate::swarm::SlotRule {
+    fn from(s: SlotsArg) -> crate::swarm::SlotRule {
+        match s {
+            SlotsArg::Formation => crate::swarm::SlotRule::Formation,
+            SlotsArg::Occlusion => crate::swarm::SlotRule::Occlusion,
+        }
+    }
+}
+
 impl SettingArgs {
     /// The config file (or defaults) with the overrides applied and validated.
     pub fn config(&self) -> anyhow::Result<Config> {
@@ -125,6 +148,9 @@ impl SettingArgs {
         }
         if let Some(l) = self.controller {
             c.swarm.controller = l.into();
+        }
+        if let Some(s) = self.slots {
+            c.swarm.slots = s.into();
         }
         if let Some(p) = &self.platform {
             let text = std::fs::read_to_string(p)
@@ -145,6 +171,13 @@ impl SettingArgs {
     /// (rapier by default), so every held-out number checks the transfer.
     pub fn training_config(&self) -> anyhow::Result<Config> {
         let mut c = self.config()?;
+        if !c.swarm.slots.is_formation() {
+            anyhow::bail!(
+                "swarm.slots = \"{}\": its robots take their own slots and follow no \
+                 formation, so there is no policy to train (train with slots = \"formation\")",
+                c.swarm.slots.name()
+            );
+        }
         c.world.physics.engine =
             training_engine(&c, self.engine.is_some(), self.config.as_deref())?;
         Ok(c)
@@ -220,6 +253,7 @@ pub(crate) fn inputs_json(
         "config": setting.config.as_ref().map(|p| p.display().to_string()),
         "rules": cfg.swarm.rules,
         "controller": cfg.swarm.controller.name(),
+        "slots": cfg.swarm.slots.name(),
         "robots": cfg.swarm.robots,
         "box_size_m": cfg.world.boxes.size,
         "box_mass_kg": cfg.world.boxes.mass,

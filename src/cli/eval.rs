@@ -77,7 +77,7 @@ where
         for line in header {
             println!("{line}");
         }
-        let formation = cfg.swarm.controller != crate::swarm::LowerLayer::EndToEnd;
+        let formation = cfg.swarm.follows_formation();
         print_summary(&s, formation, t0.elapsed().as_secs_f64());
     }
     Ok(())
@@ -186,7 +186,7 @@ pub(crate) fn setting_line(cfg: &crate::config::Config) -> String {
     let engine = cfg.world.physics.engine;
     let layer = cfg.swarm.controller;
     format!(
-        "setting            {} robots, box {} m / {} kg, {} box(es), {} steps{}{}",
+        "setting            {} robots, box {} m / {} kg, {} box(es), {} steps{}{}{}",
         cfg.swarm.robots,
         cfg.world.boxes.size,
         cfg.world.boxes.mass,
@@ -202,6 +202,11 @@ pub(crate) fn setting_line(cfg: &crate::config::Config) -> String {
             crate::swarm::LowerLayer::GoToPoint => ", go-to-point robots (no fuzzy rules)".into(),
             crate::swarm::LowerLayer::EndToEnd =>
                 ", end-to-end robots (no formation, no fuzzy rules)".into(),
+        },
+        if cfg.swarm.slots.is_formation() {
+            ""
+        } else {
+            ", occlusion-rule slots (no formation)"
         }
     )
 }

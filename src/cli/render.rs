@@ -89,7 +89,15 @@ fn record(a: &RenderArgs) -> anyhow::Result<(Trace, String)> {
             d.check_config(&cfg, &label)?;
             (Box::new(d), label)
         }
-        None => (Box::new(ScriptedDriver::new()), "scripted baseline".into()),
+        None => (
+            Box::new(ScriptedDriver::new()),
+            if cfg.swarm.slots.is_formation() {
+                "scripted baseline"
+            } else {
+                "occlusion rule"
+            }
+            .into(),
+        ),
     };
     let seed = *eval_seeds(a.seed, a.episode + 1).last().expect("n ≥ 1");
     let mut trace = Trace::default();

@@ -101,8 +101,16 @@ impl MlpDriver {
         self.robot.is_some()
     }
 
-    /// [`MlpDriver::check_layer`] for the lower layer and robots of `cfg`.
+    /// [`MlpDriver::check_layer`] for the lower layer and robots of `cfg`,
+    /// and a formation policy refused where the robots follow no formation.
     pub fn check_config(&self, cfg: &crate::config::Config, label: &str) -> Result<(), EnvError> {
+        if !self.is_end_to_end() && !cfg.swarm.slots.is_formation() {
+            return Err(EnvError::Invalid(format!(
+                "{label}: the policy moves the U, and swarm.slots = \"{}\" robots follow no \
+                 formation (use slots = \"formation\", the default)",
+                cfg.swarm.slots.name()
+            )));
+        }
         self.check_layer(
             cfg.swarm.controller,
             cfg.world.lidar.angles_deg.len(),

@@ -67,8 +67,8 @@ pub struct Trace {
     /// The nest: centre x, y and radius (m); the scenario's, not the world's.
     #[serde(default)]
     pub nest: (f64, f64, f64),
-    /// The robots followed no formation (the end-to-end layer): pictures
-    /// leave the U out. Not in the CSV (a trace read back draws it).
+    /// The robots followed no formation (the end-to-end layer or the
+    /// occlusion rule's slots): pictures leave the U out. Not in the CSV (a trace read back draws it).
     #[serde(default)]
     pub end_to_end: bool,
 }
@@ -81,7 +81,7 @@ impl Trace {
             seed,
             beam_angles: env.world.beam_angles().to_vec(),
             nest: (n.x, n.y, n.radius),
-            end_to_end: env.swarm.law() == crate::swarm::LowerLayer::EndToEnd,
+            end_to_end: !env.swarm.follows_formation(),
             ..Trace::default()
         };
     }

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 pub mod controller;
 pub mod end_to_end;
 pub mod formation;
+pub mod occlusion;
 pub mod safety;
 pub mod zones;
 
@@ -13,6 +14,7 @@ pub use end_to_end::{
     robot_obs_dim, wheel_speeds, RobotDrive, RobotNet, RobotScale, RobotSense, ROBOT_ACT_DIM,
 };
 pub use formation::{wrap_angle, Formation, FormationConfig, Targets};
+pub use occlusion::{occlusion_slot, SlotRule};
 pub use safety::{Safety, SafetySummary, SafetyWatch};
 pub use zones::{zones, Zones};
 
@@ -30,6 +32,11 @@ pub struct SwarmConfig {
     /// What drives each robot to its slot: the fuzzy rules (the paper's) or a
     /// plain go-to-point law.
     pub controller: LowerLayer,
+    /// Where each robot's slot comes from: the U formation (the paper's) or
+    /// the occlusion rule (`swarm/occlusion.rs`). Left out of written configs
+    /// when it is the paper's, so their bytes stay as they were.
+    #[serde(skip_serializing_if = "SlotRule::is_formation")]
+    pub slots: SlotRule,
     /// Rate of LiDAR sensing + fuzzy control (Hz); rounded to a whole number of physics steps.
     pub control_hz: f64,
     /// The formation's shape and limits.
@@ -130,6 +137,7 @@ impl Default for SwarmConfig {
             robots: 3,
             rules: String::new(),
             controller: LowerLayer::Fuzzy,
+            slots: SlotRule::Formation,
             control_hz: 15.0,
             formation: FormationConfig::default(),
             unstick: Unstick::default(),
@@ -152,8 +160,20 @@ impl SwarmConfig {
                 self.control_hz
             )));
         }
+        if self.slots == SlotRule::Occlusion && self.controller == LowerLayer::EndToEnd {
+            return Err(EnvError::Invalid(
+                "swarm.slots = \"occlusion\" with swarm.controller = \"end-to-end\": end-to-end \
+                 robots follow no slot (use fuzzy or go-to-point)"
+                    .into(),
+            ));
+        }
         self.unstick.validate()?;
         self.formation.validate()
+    }
+
+    /// Whether the robots follow the U (not end-to-end, slots from the formation).
+    pub fn follows_formation(&self) -> bool {
+        self.controller != LowerLayer::EndToEnd && self.slots.is_formation()
     }
 
     /// Load and bind the configured rule base.
@@ -209,6 +229,7 @@ pub struct Swarm {
     pub formation: Formation,
     controller: Controller,
     law: LowerLayer,
+    slots: SlotRule,
     /// The last LiDAR scan of every robot, robot after robot (`beams` values each).
     scans: Vec<f64>,
     beams: usize,
@@ -224,6 +245,8 @@ pub struct Swarm {
     targets: Targets,
     /// Robot positions of the current control period (a buffer, not state).
     pos: Vec<(f64, f64)>,
+    /// The occlusion rule's slots of the current control period (a buffer).
+    own: Vec<(f64, f64)>,
     /// The episode's contacts and near-obstacle speeds, sampled every control period.
     safety: SafetyWatch,
     /// What drives end-to-end robots.
@@ -255,6 +278,7 @@ impl Swarm {
             formation,
             controller,
             law: LowerLayer::Fuzzy,
+            slots: SlotRule::Formation,
             control_every,
             dt: physics_dt,
             tick: 0,
@@ -262,6 +286,7 @@ impl Swarm {
             jams: vec![Jam::default(); n],
             targets: Targets::new(),
             pos: Vec::with_capacity(n),
+            own: Vec::with_capacity(n),
             safety: SafetyWatch::default(),
             drive: RobotDrive::Still,
             goal: (None, (0.0, 0.0)),
@@ -278,6 +303,17 @@ impl Swarm {
     pub fn with_law(mut self, law: LowerLayer) -> Swarm {
         self.law = law;
         self
+    }
+
+    /// The same swarm, its slots from `slots`.
+    pub fn with_slots(mut self, slots: SlotRule) -> Swarm {
+        self.slots = slots;
+        self
+    }
+
+    /// Whether the robots follow the U (see [`SwarmConfig::follows_formation`]).
+    pub fn follows_formation(&self) -> bool {
+        self.law != LowerLayer::EndToEnd && self.slots.is_formation()
     }
 
     /// The lower layer driving the robots.
@@ -372,7 +408,14 @@ impl Swarm {
         }
         // Taken out for the loop, which needs `self` for the jam watch.
         let mut targets = std::mem::take(&mut self.targets);
-        let t = targets.of(&self.formation);
+        let mut own = std::mem::take(&mut self.own);
+        let t = match self.slots {
+            SlotRule::Formation => targets.of(&self.formation),
+            SlotRule::Occlusion => {
+                self.occlusion_slots(world, &mut own);
+                &own
+            }
+        };
         // What end-to-end robots aim at and how they scale it: the same for
         // every robot of this control period.
         let aim = end_to_end.then(|| self.aim(world));
@@ -409,6 +452,19 @@ impl Swarm {
             world.set_command(r, vt, vr);
         }
         self.targets = targets;
+        self.own = own;
+    }
+
+    /// `out` = every robot's slot by the occlusion rule, toward the nest
+    /// behind the current box (none: each robot stays where it is).
+    fn occlusion_slots(&self, world: &World, out: &mut Vec<(f64, f64)>) {
+        fill_positions(&self.robots, world, out);
+        if let (Some(b), nest) = self.goal {
+            let (pose, c) = (world.box_pose(b), world.config());
+            for p in out.iter_mut() {
+                *p = occlusion_slot(*p, c.robot.radius, pose, c.boxes.size, nest);
+            }
+        }
     }
 
     /// Robot `i`'s command after the jam watch: the controller's own, or

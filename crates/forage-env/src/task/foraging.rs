@@ -253,7 +253,8 @@ impl Foraging {
             &world.lidar,
         )
         .with_unstick(swarm.unstick)
-        .with_law(swarm.controller);
+        .with_law(swarm.controller)
+        .with_slots(swarm.slots);
         let physics_per_macro = (task.macro_step / prepared.dt()).round().max(1.0) as usize;
         Foraging {
             task: task.clone(),

@@ -32,6 +32,10 @@ const GOAL_ANGLE: usize = index_of(TERMS, "goal_angle");
 /// too near a wall for that is pushed off it along the direction nearest the
 /// goal's that leaves the room. A box that leaves the U sends it back to the
 /// approach.
+///
+/// Under `swarm.slots = "occlusion"` the robots take their own slots
+/// (`swarm/occlusion.rs`) and the driver holds the formation still: the
+/// baseline is then the occlusion rule alone.
 #[derive(Clone, Debug, Default)]
 pub struct ScriptedDriver {
     phase: Phase,
@@ -147,6 +151,10 @@ impl Driver for ScriptedDriver {
     }
 
     fn act(&mut self, env: &Foraging, obs: &[f64], action: &mut [f64]) {
+        if !env.swarm_cfg.slots.is_formation() {
+            action.fill(0.0);
+            return;
+        }
         let pi = std::f64::consts::PI;
         let cfg = env.world.config();
         let l = cfg.arena.width.max(cfg.arena.height);

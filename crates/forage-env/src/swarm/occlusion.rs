@@ -42,8 +42,16 @@ impl SlotRule {
 /// traction allows, as the U's slots do when it pushes.
 const PUSH_DEPTH: f64 = 1.0;
 /// Clearance (m) between a circling robot and the box's corners: wide enough
-/// that a robot going round does not push the box off the goal line.
-const ORBIT_CLEARANCE: f64 = 0.1;
+/// that a robot going round, cutting in as it chases a slot that moves with
+/// it, does not push the box off the goal line. Measured (3 robots, 3 kg,
+/// fast engine, 100 episodes): 0.1 m 78 %, 0.3 m 85 %, 0.5 m 72 %; 20 and
+/// 100 robots deliver every episode at each.
+const ORBIT_CLEARANCE: f64 = 0.3;
+/// The shadow is widened by this fraction of a robot's radius on each side:
+/// a robot whose body half overlaps it pushes too, so two robots can push side
+/// by side on a box about two robots wide, as a load that needs two pushers
+/// wants (3 kg, 3 robots: 78 % without, 85 % with).
+const SHADOW_WIDENING: f64 = 0.5;
 /// How far round the box (rad) a circling robot's slot runs ahead of it.
 const ORBIT_STEP: f64 = 0.6;
 
@@ -83,8 +91,8 @@ pub fn occluded(p: (f64, f64), goal: (f64, f64), pose: Pose, side: f64) -> bool 
 
 /// The occlusion rule's slot for a robot at `p` (robot radius `r`), the box at
 /// `pose` (side `side`) and the goal at `goal`, all in world coordinates:
-/// - the goal hidden behind the box: a point past the box's centre toward the
-///   goal — the robot pushes;
+/// - the goal hidden behind the box (widened by [`SHADOW_WIDENING`]): a point
+///   past the box's centre toward the goal — the robot pushes;
 /// - otherwise: a point [`ORBIT_STEP`] rad further round a circle that clears
 ///   the box's corners, the short way toward the side away from the goal —
 ///   the robot goes round until the box hides the goal.
@@ -101,7 +109,7 @@ pub fn occlusion_slot(
         return (pose.x, pose.y);
     }
     let u = (gx / g, gy / g);
-    if occluded(p, goal, pose, side) {
+    if occluded(p, goal, pose, side + 2.0 * SHADOW_WIDENING * r) {
         let d = PUSH_DEPTH * side / 2.0;
         return (pose.x + d * u.0, pose.y + d * u.1);
     }

@@ -43,14 +43,13 @@ impl SlotRule {
 const PUSH_DEPTH: f64 = 1.0;
 /// Clearance (m) between a circling robot and the box's corners: wide enough
 /// that a robot going round, cutting in as it chases a slot that moves with
-/// it, does not push the box off the goal line. Measured (3 robots, 3 kg,
-/// fast engine, 100 episodes): 0.1 m 78 %, 0.3 m 85 %, 0.5 m 72 %; 20 and
-/// 100 robots deliver every episode at each.
+/// it, does not push the box off the goal line (3 robots, 3 kg, fast engine:
+/// 0.1 m 62 %, 0.3 m 88 %, 0.5 m 72 %; docs/SCALE.md).
 const ORBIT_CLEARANCE: f64 = 0.3;
 /// The shadow is widened by this fraction of a robot's radius on each side:
 /// a robot whose body half overlaps it pushes too, so two robots can push side
 /// by side on a box about two robots wide, as a load that needs two pushers
-/// wants (3 kg, 3 robots: 78 % without, 85 % with).
+/// wants (3 kg, 3 robots: 78 % without, 85 % with; docs/SCALE.md).
 const SHADOW_WIDENING: f64 = 0.5;
 /// How far round the box (rad) a circling robot's slot runs ahead of it.
 const ORBIT_STEP: f64 = 0.6;

@@ -14,9 +14,10 @@ Rust:
     python crates/forage-py/examples/pycma_sepcma.py --out runs/pycma
     forage eval --policy runs/pycma/best.json --episodes 1000 --seed 4
 
-It writes `best.json` (the mean with the best validation so far: success, then
-return, on `--validate-episodes` episodes no generation trains on), `mean.json`
-(the last mean) and `log.csv`. The search is pycma's own, not a copy of forage's
+It writes `best.json` (of the `--finalists` means with the best validations —
+success, then return, on `--validate-episodes` episodes no generation trains on —
+the one that scores best on `--final-episodes` fresh episodes at the end, as
+`forage train` ships), `mean.json` (the last mean) and `log.csv`. The search is pycma's own, not a copy of forage's
 (its step-size and learning rates are pycma's defaults for a diagonal
 covariance), so the same seed does not give the Rust run's numbers. What it
 reaches and how long it takes on this machine: docs/PYTHON.md.
@@ -68,6 +69,10 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=700, help="macro steps an episode (the paper's 700)")
     ap.add_argument("--validate-every", type=int, default=10, help="generations between validations")
     ap.add_argument("--validate-episodes", type=int, default=24)
+    ap.add_argument("--finalists", type=int, default=5,
+                    help="the best this many validated means are re-scored at the end (forage train's default)")
+    ap.add_argument("--final-episodes", type=int, default=100,
+                    help="fresh validation episodes of that re-scoring")
     ap.add_argument("--target", type=float, default=0.0,
                     help="stop once a validation reaches this success rate (0: spend the budget)")
     ap.add_argument("--engine", default="fast", choices=["rapier", "fast"])
@@ -90,11 +95,14 @@ def main() -> None:
     # seeds (--seed 4, 11, 1000003, ...) are not drawn from.
     train_seeds = iter(forage.eval_seeds(a.seed * 7919 + 1, 10**7))
     val_seeds = forage.eval_seeds(a.seed * 7919 + 2, a.validate_episodes)
+    final_seeds = forage.eval_seeds(a.seed * 7919 + 3, a.final_episodes)
     meta = {"algorithm": "sep-CMA-ES by pycma (crates/forage-py/examples/pycma_sepcma.py)",
             "args": vars(a), "cma_version": cma.__version__}
     log = open(os.path.join(a.out, "log.csv"), "w")
     log.write("generation,sim_steps,mean_return,best_return,val_success,val_return,seconds\n")
     best = (-1.0, -np.inf)
+    # The best validated means: ((success, return), generation, params, steps then).
+    finalists = []
     spent, gen, t0 = 0, 0, time.time()
     while spent < a.max_sim_steps:
         gen += 1
@@ -108,11 +116,9 @@ def main() -> None:
             mean = base.with_params(es.mean)
             ret, win, n = play(check, [mean], val_seeds)
             spent += n
-            if (win[0], ret[0]) > best:
-                best = (win[0], ret[0])
-                mean.save(os.path.join(a.out, "best.json"),
-                          metadata={**meta, "generation": gen, "sim_steps": spent,
-                                    "validation": {"success": win[0], "return": ret[0]}})
+            best = max(best, (win[0], ret[0]))
+            finalists.append(((win[0], ret[0]), gen, np.array(es.mean), spent))
+            finalists = sorted(finalists, key=lambda f: f[0], reverse=True)[:max(a.finalists, 1)]
             val = f"{win[0]},{ret[0]}"
         t = time.time() - t0
         log.write(f"{gen},{spent},{fit.mean()},{fit.max()},{val or ','},{t:.1f}\n")
@@ -125,9 +131,24 @@ def main() -> None:
     log.close()
     base.with_params(es.mean).save(os.path.join(a.out, "mean.json"),
                                    metadata={**meta, "generation": gen, "sim_steps": spent})
-    if best[0] < 0:  # never validated: the last mean is the best known
-        base.with_params(es.mean).save(os.path.join(a.out, "best.json"),
-                                       metadata={**meta, "generation": gen, "sim_steps": spent})
+    if not finalists:  # never validated: the last mean is the best known
+        finalists = [((0.0, -np.inf), gen, np.array(es.mean), spent)]
+    # A 24-episode validation flatters whichever mean it happened to favour: the
+    # finalists are re-scored on fresh episodes and the best of those is shipped,
+    # as forage train does (its --finalists and --final-episodes).
+    final = ForagingVectorEnv(a.final_episodes, **kw)
+    scored = []
+    for val, g, x, at in finalists:
+        ret, win, n = play(final, [base.with_params(x)], final_seeds)
+        spent += n
+        scored.append(((win[0], ret[0]), val, g, x, at))
+    (fwin, fret), val, g, x, at = max(scored, key=lambda f: f[0])
+    base.with_params(x).save(os.path.join(a.out, "best.json"), metadata={
+        **meta, "generation": g, "sim_steps": at, "sim_steps_total": spent,
+        "validation": {"success": val[0], "return": val[1]},
+        "final": {"success": fwin, "return": fret, "episodes": a.final_episodes}})
+    print(f"finalists re-scored on {a.final_episodes} episodes: generation {g} shipped "
+          f"({100 * fwin:.1f} %, validation {100 * val[0]:.1f} %)")
     print(f"{gen} generations, {spent} macro steps, {time.time() - t0:.0f} s; wrote {a.out}/best.json:\n"
           f"  forage eval --policy {a.out}/best.json --episodes 1000 --seed 4")
 

@@ -38,7 +38,8 @@ def test_pycma_recipe_trains_and_its_validation_is_forage_evals(forage_bin, tmp_
     p = subprocess.run(
         [sys.executable, str(ROOT / "crates/forage-py/examples/pycma_sepcma.py"), "--out", str(out),
          "--max-sim-steps", "600", "--popsize", "4", "--episodes", "1", "--steps", "20", "--hidden", "8",
-         "--validate-every", "2", "--validate-episodes", "3", "--threads", "1"],
+         "--validate-every", "2", "--validate-episodes", "3", "--finalists", "2", "--final-episodes", "3",
+         "--threads", "1"],
         capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     log = list(csv.DictReader((out / "log.csv").open()))
@@ -48,13 +49,17 @@ def test_pycma_recipe_trains_and_its_validation_is_forage_evals(forage_bin, tmp_
     best, mean = forage.Policy.load(out / "best.json"), forage.Policy.load(out / "mean.json")
     assert best.sizes == mean.sizes == [6, 8, 3] and best.activations == ["tanh"] * 2
     assert mean.metadata["generation"] == 6
-    # The best validation's return is the policy's own on those episodes (forage eval agrees).
-    v = best.metadata["validation"]
-    vals = [r for r in log if r["val_return"]]
-    assert max((float(r["val_success"]), float(r["val_return"])) for r in vals) == (v["success"], v["return"])
-    # Validation episodes are `forage eval --seed 7921`'s (seed 1 x 7919 + 2).
-    eps = tmp_path / "eps.csv"
-    run_cli(forage_bin, "eval", "--policy", str(out / "best.json"), "--steps", "20", "--engine", "fast",
-            "--episodes", "3", "--seed", "7921", "--episodes-csv", str(eps))
-    rows = list(csv.DictReader(eps.open()))
-    assert np.mean([float(r["return"]) for r in rows]) == v["return"]
+    # The shipped mean is one of the two best validated (success, then return), and
+    # its validation and final figures are its own on those episodes (forage eval
+    # agrees): validation is `forage eval --seed 7921`'s (seed 1 x 7919 + 2), the
+    # finalists' re-scoring `--seed 7922`'s.
+    v, f = best.metadata["validation"], best.metadata["final"]
+    vals = sorted(((float(r["val_success"]), float(r["val_return"])) for r in log if r["val_return"]),
+                  reverse=True)
+    assert (v["success"], v["return"]) in vals[:2] and f["episodes"] == 3
+    for seed, want in (("7921", v["return"]), ("7922", f["return"])):
+        eps = tmp_path / f"eps{seed}.csv"
+        run_cli(forage_bin, "eval", "--policy", str(out / "best.json"), "--steps", "20", "--engine", "fast",
+                "--episodes", "3", "--seed", seed, "--episodes-csv", str(eps))
+        rows = list(csv.DictReader(eps.open()))
+        assert np.mean([float(r["return"]) for r in rows]) == want

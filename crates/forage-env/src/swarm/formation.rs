@@ -517,23 +517,24 @@ impl Formation {
         // same way the slots are numbered; slots are numbered from the opening's edge.
         let start = self.pose.theta + self.alpha / 2.0;
         let mut order: Vec<usize> = (0..n).collect();
-        let ang = |i: usize| {
-            let (x, y) = robots[i];
-            (y - self.pose.y).atan2(x - self.pose.x).sub_euclid(start)
-        };
+        // Each robot's sort keys once (n atan2s, not two per comparison).
+        let ang: Vec<f64> = robots
+            .iter()
+            .map(|&(x, y)| (y - self.pose.y).atan2(x - self.pose.x).sub_euclid(start))
+            .collect();
         // Several rows: the robots nearest the centre take the inner row, and
         // so on outward; within a row, the angular order.
         if self.rows.len() > 1 {
-            let dist = |i: usize| {
-                let (x, y) = robots[i];
-                (x - self.pose.x).hypot(y - self.pose.y)
-            };
-            order.sort_by(|&a, &b| dist(a).total_cmp(&dist(b)).then(a.cmp(&b)));
+            let dist: Vec<f64> = robots
+                .iter()
+                .map(|&(x, y)| (x - self.pose.x).hypot(y - self.pose.y))
+                .collect();
+            order.sort_by(|&a, &b| dist[a].total_cmp(&dist[b]).then(a.cmp(&b)));
         }
         let mut first = 0;
         for &m in &self.rows {
             let row = &mut order[first..(first + m).min(n)];
-            row.sort_by(|&a, &b| ang(a).total_cmp(&ang(b)).then(a.cmp(&b)));
+            row.sort_by(|&a, &b| ang[a].total_cmp(&ang[b]).then(a.cmp(&b)));
             first += m;
         }
         let mut candidate = vec![0; n];

@@ -99,9 +99,12 @@ pub(super) struct BroadPhase {
     prev: Vec<(u64, PairState)>,
     /// Body indices sorted by the low end of their bounding interval on x.
     order: Vec<u32>,
-    /// Each body's bounding interval on x this step (low, high), widened by the margin.
-    span: Vec<(f64, f64)>,
-    /// This step's candidate body pairs (i < j) from the sweep, sorted.
+    /// Each body's low end of its bounding interval on x this step, widened by the margin.
+    low: Vec<f64>,
+    /// The enabled bodies in `order`, as the sweep reads them (one contiguous
+    /// array, not a body lookup per candidate).
+    swept: Vec<Swept>,
+    /// This step's body pairs (i < j) whose bounding circles overlap, sorted.
     candidates: Vec<(u32, u32)>,
     /// Scratch of the counting sort that orders many candidates (O(n + pairs),
     /// where a comparison sort was an eighth of a 100-robot step): where each
@@ -124,7 +127,8 @@ impl Clone for BroadPhase {
             pairs: with_room(&self.pairs, self.pairs.capacity()),
             prev: with_room(&self.prev, self.prev.capacity()),
             order: self.order.clone(),
-            span: self.span.clone(),
+            low: self.low.clone(),
+            swept: with_room(&self.swept, self.swept.capacity()),
             candidates: with_room(&self.candidates, self.candidates.capacity()),
             first: self.first.clone(),
             sorted: with_room(&self.sorted, self.sorted.capacity()),
@@ -145,7 +149,8 @@ impl BroadPhase {
             pairs: Vec::new(),
             prev: Vec::new(),
             order: Vec::new(),
-            span: Vec::new(),
+            low: Vec::new(),
+            swept: Vec::new(),
             candidates: Vec::new(),
             first: Vec::new(),
             sorted: Vec::new(),
@@ -183,8 +188,10 @@ impl BroadPhase {
         self.first.resize(n + 1, 0);
         self.order.clear();
         self.order.extend(0..n as u32);
-        self.span.clear();
-        self.span.resize(n, (0.0, 0.0));
+        self.low.clear();
+        self.low.resize(n, 0.0);
+        self.swept.clear();
+        self.swept.reserve(n);
     }
 
     /// Forget every pair's history: a teleported body's old contacts do not
@@ -196,34 +203,50 @@ impl BroadPhase {
 
     /// This step's candidate body pairs: enabled bodies whose bounding
     /// intervals on x (widened by twice the margin: a superset of the exact
-    /// test's pairs, whatever the rounding) overlap, sorted (i < j).
+    /// test's pairs, whatever the rounding) overlap and whose bounding circles
+    /// (plus the margin) then pass the exact test, sorted (i < j).
     fn sweep(&mut self, bodies: &[Body]) {
-        for (span, b) in self.span.iter_mut().zip(bodies) {
-            let r = b.bound + MARGIN;
-            *span = (b.x - r, b.x + r);
+        for (low, b) in self.low.iter_mut().zip(bodies) {
+            *low = b.x - (b.bound + MARGIN);
         }
         // Insertion sort: the bodies barely move between steps.
-        let span = &self.span;
+        let low = &self.low;
         let order = &mut self.order;
         for k in 1..order.len() {
             let mut m = k;
-            while m > 0 && span[order[m - 1] as usize].0 > span[order[m] as usize].0 {
+            while m > 0 && low[order[m - 1] as usize] > low[order[m] as usize] {
                 order.swap(m - 1, m);
                 m -= 1;
             }
         }
-        self.candidates.clear();
-        for (k, &i) in order.iter().enumerate() {
-            if !bodies[i as usize].enabled {
-                continue;
+        self.swept.clear();
+        for &i in order.iter() {
+            let b = &bodies[i as usize];
+            if b.enabled {
+                self.swept.push(Swept {
+                    low: low[i as usize],
+                    high: b.x + (b.bound + MARGIN),
+                    x: b.x,
+                    y: b.y,
+                    bound: b.bound,
+                    id: i,
+                });
             }
-            let hi = span[i as usize].1;
-            for &j in &order[k + 1..] {
-                if span[j as usize].0 > hi {
+        }
+        self.candidates.clear();
+        for (k, p) in self.swept.iter().enumerate() {
+            for q in &self.swept[k + 1..] {
+                if q.low > p.high {
                     break;
                 }
-                if bodies[j as usize].enabled {
-                    self.candidates.push((i.min(j), i.max(j)));
+                // The exact test here, not after the sort: in a crowd only ~2 % of
+                // the overlaps on x are pairs, and only those are sorted. The same
+                // operations in index order as the all-pairs loop's test.
+                let (a, b) = if p.id < q.id { (p, q) } else { (q, p) };
+                let (dx, dy) = (b.x - a.x, b.y - a.y);
+                let reach = (a.bound + MARGIN) + b.bound;
+                if dx * dx + dy * dy <= reach * reach {
+                    self.candidates.push((a.id, b.id));
                 }
             }
         }
@@ -293,20 +316,14 @@ impl BroadPhase {
                 continue;
             }
             // The broad phase: bodies whose bounding circles (plus the margin)
-            // overlap, walls the body's circle reaches (in the walls' order: +y, −y,
-            // +x, −x). A pair outside it starts afresh.
+            // overlap (the sweep's pairs), walls the body's circle reaches (in the
+            // walls' order: +y, −y, +x, −x). A pair outside it starts afresh.
             while let Some(&(a, j)) = self.candidates.get(next) {
                 if a as usize != i {
                     break;
                 }
                 next += 1;
-                let j = j as usize;
-                let bj = &bodies[j];
-                let (dx, dy) = (bj.x - xi, bj.y - yi);
-                let reach = reach_i + bj.bound;
-                if dx * dx + dy * dy <= reach * reach {
-                    self.pair_contacts(bodies, i, j, &mut cursor, &mut manifold);
-                }
+                self.pair_contacts(bodies, i, j as usize, &mut cursor, &mut manifold);
             }
             let near = [
                 yi + reach_i > hh,
@@ -490,6 +507,18 @@ impl BroadPhase {
         }
         self.pairs[slot].1 = st;
     }
+}
+
+/// A body as the sweep reads it: its bounding interval on x (widened by the
+/// margin) and its bounding circle.
+#[derive(Clone, Copy, Debug, Default)]
+struct Swept {
+    low: f64,
+    high: f64,
+    x: f64,
+    y: f64,
+    bound: f64,
+    id: u32,
 }
 
 /// Where the merge passes of one step stand: in last step's contacts (warm

@@ -7,7 +7,7 @@
 use crate::config::LidarConfig;
 
 use super::body::{Body, Shape, Walls};
-use super::grid::Grid;
+use super::grid::{Grid, Item};
 use super::trig::sin_cos;
 
 /// Beams a block of the scan handles: the paper's 13, so the scan's loops
@@ -103,13 +103,17 @@ fn scan_block(
     }
     // A crowd: walk each beam through the grid (the same tests, fewer).
     if let (Some(grid), true) = (grid, inside) {
+        let from = grid.origin((ox, oy));
+        let own = own as u32;
         for k in 0..n {
             let (dxk, dyk) = (dx[k], dy[k]);
-            grid.walk((ox, oy), (dxk, dyk), range, &mut t[k], |j, t| {
-                if j == own {
+            grid.walk(&from, (dxk, dyk), range, &mut t[k], |item, t| {
+                if item.id == own {
                     t
+                } else if item.rr >= 0.0 {
+                    disc_lane(item, ox, oy, dxk, dyk, t)
                 } else {
-                    body_lane(&bodies[j], ox, oy, dxk, dyk, t)
+                    body_lane(&bodies[item.id as usize], ox, oy, dxk, dyk, t)
                 }
             });
         }
@@ -286,6 +290,24 @@ pub(super) fn body_lane(b: &Body, ox: f64, oy: f64, dx: f64, dy: f64, t: f64) ->
             let (ldx, ldy) = (c * dx + s * dy, -s * dx + c * dy);
             t.min(aabb((0.0, 0.0), (h, h), (lx, ly), (ldx, ldy)))
         }
+    }
+}
+
+/// [`body_lane`] of a disc as the grid files it (centre and r², the same
+/// operations on the same values, so the same bits).
+#[inline]
+fn disc_lane(item: &Item, ox: f64, oy: f64, dx: f64, dy: f64, t: f64) -> f64 {
+    let (mx, my) = (ox - item.x, oy - item.y);
+    let c = mx * mx + my * my - item.rr;
+    if c <= 0.0 {
+        return 0.0;
+    }
+    let p = mx * dx + my * dy;
+    let disc = p * p - c;
+    if p < 0.0 && disc >= 0.0 {
+        t.min(-p - disc.sqrt())
+    } else {
+        t
     }
 }
 

@@ -256,3 +256,44 @@ fn sessions_ship_the_best_and_resume_session_by_session() {
     assert!(e.to_string().contains("at least one"), "{e}");
     let _ = std::fs::remove_dir_all(&tmp);
 }
+
+/// `target_success`: a run that reaches the target on a validation stops
+/// there (its finalists re-scored as at any end), one that does not spends
+/// its iterations, and resuming the stopped run changes nothing.
+#[test]
+fn a_run_on_target_stops_early_and_stays_stopped() {
+    let mut c = Config::default();
+    c.world.physics.engine = forage::sim::PhysicsEngine::Fast;
+    let base = TrainOptions {
+        iterations: 4,
+        seed: 3,
+        popsize: 4,
+        sigma0: 0.01,
+        episodes: 1,
+        hidden: vec![64, 64],
+        output_activation: forage::policy::Activation::Linear,
+        // The shipped policy succeeds in ~97 % of episodes: a start on target.
+        init: Some(concat!(env!("CARGO_MANIFEST_DIR"), "/policies/paper.json").into()),
+        validate_every: 1,
+        validate_episodes: 4,
+        finalists: 2,
+        final_episodes: 2,
+        ..TrainOptions::default()
+    };
+    let on = TrainOptions {
+        target_success: Some(0.5),
+        ..base.clone()
+    };
+    let dir = std::env::temp_dir().join(format!("forage-target-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let stopped = run(&dir.join("on"), &c, &on, false, 2);
+    assert_eq!(stopped.len(), 1, "stops at its first validation");
+    assert!(stopped[0].val_success >= 0.5, "{:?}", stopped[0]);
+    let again = run(&dir.join("on"), &c, &on, true, 2);
+    assert_eq!(strip_wall(&again), strip_wall(&stopped));
+    assert!(dir.join("on/best.json").exists());
+    let full = run(&dir.join("off"), &c, &base, false, 2);
+    assert_eq!(full.len(), 4, "without a target it spends its iterations");
+    assert_eq!(strip_wall(&full[..1]), strip_wall(&stopped));
+    let _ = std::fs::remove_dir_all(&dir);
+}

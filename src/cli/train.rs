@@ -153,6 +153,11 @@ pub struct TrainArgs {
     /// Episodes of the finalists' re-validation.
     #[arg(long, default_value_t = cma().final_episodes)]
     pub final_episodes: usize,
+    /// Stop early once a validation's success rate reaches this fraction
+    /// (0 < x ≤ 1, e.g. 0.95), before the budget is spent; the finalists are
+    /// re-scored as at any end. Default: spend the budget.
+    #[arg(long)]
+    pub target_success: Option<f64>,
     /// Hidden layer widths, comma-separated (the paper: 64,64).
     #[arg(long, value_delimiter = ',', default_values_t = cma().hidden)]
     pub hidden: Vec<usize>,
@@ -497,6 +502,14 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
     } else {
         TrainOptions::defaults(algo)
     };
+    if let Some(t) = a.target_success {
+        if !(t > 0.0 && t <= 1.0) {
+            anyhow::bail!("--target-success {t}: expected a success rate in (0, 1], e.g. 0.95");
+        }
+        if a.validate_every == 0 {
+            anyhow::bail!("--target-success stops on a validation: it needs --validate-every > 0");
+        }
+    }
     let max_sim_steps = a.max_sim_steps.unwrap_or(d.max_sim_steps);
     let iterations = match a.iterations {
         Some(n) => n,
@@ -527,6 +540,7 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
         validate_episodes: a.validate_episodes,
         finalists: a.finalists,
         final_episodes: a.final_episodes,
+        target_success: a.target_success,
         randomize: a.randomize.clone(),
         init: a.init.as_ref().map(|p| p.display().to_string()),
         keep_checkpoints: a.keep_checkpoints,
@@ -547,6 +561,9 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
 /// `forage train --algo ppo`'s options from its flags, refusing the evolution
 /// strategies' own.
 pub fn ppo_options(a: &TrainArgs) -> anyhow::Result<PpoTrainOptions> {
+    if a.target_success.is_some() {
+        anyhow::bail!("--target-success is for the evolution strategies: PPO spends its budget");
+    }
     if a.sessions.is_some_and(|n| n != 1) {
         anyhow::bail!("--sessions is for the evolution strategies: PPO trains one session");
     }

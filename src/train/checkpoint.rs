@@ -104,6 +104,20 @@ pub fn final_pick(out: &Path) -> anyhow::Result<Option<FinalScore>> {
     Ok(read_progress(out)?.final_pick)
 }
 
+impl Progress {
+    /// Whether the search is over under `opts`: every iteration done, the
+    /// step budget spent, or a validation on `target_success`.
+    pub(super) fn search_over(&self, opts: &TrainOptions) -> bool {
+        let steps: u64 = self.log.iter().map(|r| r.sim_steps).sum();
+        let on_target = opts
+            .target_success
+            .is_some_and(|t| self.best_validation.is_some_and(|(s, _)| s >= t));
+        self.iterations_done >= opts.iterations
+            || (opts.max_sim_steps > 0 && steps >= opts.max_sim_steps)
+            || on_target
+    }
+}
+
 /// Whether the run in `out`, trained with `opts`, has finished: every
 /// iteration done (or the step budget spent) and, if it had finalists to
 /// re-validate, their re-validation done. False before its first checkpoint.
@@ -112,9 +126,7 @@ pub fn finished(out: &Path, opts: &TrainOptions) -> anyhow::Result<bool> {
         return Ok(false);
     }
     let p = read_progress(out)?;
-    let steps: u64 = p.log.iter().map(|r| r.sim_steps).sum();
-    let done = p.iterations_done >= opts.iterations
-        || (opts.max_sim_steps > 0 && steps >= opts.max_sim_steps);
+    let done = p.search_over(opts);
     let revalidated = p.final_pick.is_some() || opts.final_episodes == 0 || p.finalists.is_empty();
     Ok(done && revalidated)
 }

@@ -96,9 +96,9 @@ pub fn train_on(
         write_log(&run, &prog.log)?;
     }
     let steps_done = |log: &[LogRow]| log.iter().map(|r| r.sim_steps).sum::<u64>();
-    while prog.iterations_done < opts.iterations
-        && (opts.max_sim_steps == 0 || steps_done(&prog.log) < opts.max_sim_steps)
-    {
+    // Read from the log and the validations already made, so a resumed run
+    // ends where the uninterrupted one did.
+    while !prog.search_over(opts) {
         let t0 = Instant::now();
         let it = prog.iterations_done + 1;
         let cands = es.ask();
@@ -291,7 +291,7 @@ fn resumed(
     // Every rank must start from the same checkpoint (one call in each branch).
     agree(team, prog.iterations_done as u64 + 1, "the iterations done")?;
     if prog.checkpoints_removed {
-        if prog.iterations_done >= opts.iterations {
+        if prog.search_over(opts) {
             // Finished: every file of the run is in place; nothing to do.
             return Ok(Start::Finished(prog.log));
         }

@@ -172,6 +172,12 @@ pub struct TrainOptions {
     /// Episodes of the finalists' re-validation.
     #[serde(default = "default_final_episodes")]
     pub final_episodes: usize,
+    /// Stop early once a validation's success rate reaches this (0–1), before
+    /// the budget is spent; the finalists are then re-scored as at any end.
+    /// `None`: spend the budget. Left out of `train.json` when unset, so the
+    /// files of runs without it stay as they were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_success: Option<f64>,
     /// Train over a distribution of settings instead of the config's one
     /// (each episode draws its own from its seed); `None` = the paper's fixed setting.
     #[serde(default)]
@@ -235,6 +241,7 @@ impl Default for TrainOptions {
             validate_episodes: 24,
             finalists: default_finalists(),
             final_episodes: default_final_episodes(),
+            target_success: None,
             randomize: None,
             init: None,
             keep_checkpoints: false,

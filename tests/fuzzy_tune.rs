@@ -125,6 +125,7 @@ fn bad_tuning_input_is_a_clear_error() {
         (vec!["--controller", "go-to-point"], "only the fuzzy layer"),
         (vec!["--sigma0", "0"], "--sigma0"),
         (vec!["--popsize", "1"], "--popsize"),
+        (vec!["--contact-cost", "-1"], "--contact-cost"),
         (vec!["--policy", "no/such.json"], "no/such.json"),
         (vec!["--rules", "no/such.fll"], "no/such.fll"),
     ] {
@@ -137,4 +138,57 @@ fn bad_tuning_input_is_a_clear_error() {
         assert!(!err.contains("panicked"), "{err}");
     }
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `--contact-cost`: touching is priced in the fitness (so a run differs from
+/// the unpriced one from its first generation) and recorded in tune.json;
+/// without it tune.json does not name it.
+#[test]
+fn a_contact_cost_changes_the_search_and_is_recorded() {
+    let run = |dir: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "fuzzy",
+            "tune",
+            "--steps",
+            "60",
+            "--iterations",
+            "1",
+            "--popsize",
+            "4",
+            "--episodes",
+            "2",
+            "--validate-every",
+            "1",
+            "--validate-episodes",
+            "2",
+            "--threads",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        ok(&args);
+    };
+    let (plain, priced) = (tmp("plain"), tmp("priced"));
+    run(&plain, &[]);
+    run(&priced, &["--contact-cost", "50"]);
+    assert!(!read(&plain, "tune.json").contains("contact_cost"));
+    assert!(read(&priced, "tune.json").contains("\"contact_cost\": 50"));
+    let mean_reward = |d: &Path| {
+        read(d, "log.csv")
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(1)
+            .unwrap()
+            .to_string()
+    };
+    assert_ne!(
+        mean_reward(&plain),
+        mean_reward(&priced),
+        "the price of contact is in the fitness"
+    );
+    let _ = std::fs::remove_dir_all(&plain);
+    let _ = std::fs::remove_dir_all(&priced);
 }

@@ -60,6 +60,11 @@ pub struct TuneArgs {
     /// Episodes of a validation.
     #[arg(long, default_value_t = 24)]
     pub validate_episodes: usize,
+    /// Return points a second of contact costs (robot–robot pair-seconds plus
+    /// robot–wall robot-seconds) in the fitness and the validation's return:
+    /// a tuner that prices touching (0: success and return alone).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub contact_cost: f64,
     /// Seed of the strategy and the episodes.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -156,6 +161,7 @@ fn tune(a: TuneArgs) -> Result<()> {
         max_sim_steps: a.max_sim_steps,
         validate_every: a.validate_every,
         validate_episodes: a.validate_episodes,
+        contact_cost: a.contact_cost,
     };
     let len = if a.max_sim_steps > 0 {
         a.max_sim_steps

@@ -53,6 +53,23 @@ pub struct TuneOptions {
     pub validate_every: usize,
     /// Episodes of a validation.
     pub validate_episodes: usize,
+    /// Return points a second of contact costs (robot–robot pair-s plus
+    /// robot–wall robot-s), in the fitness and the validation's return. Left
+    /// out of `tune.json` at 0, so runs without it keep their bytes.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub contact_cost: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// An episode's return less the price of its contacts (`cost` a second).
+fn priced(e: &EpisodeStats, cost: f64) -> f64 {
+    if cost == 0.0 {
+        return e.ret;
+    }
+    e.ret - cost * (e.safety.robot_contact_s + e.safety.wall_contact_s)
 }
 
 impl TuneOptions {
@@ -64,6 +81,12 @@ impl TuneOptions {
             bail!(
                 "--sigma0 {}: expected a step in (0, 1] of each variable's range",
                 self.sigma0
+            );
+        }
+        if !(self.contact_cost.is_finite() && self.contact_cost >= 0.0) {
+            bail!(
+                "--contact-cost {}: expected return points a second of contact, >= 0",
+                self.contact_cost
             );
         }
         if self.validate_every == 0 || self.validate_episodes == 0 {
@@ -253,7 +276,7 @@ pub fn tune(
         let stats = bench.score(&cands, &seeds)?;
         let returns: Vec<f64> = stats
             .iter()
-            .map(|s| mean(s.iter().map(|e| e.ret)))
+            .map(|s| mean(s.iter().map(|e| priced(e, opts.contact_cost))))
             .collect();
         es.tell(&returns.iter().map(|r| -r).collect::<Vec<_>>())
             .map_err(|e| anyhow::anyhow!(e))?;
@@ -268,7 +291,7 @@ pub fn tune(
             sim_steps += v.iter().map(|s| s.steps as u64).sum::<u64>();
             let score = (
                 mean(v.iter().map(|s| s.success as u8 as f64)),
-                mean(v.iter().map(|s| s.ret)),
+                mean(v.iter().map(|s| priced(s, opts.contact_cost))),
             );
             if prog.best_validation.is_none_or(|b| score > b) {
                 prog.best_validation = Some(score);

@@ -187,3 +187,57 @@ fn robots_jammed_head_on_back_out_and_reach_their_slots() {
     let t = unjam_time(Unstick::default(), 60.0);
     assert!(t.is_some(), "still jammed after 60 s with [swarm.unstick]");
 }
+
+/// Every rule base shipped in `rules/` reads as a robot controller, keeps the
+/// paper's rules (only numbers differ), and commands a robot toward a target
+/// dead ahead with nothing near (no shipped variant stands still or reverses).
+#[test]
+fn every_shipped_rule_base_is_a_controller_with_the_papers_rules() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/rules");
+    let words = |s: &str| -> Vec<String> {
+        s.lines()
+            // The structure: variables, terms and rules (names and
+            // descriptions may say what the variant is).
+            .map(str::trim)
+            .filter(|l| {
+                ["InputVariable:", "OutputVariable:", "term:", "rule:"]
+                    .iter()
+                    .any(|k| l.starts_with(k))
+            })
+            .map(|l| {
+                l.split_whitespace()
+                    .filter(|w| w.parse::<f64>().is_err())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .collect()
+    };
+    let paper = std::fs::read_to_string(format!("{dir}/paper.fll")).unwrap();
+    let mut n = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "fll") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        let name = p.display().to_string();
+        let mut c = Controller::from_fll(&text, &name).unwrap();
+        assert_eq!(
+            words(&text),
+            words(&paper),
+            "{name}: rules differ from paper.fll's"
+        );
+        let far = forage::swarm::Zones {
+            left: 4.0,
+            front: 4.0,
+            right: 4.0,
+        };
+        let (vt, _) = c.command(far, 1.0, 0.0);
+        assert!(
+            vt > 0.0,
+            "{name}: does not drive to a clear target ahead ({vt})"
+        );
+        n += 1;
+    }
+    assert!(n >= 5, "only {n} rule bases found in {dir}");
+}

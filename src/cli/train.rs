@@ -158,6 +158,12 @@ pub struct TrainArgs {
     /// re-scored as at any end. Default: spend the budget.
     #[arg(long)]
     pub target_success: Option<f64>,
+    /// Restart the search at most N times when it collapses (its training
+    /// success over 10 generations below a quarter of its best such
+    /// average): from the best validated policy, σ₀ again, twice the
+    /// population each time (IPOP). Default 0: never.
+    #[arg(long, default_value_t = 0)]
+    pub restarts: usize,
     /// Hidden layer widths, comma-separated (the paper: 64,64).
     #[arg(long, value_delimiter = ',', default_values_t = cma().hidden)]
     pub hidden: Vec<usize>,
@@ -541,6 +547,7 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
         finalists: a.finalists,
         final_episodes: a.final_episodes,
         target_success: a.target_success,
+        restarts: a.restarts,
         randomize: a.randomize.clone(),
         init: a.init.as_ref().map(|p| p.display().to_string()),
         keep_checkpoints: a.keep_checkpoints,
@@ -561,8 +568,8 @@ pub(crate) fn es_options(a: &TrainArgs) -> anyhow::Result<TrainOptions> {
 /// `forage train --algo ppo`'s options from its flags, refusing the evolution
 /// strategies' own.
 pub fn ppo_options(a: &TrainArgs) -> anyhow::Result<PpoTrainOptions> {
-    if a.target_success.is_some() {
-        anyhow::bail!("--target-success is for the evolution strategies: PPO spends its budget");
+    if a.target_success.is_some() || a.restarts > 0 {
+        anyhow::bail!("--target-success and --restarts are for the evolution strategies, not PPO");
     }
     if a.sessions.is_some_and(|n| n != 1) {
         anyhow::bail!("--sessions is for the evolution strategies: PPO trains one session");

@@ -43,6 +43,12 @@ pub(super) struct Progress {
     /// (`TrainOptions::keep_checkpoints` off): it can no longer be extended.
     #[serde(default)]
     pub(super) checkpoints_removed: bool,
+    /// Restarts made so far (`TrainOptions::restarts`).
+    #[serde(default)]
+    pub(super) restarts: usize,
+    /// The log row the current search began at (0, or the last restart's).
+    #[serde(default)]
+    pub(super) search_since: usize,
     pub(super) log: Vec<LogRow>,
 }
 
@@ -60,6 +66,8 @@ impl Progress {
             finalists: Vec::new(),
             final_pick: None,
             checkpoints_removed: false,
+            restarts: 0,
+            search_since: 0,
             log: Vec::new(),
         }
     }

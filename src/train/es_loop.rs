@@ -172,6 +172,27 @@ pub fn train_on(
         prog.log.push(row.clone());
         prog.iterations_done = it;
         prog.final_pick = None;
+        if prog.restarts < opts.restarts && collapsed(&prog.log[prog.search_since..]) {
+            prog.restarts += 1;
+            prog.search_since = prog.log.len();
+            let spec = Spec {
+                popsize: opts.popsize << prog.restarts,
+                sigma: opts.sigma0,
+                seed: opts.seed.wrapping_add(prog.restarts as u64),
+                params: &opts.es,
+            };
+            es = new(prog.best_params.clone(), &spec).map_err(|e| anyhow::anyhow!(e))?;
+            if root {
+                tracing::info!(
+                    "{}: generation {it}: the search collapsed; restart {} from the best validated \
+                     policy (generation {}) with a population of {}",
+                    out.display(),
+                    prog.restarts,
+                    prog.best_iteration,
+                    spec.popsize
+                );
+            }
+        }
         if root {
             run.checkpoint_search(es.as_ref(), it, &mut prog, |p| &mut p.cma_file)?;
             policy_file(&net, es.mean(), cfg, opts, it, f64::NAN).save(run.path("mean.json"))?;
@@ -260,6 +281,23 @@ fn curve(run: &RunDir, prog: &Progress, opts: &TrainOptions) -> Curve {
 /// Mean of some values (0 when there are none).
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     mean_or(v, 0.0)
+}
+
+/// Generations a collapse is judged over (a moving average of training success).
+const COLLAPSE_WINDOW: usize = 10;
+
+/// Whether the search whose log rows are `rows` has collapsed: its training
+/// success over the last [`COLLAPSE_WINDOW`] generations below a quarter of
+/// its best over any such window, that best at least 20 % (seed 3 of the
+/// default's study: 75 % at 3.8 M macro steps, 0 % by 5 M).
+fn collapsed(rows: &[LogRow]) -> bool {
+    if rows.len() < COLLAPSE_WINDOW {
+        return false;
+    }
+    let avg = |w: &[LogRow]| mean(w.iter().map(|r| r.success_rate));
+    let best = rows.windows(COLLAPSE_WINDOW).map(avg).fold(0.0, f64::max);
+    let now = avg(&rows[rows.len() - COLLAPSE_WINDOW..]);
+    best >= 0.2 && now < best / 4.0
 }
 
 /// How a resumed run starts: from its checkpoint, or finished already.
@@ -425,4 +463,47 @@ fn validate(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(success: &[f64]) -> Vec<LogRow> {
+        success
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| LogRow {
+                iteration: i + 1,
+                mean_reward: 0.0,
+                max_reward: 0.0,
+                success_rate: s,
+                sim_steps: 1,
+                wall_seconds: 0.0,
+                val_success: f64::NAN,
+                val_return: f64::NAN,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_search_collapses_when_its_success_falls_far_from_its_best() {
+        let mut s = vec![0.8; 20];
+        assert!(!collapsed(&rows(&s)), "steady");
+        s.extend([0.0; 7]);
+        assert!(
+            !collapsed(&rows(&s)),
+            "the last ten average 0.24: not below 0.8 / 4"
+        );
+        s.push(0.0);
+        assert!(collapsed(&rows(&s)), "the last ten average 0.16 < 0.2");
+        assert!(
+            !collapsed(&rows(&[0.1; 30])),
+            "never good: nothing to fall from"
+        );
+        let mut low = vec![0.15; 10];
+        low.extend([0.0; 10]);
+        assert!(!collapsed(&rows(&low)), "a best below 20 % is no collapse");
+        assert!(!collapsed(&rows(&[0.9; 5])), "fewer rows than the window");
+    }
 }

@@ -178,6 +178,14 @@ pub struct TrainOptions {
     /// files of runs without it stay as they were.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_success: Option<f64>,
+    /// Restart the search at most this many times when it collapses (its
+    /// training success, averaged over 10 generations, falls below a quarter
+    /// of its best such average, once that was at least 20 %): from the best
+    /// validated policy, with σ₀ again and twice the population each time
+    /// (IPOP-CMA-ES, Auger & Hansen 2005). 0 (the default) = never. Left out
+    /// of `train.json` at 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub restarts: usize,
     /// Train over a distribution of settings instead of the config's one
     /// (each episode draws its own from its seed); `None` = the paper's fixed setting.
     #[serde(default)]
@@ -202,6 +210,10 @@ fn yes() -> bool {
 /// A train.json from before `output_activation` trained the paper's network.
 fn linear() -> Activation {
     Activation::Linear
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 fn default_finalists() -> usize {
@@ -242,6 +254,7 @@ impl Default for TrainOptions {
             finalists: default_finalists(),
             final_episodes: default_final_episodes(),
             target_success: None,
+            restarts: 0,
             randomize: None,
             init: None,
             keep_checkpoints: false,

@@ -80,7 +80,7 @@ pub fn train_on(
     let prog_path = run.path("checkpoint.json");
     let (mut es, mut prog) = if resume && prog_path.exists() {
         match resumed(team, cfg, opts, &run, load)? {
-            Start::Go(es, prog) => (es, prog),
+            Start::Go(es, prog) => (es, *prog),
             Start::Finished(log) => return Ok(log),
         }
     } else {
@@ -303,7 +303,7 @@ fn collapsed(rows: &[LogRow]) -> bool {
 /// How a resumed run starts: from its checkpoint, or finished already.
 enum Start {
     /// Continue from this state.
-    Go(Box<dyn Search>, Progress),
+    Go(Box<dyn Search>, Box<Progress>),
     /// Every file of the run is in place: its log.
     Finished(Vec<LogRow>),
 }
@@ -344,7 +344,7 @@ fn resumed(
     }
     // The strategies' errors name the file already.
     let es = load(&run.path(&prog.cma_file)).map_err(|e| anyhow::anyhow!(e))?;
-    Ok(Start::Go(es, prog))
+    Ok(Start::Go(es, Box::new(prog)))
 }
 
 /// A new run: `config.toml` and `train.json` written, the network

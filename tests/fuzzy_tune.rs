@@ -4,6 +4,8 @@
 //! a clear error.
 #[path = "common/cli.rs"]
 mod cli;
+#[path = "common/fll.rs"]
+mod fll;
 
 use cli::{forage, ok, tmp};
 use std::path::Path;
@@ -48,17 +50,7 @@ fn a_tuned_rule_base_reads_back_runs_and_resumes_to_the_same_bytes() {
     let start = read(&a, "start.fll");
     let best = read(&a, "best.fll");
     assert_ne!(start, best);
-    let words = |s: &str| -> Vec<String> {
-        s.lines()
-            .filter(|l| !l.starts_with('#'))
-            .map(|l| {
-                l.split_whitespace()
-                    .filter(|w| w.parse::<f64>().is_err())
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            })
-            .collect()
-    };
+    let words = |s: &str| fll::without_numbers(s, |l| !l.starts_with('#'));
     assert_eq!(words(&start), words(&best), "only numbers change");
     // It evaluates and drives a swarm.
     let grid = "left,front,right,dist,ang\n0.15,2,2,1,0.3\n4,4,4,0.1,-2\n";

@@ -1,4 +1,6 @@
 //! The microscopic controllers and the formation on the real simulator.
+#[path = "common/fll.rs"]
+mod fll;
 use forage::config::Config;
 use forage::sim::RobotId;
 use forage::sim::{Pose, World};
@@ -194,23 +196,14 @@ fn robots_jammed_head_on_back_out_and_reach_their_slots() {
 #[test]
 fn every_shipped_rule_base_is_a_controller_with_the_papers_rules() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/rules");
-    let words = |s: &str| -> Vec<String> {
-        s.lines()
-            // The structure: variables, terms and rules (names and
-            // descriptions may say what the variant is).
-            .map(str::trim)
-            .filter(|l| {
-                ["InputVariable:", "OutputVariable:", "term:", "rule:"]
-                    .iter()
-                    .any(|k| l.starts_with(k))
-            })
-            .map(|l| {
-                l.split_whitespace()
-                    .filter(|w| w.parse::<f64>().is_err())
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            })
-            .collect()
+    // The structure: variables, terms and rules (names and descriptions
+    // may say what the variant is).
+    let words = |s: &str| {
+        fll::without_numbers(s, |l| {
+            ["InputVariable:", "OutputVariable:", "term:", "rule:"]
+                .iter()
+                .any(|k| l.starts_with(k))
+        })
     };
     let paper = std::fs::read_to_string(format!("{dir}/paper.fll")).unwrap();
     let mut n = 0;

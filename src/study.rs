@@ -92,7 +92,7 @@ pub fn outcome(template: &Foraging, run: &StudyRun, seeds: &[u64]) -> anyhow::Re
         wall_seconds: last.2,
         first_target,
         held_out: Summary::of(&run_many(template, &d, seeds)),
-        formation: template.swarm.follows_formation(),
+        formation: template.swarm_cfg.follows_formation(),
     })
 }
 

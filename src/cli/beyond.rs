@@ -9,6 +9,7 @@ use clap::Args;
 use super::common::EngineArg;
 use crate::beyond::{markdown_table, run_cells, total_episodes, CELLS};
 use crate::progress::{progress, with_threads};
+use crate::swarm::SlotRule;
 use crate::sweep::AnyDriver;
 
 /// Arguments of `forage beyond`.
@@ -57,10 +58,16 @@ pub fn run(a: BeyondArgs) -> anyhow::Result<()> {
         drivers.push((name, AnyDriver::policy(p)?));
     }
     if a.baseline || (a.policy.is_empty() && !a.occlusion) {
-        drivers.push(("scripted baseline".to_string(), AnyDriver::baseline()));
+        drivers.push((
+            SlotRule::Formation.baseline_name().to_string(),
+            AnyDriver::baseline(),
+        ));
     }
     if a.occlusion {
-        drivers.push(("occlusion rule".to_string(), AnyDriver::occlusion()));
+        drivers.push((
+            SlotRule::Occlusion.baseline_name().to_string(),
+            AnyDriver::occlusion(),
+        ));
     }
     let total = total_episodes(drivers.len(), a.episodes, a.episodes_large)?;
     let pb = progress(total, "beyond");

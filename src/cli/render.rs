@@ -91,12 +91,7 @@ fn record(a: &RenderArgs) -> anyhow::Result<(Trace, String)> {
         }
         None => (
             Box::new(ScriptedDriver::new()),
-            if cfg.swarm.slots.is_formation() {
-                "scripted baseline"
-            } else {
-                "occlusion rule"
-            }
-            .into(),
+            cfg.swarm.slots.baseline_name().into(),
         ),
     };
     let seed = *eval_seeds(a.seed, a.episode + 1).last().expect("n ≥ 1");

@@ -55,10 +55,14 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
     }
     let (driver, who) = match &a.policy {
         Some(p) => (AnyDriver::policy(p)?, p.display().to_string()),
-        None if !base.swarm.slots.is_formation() => {
-            (AnyDriver::occlusion(), "occlusion rule".to_string())
-        }
-        None => (AnyDriver::baseline(), "scripted baseline".to_string()),
+        None if !base.swarm.slots.is_formation() => (
+            AnyDriver::occlusion(),
+            base.swarm.slots.baseline_name().to_string(),
+        ),
+        None => (
+            AnyDriver::baseline(),
+            base.swarm.slots.baseline_name().to_string(),
+        ),
     };
     driver.check_layer(&base, &who)?;
     let pb = progress(

@@ -66,9 +66,6 @@ fn is_zero(v: &f64) -> bool {
 
 /// An episode's return less the price of its contacts (`cost` a second).
 fn priced(e: &EpisodeStats, cost: f64) -> f64 {
-    if cost == 0.0 {
-        return e.ret;
-    }
     e.ret - cost * (e.safety.robot_contact_s + e.safety.wall_contact_s)
 }
 

@@ -81,7 +81,7 @@ impl Trace {
             seed,
             beam_angles: env.world.beam_angles().to_vec(),
             nest: (n.x, n.y, n.radius),
-            end_to_end: !env.swarm.follows_formation(),
+            end_to_end: !env.swarm_cfg.follows_formation(),
             ..Trace::default()
         };
     }

@@ -311,11 +311,6 @@ impl Swarm {
         self
     }
 
-    /// Whether the robots follow the U (see [`SwarmConfig::follows_formation`]).
-    pub fn follows_formation(&self) -> bool {
-        self.law != LowerLayer::EndToEnd && self.slots.is_formation()
-    }
-
     /// The lower layer driving the robots.
     pub fn law(&self) -> LowerLayer {
         self.law

@@ -31,6 +31,15 @@ impl SlotRule {
         }
     }
 
+    /// What the scripted baseline is called over these slots (the U's
+    /// driver, or the occlusion rule alone: it then holds the U still).
+    pub fn baseline_name(self) -> &'static str {
+        match self {
+            SlotRule::Formation => "scripted baseline",
+            SlotRule::Occlusion => "occlusion rule",
+        }
+    }
+
     /// Whether this is the default (the paper's; left out of written configs).
     pub fn is_formation(&self) -> bool {
         *self == SlotRule::Formation
